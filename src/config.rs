@@ -1,0 +1,247 @@
+//! The training configuration (`configs/picnn.toml`).
+//!
+//! Read into serde structs (unknown keys are errors), then validated. Relative paths are
+//! taken from the current folder.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::data::usage::Binning;
+
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("{}: cannot read: {reason}", path.display())]
+    Unreadable { path: PathBuf, reason: String },
+    #[error("{}: {message}", path.display())]
+    Syntax { path: PathBuf, message: String },
+    #[error("{}: `{key}` = {value}: {fix}", path.display())]
+    Invalid {
+        path: PathBuf,
+        key: String,
+        value: String,
+        fix: String,
+    },
+}
+
+/// Parses TOML text into `T`, with the error naming the file, line and column.
+pub fn parse_toml<T: serde::de::DeserializeOwned>(path: &Path, text: &str) -> Result<T, ConfigError> {
+    toml::from_str(text).map_err(|e| {
+        let location = e
+            .span()
+            .map(|span| {
+                let before = &text[..span.start.min(text.len())];
+                let line = before.matches('\n').count() + 1;
+                let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+                let column = before.len() - line_start + 1;
+                let source_line = text[line_start..].lines().next().unwrap_or("").trim();
+                (
+                    format!("line {line}, column {column}: "),
+                    format!(" (in `{source_line}`)"),
+                )
+            })
+            .unwrap_or_default();
+        ConfigError::Syntax {
+            path: path.to_path_buf(),
+            message: format!("{}{}{}", location.0, e.message().trim_end(), location.1),
+        }
+    })
+}
+
+/// Reads a TOML file into `T`.
+pub fn read_toml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, ConfigError> {
+    let text = std::fs::read_to_string(path).map_err(|e| ConfigError::Unreadable {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })?;
+    parse_toml(path, &text)
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainConfig {
+    pub data: DataConfig,
+    #[serde(default)]
+    pub model: ModelConfig,
+    pub training: TrainingConfig,
+    pub output: OutputConfig,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DataConfig {
+    /// Cells whose usage and fade the model is fitted to.
+    pub train: Vec<PathBuf>,
+    /// Unseen cells for validation loss and evaluation.
+    pub validate: Vec<PathBuf>,
+    /// Further cells reported by `eval` (default: the real NASA cell RW26).
+    #[serde(default = "default_real")]
+    pub real: Vec<PathBuf>,
+    /// Folder of the derived per-cell tables.
+    #[serde(default = "default_processed")]
+    pub processed: PathBuf,
+    /// Width of the C-rate bins of the training table, 1/h.
+    #[serde(default = "default_c_rate_bin")]
+    pub c_rate_bin: f64,
+    /// Width of the temperature bins of the training table, °C.
+    #[serde(default = "default_temperature_bin")]
+    pub temperature_bin_c: f64,
+}
+
+fn default_real() -> Vec<PathBuf> {
+    vec![PathBuf::from("data/nasa/RW26.mat")]
+}
+fn default_processed() -> PathBuf {
+    PathBuf::from("data/processed")
+}
+fn default_c_rate_bin() -> f64 {
+    Binning::default().c_rate
+}
+fn default_temperature_bin() -> f64 {
+    Binning::default().temperature_c
+}
+
+impl DataConfig {
+    pub fn binning(&self) -> Binning {
+        Binning {
+            c_rate: self.c_rate_bin,
+            temperature_c: self.temperature_bin_c,
+        }
+    }
+
+    /// Every cell the configuration names, each once, in the order train, validate, real.
+    pub fn all_cells(&self) -> Vec<PathBuf> {
+        let mut cells: Vec<PathBuf> = Vec::new();
+        for path in self.train.iter().chain(&self.validate).chain(&self.real) {
+            if !cells.contains(path) {
+                cells.push(path.clone());
+            }
+        }
+        cells
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ModelConfig {
+    /// Sizes of the PICNN's layers; the last must be 1 (the fade rate).
+    pub hidden: Vec<usize>,
+}
+
+impl Default for ModelConfig {
+    fn default() -> Self {
+        Self {
+            hidden: vec![32, 8, 1],
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainingConfig {
+    pub seed: u64,
+    #[serde(default = "default_epochs")]
+    pub epochs: usize,
+    /// Initial Adam learning rate (paper: 0.04).
+    #[serde(default = "default_learning_rate")]
+    pub learning_rate: f64,
+    /// Ratio of the final to the initial learning rate (paper: decay 0.1).
+    #[serde(default = "default_lr_decay")]
+    pub lr_decay: f64,
+}
+
+fn default_epochs() -> usize {
+    300
+}
+fn default_learning_rate() -> f64 {
+    0.04
+}
+fn default_lr_decay() -> f64 {
+    0.1
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputConfig {
+    /// Checkpoint folder.
+    pub checkpoint: PathBuf,
+}
+
+impl TrainConfig {
+    /// Reads and validates a configuration file.
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        let config: Self = read_toml(path)?;
+        config.validate(path)?;
+        Ok(config)
+    }
+
+    fn validate(&self, path: &Path) -> Result<(), ConfigError> {
+        let invalid = |key: &str, value: String, fix: &str| ConfigError::Invalid {
+            path: path.to_path_buf(),
+            key: key.to_string(),
+            value,
+            fix: fix.to_string(),
+        };
+        if self.data.train.is_empty() {
+            return Err(invalid(
+                "data.train",
+                "[]".into(),
+                "name at least one training cell (.mat)",
+            ));
+        }
+        if self.data.validate.is_empty() {
+            return Err(invalid(
+                "data.validate",
+                "[]".into(),
+                "name at least one validation cell (.mat)",
+            ));
+        }
+        if let Some(overlap) = self.data.validate.iter().find(|v| self.data.train.contains(v)) {
+            return Err(invalid(
+                "data.validate",
+                format!("{:?}", overlap.display().to_string()),
+                "a validation cell must not also be a training cell",
+            ));
+        }
+        for (key, value) in [
+            ("data.c_rate_bin", self.data.c_rate_bin),
+            ("data.temperature_bin_c", self.data.temperature_bin_c),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(invalid(key, value.to_string(), "must be a positive bin width"));
+            }
+        }
+        let hidden = &self.model.hidden;
+        if hidden.is_empty() || hidden.contains(&0) || hidden.last() != Some(&1) {
+            return Err(invalid(
+                "model.hidden",
+                format!("{hidden:?}"),
+                "positive layer sizes ending in 1 (the fade rate), e.g. [32, 8, 1]",
+            ));
+        }
+        if self.training.epochs == 0 {
+            return Err(invalid(
+                "training.epochs",
+                "0".into(),
+                "train for at least one epoch",
+            ));
+        }
+        let lr = self.training.learning_rate;
+        if !(lr.is_finite() && lr > 0.0) {
+            return Err(invalid(
+                "training.learning_rate",
+                lr.to_string(),
+                "must be positive, e.g. 0.04",
+            ));
+        }
+        let decay = self.training.lr_decay;
+        if !(decay.is_finite() && decay > 0.0 && decay <= 1.0) {
+            return Err(invalid(
+                "training.lr_decay",
+                decay.to_string(),
+                "must be in (0, 1], e.g. 0.1",
+            ));
+        }
+        Ok(())
+    }
+}

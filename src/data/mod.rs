@@ -1,0 +1,14 @@
+//! Battery-cell data: NASA's Randomized Battery Usage `.mat` files → capacity curves and
+//! usage tables.
+
+pub mod cell;
+pub mod error;
+pub mod mat;
+pub mod prepare;
+pub mod reference;
+pub mod tables;
+pub mod usage;
+
+pub use cell::{Cell, Step};
+pub use error::DataError;
+pub use prepare::PreparedCell;

@@ -1,0 +1,179 @@
+//! `v2g prepare`: cell files → per-cell tables under the processed folder, cached.
+//!
+//! Per cell `<processed>/<name>/` holds `steps.csv`, `references.csv`, `usage.csv` and
+//! `manifest.json` (written last). The tables are stale when the manifest is missing, was
+//! made by another table format or binning, or records another size or modification time
+//! of the source file.
+
+use std::path::{Path, PathBuf};
+use std::time::UNIX_EPOCH;
+
+use anyhow::{Context, Result};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::error::DataError;
+use super::mat::load_cell;
+use super::reference::CapacityCurve;
+use super::tables::{curve_from_table, read_csv, reference_table, step_table, write_csv};
+use super::usage::{Binning, UsageTable, pieces};
+use crate::fsio;
+
+/// Version of the table layout; bump when the derived tables change meaning.
+const TABLE_FORMAT: u32 = 1;
+
+/// What identifies the source a cell's tables were derived from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct Fingerprint {
+    format: u32,
+    source: PathBuf,
+    source_bytes: u64,
+    source_modified_ns: u128,
+    binning: Binning,
+}
+
+impl Fingerprint {
+    fn of(source: &Path, binning: Binning) -> Result<Self, DataError> {
+        let meta = std::fs::metadata(source).map_err(|_| DataError::Missing {
+            path: source.to_path_buf(),
+        })?;
+        let modified = meta
+            .modified()
+            .ok()
+            .and_then(|t| t.duration_since(UNIX_EPOCH).ok())
+            .map_or(0, |d| d.as_nanos());
+        Ok(Self {
+            format: TABLE_FORMAT,
+            source: source.to_path_buf(),
+            source_bytes: meta.len(),
+            source_modified_ns: modified,
+            binning,
+        })
+    }
+}
+
+/// The per-cell summary `prepare` prints.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CellSummary {
+    pub name: String,
+    pub steps: usize,
+    pub references: usize,
+    pub q0_ah: f64,
+    pub last_ah: f64,
+    pub temperature_min_c: f64,
+    pub temperature_max_c: f64,
+    pub c_rate_min: f64,
+    pub c_rate_max: f64,
+    /// Hours of usage between the first and the last reference.
+    pub hours: f64,
+    pub usage_rows: usize,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Manifest {
+    fingerprint: Fingerprint,
+    summary: CellSummary,
+}
+
+/// A cell as training and evaluation use it: its capacity curve and its usage table.
+#[derive(Debug, Clone)]
+pub struct PreparedCell {
+    pub summary: CellSummary,
+    pub curve: CapacityCurve,
+    pub usage: UsageTable,
+}
+
+/// Folder of a cell's tables.
+pub fn cell_dir(processed: &Path, source: &Path) -> PathBuf {
+    let name = source
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    processed.join(name)
+}
+
+/// Whether the tables of `source` are missing or out of date.
+pub fn is_stale(processed: &Path, source: &Path, binning: Binning) -> Result<bool, DataError> {
+    let current = Fingerprint::of(source, binning)?;
+    Ok(read_manifest(&cell_dir(processed, source)).is_none_or(|m| m.fingerprint != current))
+}
+
+fn read_manifest(dir: &Path) -> Option<Manifest> {
+    let text = std::fs::read_to_string(dir.join("manifest.json")).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
+/// Loads a cell file, derives its tables and writes them; returns the prepared cell.
+pub fn prepare_cell(processed: &Path, source: &Path, binning: Binning) -> Result<PreparedCell> {
+    let fingerprint = Fingerprint::of(source, binning)?;
+    let cell = load_cell(source)?;
+    let curve = CapacityCurve::measure(&cell)?;
+    let usage = UsageTable::build(&cell, &curve, binning)
+        .with_context(|| format!("{}: cannot aggregate usage", source.display()))?;
+    let raw = pieces(&cell, &curve);
+    let (t_min, t_max) = min_max(raw.iter().map(|p| p.temperature_c));
+    let (c_min, c_max) = min_max(raw.iter().map(|p| p.c_rate));
+    let summary = CellSummary {
+        name: cell.name.clone(),
+        steps: cell.steps.len(),
+        references: curve.references.len(),
+        q0_ah: curve.initial_ah(),
+        last_ah: curve.references.last().map_or(f64::NAN, |r| r.capacity_ah),
+        temperature_min_c: t_min,
+        temperature_max_c: t_max,
+        c_rate_min: c_min,
+        c_rate_max: c_max,
+        hours: usage.hours.iter().sum(),
+        usage_rows: usage.len(),
+    };
+
+    let dir = cell_dir(processed, source);
+    write_csv(&dir.join("steps.csv"), &mut step_table(&cell)?)?;
+    write_csv(&dir.join("references.csv"), &mut reference_table(&curve)?)?;
+    write_csv(&dir.join("usage.csv"), &mut usage.to_frame()?)?;
+    let manifest = Manifest {
+        fingerprint,
+        summary: summary.clone(),
+    };
+    fsio::write_atomic(
+        &dir.join("manifest.json"),
+        serde_json::to_string_pretty(&manifest)?.as_bytes(),
+    )?;
+    Ok(PreparedCell {
+        summary,
+        curve,
+        usage,
+    })
+}
+
+/// Reads a cell's tables, preparing them first if they are missing or stale.
+pub fn load_prepared(processed: &Path, source: &Path, binning: Binning) -> Result<PreparedCell> {
+    if is_stale(processed, source, binning)? {
+        return prepare_cell(processed, source, binning);
+    }
+    let dir = cell_dir(processed, source);
+    let manifest = read_manifest(&dir).context("manifest vanished while reading")?;
+    let curve = curve_from_table(&read_csv(&dir.join("references.csv"))?)
+        .with_context(|| format!("{}: malformed references table", dir.display()))?;
+    let usage = UsageTable::from_frame(&read_csv(&dir.join("usage.csv"))?)
+        .with_context(|| format!("{}: malformed usage table", dir.display()))?;
+    Ok(PreparedCell {
+        summary: manifest.summary,
+        curve,
+        usage,
+    })
+}
+
+/// Prepares (or reads from cache) several cells in parallel, in the given order.
+pub fn load_all(processed: &Path, sources: &[PathBuf], binning: Binning) -> Result<Vec<PreparedCell>> {
+    sources
+        .par_iter()
+        .map(|source| load_prepared(processed, source, binning))
+        .collect()
+}
+
+fn min_max(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+        (lo.min(v), hi.max(v))
+    })
+}

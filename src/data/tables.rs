@@ -1,0 +1,111 @@
+//! Per-cell tables as polars data frames, and their CSV form.
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use polars::prelude::*;
+
+use super::cell::{Cell, trapezoid};
+use super::reference::{CapacityCurve, Reference};
+use crate::fsio;
+
+/// One row per step: start, duration, mean current, charge, temperatures, type and comment.
+pub fn step_table(cell: &Cell) -> PolarsResult<DataFrame> {
+    let n = cell.steps.len();
+    let mut start_s = Vec::with_capacity(n);
+    let mut duration_s = Vec::with_capacity(n);
+    let mut samples = Vec::with_capacity(n);
+    let mut mean_current_a = Vec::with_capacity(n);
+    let mut ah = Vec::with_capacity(n);
+    let mut mean_temperature_c = Vec::with_capacity(n);
+    let mut max_temperature_c = Vec::with_capacity(n);
+    for step in &cell.steps {
+        let duration = step.duration_s();
+        let time_mean = |values: &[f64]| -> Option<f64> {
+            if values.is_empty() {
+                None
+            } else if duration > 0.0 {
+                Some(trapezoid(&step.time_s, values) / duration)
+            } else {
+                Some(values.iter().sum::<f64>() / values.len() as f64)
+            }
+        };
+        start_s.push(step.time_s.first().copied());
+        duration_s.push(duration);
+        samples.push(step.time_s.len() as u32);
+        mean_current_a.push(time_mean(&step.current_a));
+        ah.push(step.discharged_ah());
+        mean_temperature_c.push(time_mean(&step.temperature_c));
+        max_temperature_c.push(step.temperature_c.iter().copied().reduce(f64::max));
+    }
+    df!(
+        "step" => (0..n as u32).collect::<Vec<_>>(),
+        "type" => cell.steps.iter().map(|s| s.kind.to_string()).collect::<Vec<_>>(),
+        "comment" => cell.steps.iter().map(|s| s.comment.clone()).collect::<Vec<_>>(),
+        "start_s" => start_s,
+        "duration_s" => duration_s,
+        "samples" => samples,
+        "mean_current_a" => mean_current_a,
+        "ah" => ah,
+        "mean_temperature_c" => mean_temperature_c,
+        "max_temperature_c" => max_temperature_c,
+    )
+}
+
+/// One row per reference: time, age, capacity and relative capacity Q/Q₀.
+pub fn reference_table(curve: &CapacityCurve) -> PolarsResult<DataFrame> {
+    let r = &curve.references;
+    df!(
+        "reference" => (0..r.len() as u32).collect::<Vec<_>>(),
+        "step" => r.iter().map(|r| r.step as u32).collect::<Vec<_>>(),
+        "time_s" => r.iter().map(|r| r.time_s).collect::<Vec<_>>(),
+        "age_days" => curve.age_days(),
+        "capacity_ah" => r.iter().map(|r| r.capacity_ah).collect::<Vec<_>>(),
+        "relative_capacity" => curve.relative(),
+    )
+}
+
+/// Reads a capacity curve back from its table.
+pub fn curve_from_table(frame: &DataFrame) -> PolarsResult<CapacityCurve> {
+    let steps = frame.column("step")?.cast(&DataType::UInt32)?;
+    let times = frame.column("time_s")?.cast(&DataType::Float64)?;
+    let caps = frame.column("capacity_ah")?.cast(&DataType::Float64)?;
+    let references = steps
+        .u32()?
+        .into_no_null_iter()
+        .zip(times.f64()?.into_no_null_iter())
+        .zip(caps.f64()?.into_no_null_iter())
+        .map(|((step, time_s), capacity_ah)| Reference {
+            step: step as usize,
+            time_s,
+            capacity_ah,
+        })
+        .collect();
+    Ok(CapacityCurve { references })
+}
+
+/// Writes `frame` as CSV, atomically.
+pub fn write_csv(path: &Path, frame: &mut DataFrame) -> Result<()> {
+    fsio::write_atomic_with(path, |file| {
+        CsvWriter::new(file).finish(frame)?;
+        Ok(())
+    })
+}
+
+/// Reads a CSV with a header row; every column must be free of missing values.
+pub fn read_csv(path: &Path) -> Result<DataFrame> {
+    let frame = CsvReadOptions::default()
+        .with_has_header(true)
+        .try_into_reader_with_file_path(Some(path.to_path_buf()))
+        .and_then(|reader| reader.finish())
+        .with_context(|| format!("cannot read table {}", path.display()))?;
+    if let Some(column) = frame.get_columns().iter().find(|c| c.null_count() > 0) {
+        anyhow::bail!(
+            "{}: column `{}` has {} missing value(s)",
+            path.display(),
+            column.name(),
+            column.null_count()
+        );
+    }
+    Ok(frame)
+}

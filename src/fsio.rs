@@ -1,0 +1,109 @@
+//! Durable file output: every file is written to a temporary sibling and renamed into
+//! place, so a reader never sees a half-written file and an earlier good file survives
+//! any failure before the rename.
+
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+
+/// A temporary path in the same folder as `path` (same file system, so `rename` is atomic).
+fn temp_sibling(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "output".to_string());
+    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+}
+
+/// Writes `bytes` to `path` atomically (temp file in the same folder, fsync, rename).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    write_atomic_with(path, |file| file.write_all(bytes).map_err(Into::into))
+}
+
+/// Like [`write_atomic`], with the content produced by `fill` writing into the temp file.
+pub fn write_atomic_with(path: &Path, fill: impl FnOnce(&mut fs::File) -> Result<()>) -> Result<()> {
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        fs::create_dir_all(parent).with_context(|| format!("cannot create folder {}", parent.display()))?;
+    }
+    let tmp = temp_sibling(path);
+    let result = (|| -> Result<()> {
+        let mut file = fs::File::create(&tmp)?;
+        fill(&mut file)?;
+        file.sync_all()?;
+        fs::rename(&tmp, path)?;
+        Ok(())
+    })();
+    if result.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    result.with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Replaces the folder `dest` by `staged` (a fully written sibling folder) with renames only,
+/// so that at every instant `dest` is either the old complete folder or the new one.
+pub fn replace_dir(staged: &Path, dest: &Path) -> Result<()> {
+    let old = dest.with_file_name(format!(
+        ".{}.old-{}",
+        dest.file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+        std::process::id()
+    ));
+    if dest.exists() {
+        fs::rename(dest, &old)
+            .with_context(|| format!("cannot move the previous {} aside", dest.display()))?;
+    }
+    if let Err(err) = fs::rename(staged, dest) {
+        if old.exists() {
+            let _ = fs::rename(&old, dest);
+        }
+        return Err(err).with_context(|| format!("cannot move {} into place", dest.display()));
+    }
+    if old.exists() {
+        fs::remove_dir_all(&old).with_context(|| format!("cannot remove {}", old.display()))?;
+    }
+    Ok(())
+}
+
+/// A fresh staging folder beside `dest`, removed again if it is dropped before [`replace_dir`].
+pub struct StagingDir {
+    path: PathBuf,
+    keep: bool,
+}
+
+impl StagingDir {
+    pub fn beside(dest: &Path) -> Result<Self> {
+        let name = dest
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "output".to_string());
+        let path = dest.with_file_name(format!(".{name}.staging-{}", std::process::id()));
+        if path.exists() {
+            fs::remove_dir_all(&path)?;
+        }
+        fs::create_dir_all(&path)
+            .with_context(|| format!("cannot create staging folder {}", path.display()))?;
+        Ok(Self { path, keep: false })
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Moves the staged folder to `dest`, replacing what was there.
+    pub fn commit(mut self, dest: &Path) -> Result<()> {
+        replace_dir(&self.path, dest)?;
+        self.keep = true;
+        Ok(())
+    }
+}
+
+impl Drop for StagingDir {
+    fn drop(&mut self) {
+        if !self.keep {
+            let _ = fs::remove_dir_all(&self.path);
+        }
+    }
+}

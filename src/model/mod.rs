@@ -1,0 +1,10 @@
+//! The capacity-fade-rate models: the PICNN, its baselines and their normalisation.
+
+pub mod fade;
+pub mod mlp;
+pub mod normalization;
+pub mod picnn;
+
+pub use fade::{Conditions, FadeModel, RateNet};
+pub use normalization::Normalization;
+pub use picnn::{Picnn, PicnnConfig};

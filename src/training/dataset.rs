@@ -1,0 +1,81 @@
+//! Training targets: the measured cumulative fade of each cell after each interval, and
+//! the linear map from per-row fade rates to those cumulative fades.
+//!
+//! For cell c with usage rows n (duration hₙ, interval kₙ) the predicted cumulative fade after
+//! interval a is Σ_{n : kₙ ≤ a} r(ageₙ, Tₙ, cₙ)·hₙ; its measured value is 1 − Q_{a+1}/Q₀.
+//! Stacking all cells' intervals gives `cumulative = M · r` with M[(c,a), n] = hₙ·[kₙ ≤ a],
+//! one matrix product per evaluation.
+
+use burn::tensor::{Device, Tensor, TensorData};
+
+use crate::data::PreparedCell;
+use crate::model::fade::column;
+use crate::model::{Conditions, FadeModel, Normalization, RateNet};
+
+/// The usage rows of a set of cells with the targets of their capacity curves.
+#[derive(Debug, Clone)]
+pub struct FadeTargets {
+    /// Raw conditions of every usage row of every cell.
+    pub conditions: Conditions,
+    /// `[rows, 2]` normalised (age, temperature).
+    x: Tensor<2>,
+    /// `[rows, 1]` raw C-rate.
+    c: Tensor<2>,
+    /// `[intervals, rows]`: hours of each row counted in each cumulative fade.
+    accumulate: Tensor<2>,
+    /// `[intervals, 1]`: measured cumulative fade.
+    measured: Tensor<2>,
+    /// Root-mean-square of the measured cumulative fades: the loss is in units of it.
+    scale: f32,
+}
+
+impl FadeTargets {
+    pub fn new(cells: &[&PreparedCell], norm: &Normalization, device: &Device) -> Self {
+        let mut conditions = Conditions::default();
+        let mut measured = Vec::new();
+        let mut blocks: Vec<(usize, usize, &PreparedCell)> = Vec::new(); // (first row, first interval, cell)
+        for cell in cells {
+            blocks.push((conditions.len(), measured.len(), cell));
+            conditions.age_days.extend_from_slice(&cell.usage.age_days);
+            conditions
+                .temperature_c
+                .extend_from_slice(&cell.usage.temperature_c);
+            conditions.c_rate.extend_from_slice(&cell.usage.c_rate);
+            measured.extend(cell.curve.relative().iter().skip(1).map(|q| 1.0 - q));
+        }
+        let (rows, intervals) = (conditions.len(), measured.len());
+        let mut accumulate = vec![0.0f32; intervals * rows];
+        for (first_row, first_interval, cell) in blocks {
+            let n_intervals = cell.curve.references.len() - 1;
+            for (i, (&k, &h)) in cell.usage.interval.iter().zip(&cell.usage.hours).enumerate() {
+                for a in (k as usize)..n_intervals {
+                    accumulate[(first_interval + a) * rows + first_row + i] = h as f32;
+                }
+            }
+        }
+        let scale = (measured.iter().map(|m| m * m).sum::<f64>() / intervals.max(1) as f64)
+            .sqrt()
+            .max(1e-12) as f32;
+        Self {
+            x: norm.x(&conditions, device),
+            c: column(conditions.c_rate.iter().copied(), device),
+            conditions,
+            accumulate: Tensor::from_data(TensorData::new(accumulate, [intervals, rows]), device),
+            measured: Tensor::from_data(
+                TensorData::new(
+                    measured.iter().map(|&m| m as f32).collect::<Vec<_>>(),
+                    [intervals, 1],
+                ),
+                device,
+            ),
+            scale,
+        }
+    }
+
+    /// Normalised mean squared error of the cumulative fade: mean(((M·r − measured)/scale)²).
+    pub fn loss<N: RateNet>(&self, model: &FadeModel<N>) -> Tensor<1> {
+        let rate = model.rate_of(self.x.clone(), self.c.clone());
+        let error = (self.accumulate.clone().matmul(rate) - self.measured.clone()) / self.scale;
+        (error.clone() * error).mean()
+    }
+}

@@ -1,0 +1,153 @@
+//! The training loop: full-batch Adam on the cumulative-fade MSE with an exponential
+//! learning-rate schedule.
+//!
+//! Schedule: burn's `ExponentialLrScheduler`, lrₑ = lr₀·γᵉ for epoch e = 0 … E−1 with
+//! γ = decay^(1/(E−1)), so the last epoch runs at exactly decay·lr₀ (paper: lr₀ = 0.04,
+//! decay 0.1). After every optimiser step the network's constraints are restored
+//! ([`RateNet::project`]: W⁽ᶻ⁾ ≥ 0 for the PICNN).
+
+use std::time::Instant;
+
+use anyhow::{Result, anyhow};
+use burn::lr_scheduler::exponential::ExponentialLrSchedulerConfig;
+use burn::optim::{AdamConfig, GradientsParams};
+use burn::tensor::Device;
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::{Deserialize, Serialize};
+
+use super::dataset::FadeTargets;
+use crate::data::PreparedCell;
+use crate::model::{FadeModel, Normalization, RateNet};
+
+/// Settings of one training run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrainSettings {
+    pub seed: u64,
+    pub epochs: usize,
+    pub learning_rate: f64,
+    pub lr_decay: f64,
+    /// Draw a progress bar on stderr (when it is a terminal).
+    pub progress: bool,
+}
+
+/// Loss of one epoch.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct EpochLoss {
+    pub epoch: usize,
+    pub learning_rate: f64,
+    pub train: f64,
+    pub validation: f64,
+}
+
+/// A trained model with its history.
+#[derive(Debug, Clone)]
+pub struct Trained<N> {
+    pub model: FadeModel<N>,
+    pub history: Vec<EpochLoss>,
+    pub seconds: f64,
+}
+
+/// The summed measured fade of `cells` (for the output scale of the normalisation).
+pub fn total_fade(cells: &[&PreparedCell]) -> f64 {
+    cells
+        .iter()
+        .map(|c| c.curve.interval_fade().iter().sum::<f64>())
+        .sum()
+}
+
+/// The CPU device with autodiff, seeded.
+#[allow(deprecated)] // burn 0.22 marks the ndarray+autodiff device deprecated; it is the CPU path.
+pub fn training_device(seed: u64) -> Device {
+    let device = Device::ndarray().autodiff();
+    device.seed(seed);
+    device
+}
+
+/// Trains the network built by `init` on `train`, reporting the loss on `validation`.
+pub fn train<N: RateNet>(
+    init: impl FnOnce(&Device) -> N,
+    train: &[&PreparedCell],
+    validation: &[&PreparedCell],
+    settings: &TrainSettings,
+) -> Result<Trained<N>> {
+    let start = Instant::now();
+    let device = training_device(settings.seed);
+    let norm = Normalization::fit(
+        &train.iter().map(|c| &c.usage).collect::<Vec<_>>(),
+        total_fade(train),
+    );
+    let train_targets = FadeTargets::new(train, &norm, &device);
+    let inference = device.clone().inner();
+    let validation_targets = FadeTargets::new(validation, &norm, &inference);
+
+    let mut model = FadeModel {
+        net: init(&device).project(),
+        norm,
+    };
+    let mut optimizer = AdamConfig::new().init();
+    let gamma = if settings.epochs > 1 {
+        settings.lr_decay.powf(1.0 / (settings.epochs - 1) as f64)
+    } else {
+        1.0
+    };
+    let mut schedule = ExponentialLrSchedulerConfig::new(settings.learning_rate, gamma)
+        .init()
+        .map_err(|e| anyhow!("learning-rate schedule: {e}"))?;
+
+    let bar = if settings.progress {
+        ProgressBar::new(settings.epochs as u64)
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} epoch {pos}/{len} {msg} [{elapsed_precise}<{eta_precise}]")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let mut history = Vec::with_capacity(settings.epochs);
+    for epoch in 0..settings.epochs {
+        let lr = schedule.step();
+        let loss = train_targets.loss(&model);
+        let train_loss = scalar(loss.clone());
+        if !train_loss.is_finite() {
+            return Err(anyhow!(
+                "training diverged at epoch {epoch} (loss {train_loss}); lower training.learning_rate"
+            ));
+        }
+        let grads = GradientsParams::from_grads(loss.backward(), &model.net);
+        model.net = optimizer.step(lr.clone(), model.net, grads).project();
+        let validation_loss = if validation.is_empty() {
+            f64::NAN
+        } else {
+            let frozen = FadeModel {
+                net: model.net.valid(),
+                norm: model.norm.clone(),
+            };
+            scalar(validation_targets.loss(&frozen))
+        };
+        history.push(EpochLoss {
+            epoch,
+            learning_rate: lr.base(),
+            train: train_loss,
+            validation: validation_loss,
+        });
+        bar.set_message(format!(
+            "train {train_loss:.3e} val {validation_loss:.3e} lr {:.2e}",
+            lr.base()
+        ));
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    Ok(Trained {
+        model,
+        history,
+        seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+fn scalar(t: burn::tensor::Tensor<1>) -> f64 {
+    t.into_data()
+        .try_to_vec::<f32>()
+        .ok()
+        .and_then(|v| v.first().copied())
+        .map_or(f64::NAN, f64::from)
+}

@@ -1,0 +1,161 @@
+//! The shipped cells load and give NASA's reference capacities; the usage table preserves
+//! the integrals of the raw usage.
+
+mod common;
+
+use v2g::data::mat::load_cell;
+use v2g::data::reference::CapacityCurve;
+use v2g::data::usage::{Binning, UsageTable, pieces};
+
+fn assert_capacities(file: &str, expected: &[f64], rel_tol: f64) {
+    let cell = load_cell(&common::repo().join(file)).unwrap();
+    let curve = CapacityCurve::measure(&cell).unwrap();
+    let measured: Vec<f64> = curve.references.iter().map(|r| r.capacity_ah).collect();
+    assert_eq!(measured.len(), expected.len(), "{file}: reference count");
+    for (k, (m, e)) in measured.iter().zip(expected).enumerate() {
+        assert!(
+            (m - e).abs() <= rel_tol * e,
+            "{file} reference {k}: {m:.5} Ah vs {e} Ah"
+        );
+    }
+}
+
+#[test]
+fn rw26_reference_capacities_match_nasa_method() {
+    let expected = [
+        2.1472, 2.0818, 2.0464, 2.0145, 1.9861, 1.9603, 1.9409, 1.9192, 1.8977, 1.8845, 1.8603, 1.8418,
+        1.8277, 1.8127,
+    ];
+    assert_capacities("data/nasa/RW26.mat", &expected, 1e-3);
+}
+
+#[test]
+fn sim_b_reference_capacities() {
+    let expected = [
+        2.7278, 2.6639, 2.6361, 2.6167, 2.5972, 2.5778, 2.5611, 2.5444, 2.5306, 2.5167, 2.5028, 2.4889,
+        2.4750, 2.4639, 2.4500, 2.4361, 2.4250, 2.4139, 2.4028, 2.3917, 2.3806, 2.3722, 2.3611, 2.3500,
+        2.3389, 2.3306, 2.3194, 2.3111, 2.3000, 2.2917,
+    ];
+    assert_capacities("data/cells/sim-b.mat", &expected, 1e-3);
+}
+
+#[test]
+fn sim_a_c_d_reference_counts_and_end_points() {
+    for (file, first, last) in [
+        ("data/cells/sim-a.mat", 2.7444, 2.3278),
+        ("data/cells/sim-c.mat", 2.7250, 2.2583),
+        ("data/cells/sim-d.mat", 2.7361, 2.2333),
+    ] {
+        let cell = load_cell(&common::repo().join(file)).unwrap();
+        assert_eq!(cell.steps.len(), 87_120, "{file}: steps");
+        let curve = CapacityCurve::measure(&cell).unwrap();
+        assert_eq!(curve.references.len(), 30, "{file}: references");
+        let q = |k: usize| curve.references[k].capacity_ah;
+        assert!((q(0) - first).abs() < 1e-3 * first, "{file}: Q0 {}", q(0));
+        assert!((q(29) - last).abs() < 1e-3 * last, "{file}: last {}", q(29));
+    }
+}
+
+/// Raw integrals over the sample intervals, computed straight from the steps.
+fn raw_integrals(cell: &v2g::data::Cell, curve: &CapacityCurve) -> [f64; 4] {
+    let (origin, end) = (curve.origin_s(), curve.references.last().unwrap().time_s);
+    let q0 = curve.initial_ah();
+    let mut sums = [0.0; 4]; // hours, ∫c dt, ∫T dt, ∫age dt
+    let mut previous: Option<(f64, f64)> = None;
+    for step in &cell.steps {
+        let t = &step.time_s;
+        if t.is_empty() {
+            continue;
+        }
+        let mut add = |t0: f64, t1: f64, c: f64, temp: f64| {
+            if t0 >= origin && t0 < end {
+                let h = (t1 - t0) / 3600.0;
+                sums[0] += h;
+                sums[1] += h * c;
+                sums[2] += h * temp;
+                sums[3] += h * ((t0 + t1) / 2.0 - origin) / 86_400.0;
+            }
+        };
+        if let Some((t_end, temp_end)) = previous {
+            add(t_end, t[0], 0.0, (temp_end + step.temperature_c[0]) / 2.0);
+        }
+        for i in 1..t.len() {
+            let c = -(step.current_a[i - 1] + step.current_a[i]) / 2.0 / q0;
+            let temp = (step.temperature_c[i - 1] + step.temperature_c[i]) / 2.0;
+            add(t[i - 1], t[i], c, temp);
+        }
+        previous = Some((*t.last().unwrap(), *step.temperature_c.last().unwrap()));
+    }
+    sums
+}
+
+fn assert_aggregation_preserves_integrals(cell: &v2g::data::Cell, binning: Binning) {
+    let curve = CapacityCurve::measure(cell).unwrap();
+    let table = UsageTable::build(cell, &curve, binning).unwrap();
+    let mut sums = [0.0; 4];
+    for i in 0..table.len() {
+        let h = table.hours[i];
+        sums[0] += h;
+        sums[1] += h * table.c_rate[i];
+        sums[2] += h * table.temperature_c[i];
+        sums[3] += h * table.age_days[i];
+    }
+    let raw = raw_integrals(cell, &curve);
+    for (name, (agg, raw)) in ["hours", "∫c dt", "∫T dt", "∫age dt"]
+        .iter()
+        .zip(sums.iter().zip(raw))
+    {
+        assert!(
+            (agg - raw).abs() <= 1e-9 * raw.abs().max(1.0),
+            "{name}: aggregated {agg} vs raw {raw}"
+        );
+    }
+    // The whole span between the first and the last reference is covered.
+    let span_h = (curve.references.last().unwrap().time_s - curve.origin_s()) / 3600.0;
+    assert!(
+        (sums[0] - span_h).abs() < 1e-9 * span_h,
+        "hours {} vs span {span_h}",
+        sums[0]
+    );
+    // Each interval's rows sum to the time between its two references.
+    let bounds = curve.boundaries_s();
+    for k in 0..bounds.len() - 1 {
+        let h: f64 = (0..table.len())
+            .filter(|&i| table.interval[i] == k as u32)
+            .map(|i| table.hours[i])
+            .sum();
+        let expected = (bounds[k + 1] - bounds[k]) / 3600.0;
+        assert!(
+            (h - expected).abs() < 1e-9 * expected,
+            "interval {k}: {h} h vs {expected} h"
+        );
+    }
+    // Aggregation really groups: far fewer rows than raw pieces.
+    assert!(table.len() < pieces(cell, &curve).len());
+}
+
+#[test]
+fn aggregation_preserves_integrals_on_a_synthetic_cell() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("synth.mat");
+    common::write_cell(&path, &common::synthetic_steps(5));
+    let cell = load_cell(&path).unwrap();
+    assert_aggregation_preserves_integrals(&cell, Binning::default());
+    // Hand check: 1 A for 7200 − 90k s: capacities 2, 1.975, 1.95, … Ah.
+    let curve = CapacityCurve::measure(&cell).unwrap();
+    assert!((curve.initial_ah() - 2.0).abs() < 1e-12);
+    assert!(curve.interval_fade().iter().all(|f| (f - 0.0125).abs() < 1e-12));
+}
+
+#[test]
+fn aggregation_preserves_integrals_on_sim_a() {
+    let cell = load_cell(&common::repo().join("data/cells/sim-a.mat")).unwrap();
+    assert_aggregation_preserves_integrals(&cell, Binning::default());
+    assert_aggregation_preserves_integrals(
+        &cell,
+        Binning {
+            c_rate: 0.5,
+            temperature_c: 5.0,
+        },
+    );
+}
