@@ -95,27 +95,31 @@ impl Checkpoint {
             return Err(CheckpointError::MissingFile { path: weights });
         }
         let hidden = config.model.hidden.clone();
-        let net =
-            crate::foreign::contain(|| picnn_config(&config.model).init(device).try_load_file(&weights))
-                .map_err(|reason| CheckpointError::Corrupt {
+        let net = crate::foreign::contain(|| {
+            picnn_config(&config.model)
+                .init(device)
+                .try_load_file(&weights)
+        })
+        .map_err(|reason| CheckpointError::Corrupt {
+            path: weights.clone(),
+            reason,
+        })?
+        .map_err(|e| {
+            let reason = e.to_string();
+            if reason.to_lowercase().contains("shape") || reason.to_lowercase().contains("missing")
+            {
+                CheckpointError::Incompatible {
+                    path: weights.clone(),
+                    hidden,
+                    reason,
+                }
+            } else {
+                CheckpointError::Corrupt {
                     path: weights.clone(),
                     reason,
-                })?
-                .map_err(|e| {
-                    let reason = e.to_string();
-                    if reason.to_lowercase().contains("shape") || reason.to_lowercase().contains("missing") {
-                        CheckpointError::Incompatible {
-                            path: weights.clone(),
-                            hidden,
-                            reason,
-                        }
-                    } else {
-                        CheckpointError::Corrupt {
-                            path: weights.clone(),
-                            reason,
-                        }
-                    }
-                })?;
+                }
+            }
+        })?;
         Ok(Self {
             dir: dir.to_path_buf(),
             config,

@@ -25,7 +25,10 @@ pub enum ConfigError {
 }
 
 /// Parses TOML text into `T`, with the error naming the file, line and column.
-pub fn parse_toml<T: serde::de::DeserializeOwned>(path: &Path, text: &str) -> Result<T, ConfigError> {
+pub fn parse_toml<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    text: &str,
+) -> Result<T, ConfigError> {
     toml::from_str(text).map_err(|e| {
         let location = e
             .span()
@@ -196,7 +199,12 @@ impl TrainConfig {
                 "name at least one validation cell (.mat)",
             ));
         }
-        if let Some(overlap) = self.data.validate.iter().find(|v| self.data.train.contains(v)) {
+        if let Some(overlap) = self
+            .data
+            .validate
+            .iter()
+            .find(|v| self.data.train.contains(v))
+        {
             return Err(invalid(
                 "data.validate",
                 format!("{:?}", overlap.display().to_string()),
@@ -208,7 +216,11 @@ impl TrainConfig {
             ("data.temperature_bin_c", self.data.temperature_bin_c),
         ] {
             if !(value.is_finite() && value > 0.0) {
-                return Err(invalid(key, value.to_string(), "must be a positive bin width"));
+                return Err(invalid(
+                    key,
+                    value.to_string(),
+                    "must be a positive bin width",
+                ));
             }
         }
         let hidden = &self.model.hidden;

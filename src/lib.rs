@@ -18,6 +18,8 @@ pub mod training;
 /// than by v2g itself; such errors exit with code 2.
 pub fn is_input_error(err: &anyhow::Error) -> bool {
     err.chain().any(|cause| {
-        cause.is::<data::DataError>() || cause.is::<config::ConfigError>() || cause.is::<std::io::Error>()
+        cause.is::<data::DataError>()
+            || cause.is::<config::ConfigError>()
+            || cause.is::<std::io::Error>()
     })
 }

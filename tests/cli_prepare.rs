@@ -20,9 +20,15 @@ fn prepare_writes_tables_and_summary() {
     let out = prepare(dir.path(), &cell);
     assert!(out.status.success(), "{}", common::stderr(&out));
     let stdout = common::stdout(&out);
-    assert!(stdout.contains("good") && stdout.contains("2.0000"), "{stdout}");
+    assert!(
+        stdout.contains("good") && stdout.contains("2.0000"),
+        "{stdout}"
+    );
     for file in ["steps.csv", "references.csv", "usage.csv", "manifest.json"] {
-        assert!(dir.path().join("processed/good").join(file).is_file(), "{file}");
+        assert!(
+            dir.path().join("processed/good").join(file).is_file(),
+            "{file}"
+        );
     }
     let refs = std::fs::read_to_string(dir.path().join("processed/good/references.csv")).unwrap();
     assert_eq!(
@@ -36,7 +42,10 @@ fn prepare_writes_tables_and_summary() {
     let before = std::fs::metadata(&manifest).unwrap().modified().unwrap();
     let again = prepare(dir.path(), &cell);
     assert!(again.status.success());
-    assert_eq!(std::fs::metadata(&manifest).unwrap().modified().unwrap(), before);
+    assert_eq!(
+        std::fs::metadata(&manifest).unwrap().modified().unwrap(),
+        before
+    );
 
     // A changed source makes them stale.
     write_cell(&cell, &synthetic_steps(5));

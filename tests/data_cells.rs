@@ -23,8 +23,8 @@ fn assert_capacities(file: &str, expected: &[f64], rel_tol: f64) {
 #[test]
 fn rw26_reference_capacities_match_nasa_method() {
     let expected = [
-        2.1472, 2.0818, 2.0464, 2.0145, 1.9861, 1.9603, 1.9409, 1.9192, 1.8977, 1.8845, 1.8603, 1.8418,
-        1.8277, 1.8127,
+        2.1472, 2.0818, 2.0464, 2.0145, 1.9861, 1.9603, 1.9409, 1.9192, 1.8977, 1.8845, 1.8603,
+        1.8418, 1.8277, 1.8127,
     ];
     assert_capacities("data/nasa/RW26.mat", &expected, 1e-3);
 }
@@ -32,9 +32,9 @@ fn rw26_reference_capacities_match_nasa_method() {
 #[test]
 fn sim_b_reference_capacities() {
     let expected = [
-        2.7278, 2.6639, 2.6361, 2.6167, 2.5972, 2.5778, 2.5611, 2.5444, 2.5306, 2.5167, 2.5028, 2.4889,
-        2.4750, 2.4639, 2.4500, 2.4361, 2.4250, 2.4139, 2.4028, 2.3917, 2.3806, 2.3722, 2.3611, 2.3500,
-        2.3389, 2.3306, 2.3194, 2.3111, 2.3000, 2.2917,
+        2.7278, 2.6639, 2.6361, 2.6167, 2.5972, 2.5778, 2.5611, 2.5444, 2.5306, 2.5167, 2.5028,
+        2.4889, 2.4750, 2.4639, 2.4500, 2.4361, 2.4250, 2.4139, 2.4028, 2.3917, 2.3806, 2.3722,
+        2.3611, 2.3500, 2.3389, 2.3306, 2.3194, 2.3111, 2.3000, 2.2917,
     ];
     assert_capacities("data/cells/sim-b.mat", &expected, 1e-3);
 }
@@ -144,7 +144,12 @@ fn aggregation_preserves_integrals_on_a_synthetic_cell() {
     // Hand check: 1 A for 7200 − 90k s: capacities 2, 1.975, 1.95, … Ah.
     let curve = CapacityCurve::measure(&cell).unwrap();
     assert!((curve.initial_ah() - 2.0).abs() < 1e-12);
-    assert!(curve.interval_fade().iter().all(|f| (f - 0.0125).abs() < 1e-12));
+    assert!(
+        curve
+            .interval_fade()
+            .iter()
+            .all(|f| (f - 0.0125).abs() < 1e-12)
+    );
 }
 
 #[test]

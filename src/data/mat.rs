@@ -110,7 +110,8 @@ fn read_step(step: &MatVariable) -> Result<Step, String> {
 
     let mut columns = Vec::with_capacity(NUMERIC_FIELDS.len());
     for name in NUMERIC_FIELDS {
-        let values = numeric(field(name)?).ok_or_else(|| format!("field `{name}` is not numeric"))?;
+        let values =
+            numeric(field(name)?).ok_or_else(|| format!("field `{name}` is not numeric"))?;
         if let Some(bad) = values.iter().position(|v| !v.is_finite()) {
             return Err(format!(
                 "field `{name}` sample {bad} is {} (NaN or infinite); remove or repair that sample",
@@ -152,9 +153,18 @@ fn read_step(step: &MatVariable) -> Result<Step, String> {
 /// Numeric samples as f64, whatever numeric class MATLAB stored them in.
 fn numeric(var: &MatVariable) -> Option<Vec<f64>> {
     var.to_vec_f64()
-        .or_else(|| var.to_vec_f32().map(|v| v.into_iter().map(f64::from).collect()))
-        .or_else(|| var.to_vec_i32().map(|v| v.into_iter().map(f64::from).collect()))
-        .or_else(|| var.to_vec_u8().map(|v| v.into_iter().map(f64::from).collect()))
+        .or_else(|| {
+            var.to_vec_f32()
+                .map(|v| v.into_iter().map(f64::from).collect())
+        })
+        .or_else(|| {
+            var.to_vec_i32()
+                .map(|v| v.into_iter().map(f64::from).collect())
+        })
+        .or_else(|| {
+            var.to_vec_u8()
+                .map(|v| v.into_iter().map(f64::from).collect())
+        })
 }
 
 /// Steps must follow each other in time: a step may not start before the previous one ended.

@@ -165,7 +165,11 @@ pub fn load_prepared(processed: &Path, source: &Path, binning: Binning) -> Resul
 }
 
 /// Prepares (or reads from cache) several cells in parallel, in the given order.
-pub fn load_all(processed: &Path, sources: &[PathBuf], binning: Binning) -> Result<Vec<PreparedCell>> {
+pub fn load_all(
+    processed: &Path,
+    sources: &[PathBuf],
+    binning: Binning,
+) -> Result<Vec<PreparedCell>> {
     sources
         .par_iter()
         .map(|source| load_prepared(processed, source, binning))

@@ -92,7 +92,8 @@ pub struct UsageTable {
 }
 
 impl UsageTable {
-    pub const COLUMNS: [&'static str; 5] = ["interval", "hours", "age_days", "temperature_c", "c_rate"];
+    pub const COLUMNS: [&'static str; 5] =
+        ["interval", "hours", "age_days", "temperature_c", "c_rate"];
 
     pub fn len(&self) -> usize {
         self.hours.len()
@@ -154,10 +155,18 @@ impl UsageTable {
         };
         let hours = column("hours_sum")?;
         let mean = |name: &str| -> PolarsResult<Vec<f64>> {
-            Ok(column(name)?.iter().zip(&hours).map(|(s, h)| s / h).collect())
+            Ok(column(name)?
+                .iter()
+                .zip(&hours)
+                .map(|(s, h)| s / h)
+                .collect())
         };
         Ok(Self {
-            interval: grouped.column("interval")?.u32()?.into_no_null_iter().collect(),
+            interval: grouped
+                .column("interval")?
+                .u32()?
+                .into_no_null_iter()
+                .collect(),
             age_days: mean("age_h_sum")?,
             temperature_c: mean("temp_h_sum")?,
             c_rate: mean("c_h_sum")?,

@@ -51,7 +51,11 @@ impl Normalization {
     /// Fits the statistics on the usage of the training cells, weighting rows by duration;
     /// `total_fade` is the summed measured fade of those cells.
     pub fn fit(usage: &[&UsageTable], total_fade: f64) -> Self {
-        let rows = || usage.iter().flat_map(|u| (0..u.len()).map(move |i| (*u, i)));
+        let rows = || {
+            usage
+                .iter()
+                .flat_map(|u| (0..u.len()).map(move |i| (*u, i)))
+        };
         let hours: f64 = rows().map(|(u, i)| u.hours[i]).sum();
         Self {
             age_days: Affine::fit(rows().map(|(u, i)| (u.age_days[i], u.hours[i]))),

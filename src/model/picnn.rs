@@ -100,8 +100,8 @@ impl Picnn {
         let mut u = x;
         let mut z: Option<Tensor<2>> = None;
         for (i, layer) in self.layers.iter().enumerate() {
-            let mut pre =
-                layer.y.forward(y.clone() * layer.y_gate.forward(u.clone())) + layer.u.forward(u.clone());
+            let mut pre = layer.y.forward(y.clone() * layer.y_gate.forward(u.clone()))
+                + layer.u.forward(u.clone());
             if let (Some(z_prev), Some(gate), Some(wz)) = (z, &layer.gate, &layer.z) {
                 pre = pre + wz.forward(z_prev * relu(gate.forward(u.clone())));
             }
@@ -127,7 +127,13 @@ impl Picnn {
         self.layers
             .iter()
             .filter_map(|l| l.z.as_ref())
-            .flat_map(|z| z.weight.val().into_data().try_to_vec::<f32>().unwrap_or_default())
+            .flat_map(|z| {
+                z.weight
+                    .val()
+                    .into_data()
+                    .try_to_vec::<f32>()
+                    .unwrap_or_default()
+            })
             .collect()
     }
 }

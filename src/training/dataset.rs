@@ -47,7 +47,13 @@ impl FadeTargets {
         let mut accumulate = vec![0.0f32; intervals * rows];
         for (first_row, first_interval, cell) in blocks {
             let n_intervals = cell.curve.references.len() - 1;
-            for (i, (&k, &h)) in cell.usage.interval.iter().zip(&cell.usage.hours).enumerate() {
+            for (i, (&k, &h)) in cell
+                .usage
+                .interval
+                .iter()
+                .zip(&cell.usage.hours)
+                .enumerate()
+            {
                 for a in (k as usize)..n_intervals {
                     accumulate[(first_interval + a) * rows + first_row + i] = h as f32;
                 }

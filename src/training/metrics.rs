@@ -37,7 +37,11 @@ impl Fit {
         if measured.is_empty() {
             return Err(MetricError::Empty);
         }
-        if let Some(index) = measured.iter().chain(predicted).position(|v| !v.is_finite()) {
+        if let Some(index) = measured
+            .iter()
+            .chain(predicted)
+            .position(|v| !v.is_finite())
+        {
             return Err(MetricError::NonFinite {
                 index: index % measured.len(),
             });
@@ -48,8 +52,16 @@ impl Fit {
         if total == 0.0 {
             return Err(MetricError::ConstantTruth { value: mean });
         }
-        let residual: f64 = measured.iter().zip(predicted).map(|(m, p)| (m - p).powi(2)).sum();
-        let abs: f64 = measured.iter().zip(predicted).map(|(m, p)| (m - p).abs()).sum();
+        let residual: f64 = measured
+            .iter()
+            .zip(predicted)
+            .map(|(m, p)| (m - p).powi(2))
+            .sum();
+        let abs: f64 = measured
+            .iter()
+            .zip(predicted)
+            .map(|(m, p)| (m - p).abs())
+            .sum();
         Ok(Self {
             r2: 1.0 - residual / total,
             rmse: (residual / n).sqrt(),

@@ -98,7 +98,10 @@ pub fn synthetic_steps(references: usize) -> Vec<SynthStep> {
 /// Writes `steps` as a NASA-layout MAT file (variable `data` with `data.step`).
 pub fn write_cell(path: &Path, steps: &[SynthStep]) {
     let structs: Vec<MatVariable> = steps.iter().map(SynthStep::to_mat).collect();
-    let step = MatVariable::StructureArray(StructureArray::from_structures(vec![1, structs.len()], structs));
+    let step = MatVariable::StructureArray(StructureArray::from_structures(
+        vec![1, structs.len()],
+        structs,
+    ));
     write_data(path, step);
 }
 
@@ -138,7 +141,11 @@ pub fn assert_input_error(output: &Output, needles: &[&str]) {
         "panic: {err}"
     );
     assert!(err.starts_with("error: "), "stderr: {err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "one line expected: {err}");
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "one line expected: {err}"
+    );
     for needle in needles {
         assert!(err.contains(needle), "`{needle}` missing from: {err}");
     }
