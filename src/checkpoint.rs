@@ -3,38 +3,50 @@
 //! ```text
 //! <checkpoint>/
 //!   model.bpk           burn record (burnpack) of the PICNN weights
+//!   baseline-mlp.bpk    burn record of the unconstrained MLP baseline
 //!   config.toml         the resolved training configuration (architecture, data, seed)
 //!   normalization.json  input statistics and output scale, from the training cells
+//!   baselines.json      the constant-rate baseline
 //!   metrics.json        R², RMSE per validation cell, baselines, epochs, seconds
 //!   loss.csv, loss.png  train and validation loss per epoch
 //! ```
 //!
 //! A checkpoint is staged in a sibling folder and moved into place with renames once
-//! complete, so an interrupted run leaves the previous checkpoint intact.
+//! complete, so an interrupted run leaves the previous checkpoint intact. Loading follows
+//! burn's pattern: config → architecture → weights.
 
 use std::path::{Path, PathBuf};
 
+use anyhow::Result;
 use burn::module::Module;
 use burn::tensor::Device;
+use serde::{Deserialize, Serialize};
 
 use crate::config::{ModelConfig, TrainConfig};
+use crate::fsio::{self, StagingDir};
+use crate::model::mlp::{Mlp, mlp};
 use crate::model::{FadeModel, Normalization, Picnn, PicnnConfig};
 
 pub const WEIGHTS: &str = "model.bpk";
+pub const MLP_WEIGHTS: &str = "baseline-mlp.bpk";
 pub const CONFIG: &str = "config.toml";
 pub const NORMALIZATION: &str = "normalization.json";
+pub const BASELINES: &str = "baselines.json";
 pub const METRICS: &str = "metrics.json";
 
 #[derive(Debug, thiserror::Error)]
 pub enum CheckpointError {
-    #[error("{}: no such checkpoint folder; train one with `v2g train --config configs/picnn.toml`", path.display())]
+    #[error(
+        "{}: no such checkpoint folder; train one with `v2g train --config configs/picnn.toml`",
+        path.display()
+    )]
     Missing { path: PathBuf },
     #[error("{}: missing from the checkpoint; it is incomplete, train it again", path.display())]
     MissingFile { path: PathBuf },
     #[error("{}: unreadable ({reason}); the checkpoint is corrupted, train it again", path.display())]
     Corrupt { path: PathBuf, reason: String },
     #[error(
-        "{}: weights do not fit the architecture {hidden:?} of its config.toml ({reason}); the checkpoint was written by an incompatible model configuration, train it again",
+        "{}: weights do not fit the architecture {hidden:?} of its config.toml ({reason}); the checkpoint comes from an incompatible model configuration, train it again",
         path.display()
     )]
     Incompatible {
@@ -44,12 +56,45 @@ pub enum CheckpointError {
     },
 }
 
+/// The non-network baseline kept with a checkpoint.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Baselines {
+    /// Fade rate of the constant-rate model, fraction of Q₀ per hour.
+    pub constant_rate_per_h: f64,
+}
+
 /// A loaded checkpoint.
 #[derive(Debug, Clone)]
 pub struct Checkpoint {
     pub dir: PathBuf,
     pub config: TrainConfig,
     pub model: FadeModel<Picnn>,
+}
+
+/// Everything a training run produced, to be written as one checkpoint.
+pub struct CheckpointContents<'a> {
+    pub config: &'a TrainConfig,
+    pub model: &'a FadeModel<Picnn>,
+    pub mlp: &'a Mlp,
+    pub baselines: Baselines,
+    /// Writes the caller's further files (metrics, loss table and plot) into the staging folder.
+    pub extra: &'a dyn Fn(&Path) -> Result<()>,
+}
+
+/// Writes a checkpoint to `dir`, replacing any previous one only once complete.
+pub fn write(dir: &Path, contents: CheckpointContents) -> Result<()> {
+    let staging = StagingDir::beside(dir)?;
+    let at = |name: &str| staging.path().join(name);
+    contents.model.net.clone().save_file(at(WEIGHTS))?;
+    contents.mlp.clone().save_file(at(MLP_WEIGHTS))?;
+    fsio::write_atomic(
+        &at(CONFIG),
+        toml::to_string_pretty(contents.config)?.as_bytes(),
+    )?;
+    fsio::write_json(&at(NORMALIZATION), &contents.model.norm)?;
+    fsio::write_json(&at(BASELINES), &contents.baselines)?;
+    (contents.extra)(staging.path())?;
+    staging.commit(dir)
 }
 
 fn read(path: &Path) -> Result<String, CheckpointError> {
@@ -64,6 +109,42 @@ fn read(path: &Path) -> Result<String, CheckpointError> {
     })
 }
 
+fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, CheckpointError> {
+    serde_json::from_str(&read(path)?).map_err(|e| CheckpointError::Corrupt {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })
+}
+
+fn load_weights<M: Module>(module: M, path: &Path, hidden: &[usize]) -> Result<M, CheckpointError> {
+    if !path.is_file() {
+        return Err(CheckpointError::MissingFile {
+            path: path.to_path_buf(),
+        });
+    }
+    crate::foreign::contain(|| module.try_load_file(path))
+        .map_err(|reason| CheckpointError::Corrupt {
+            path: path.to_path_buf(),
+            reason,
+        })?
+        .map_err(|e| {
+            let reason = e.to_string();
+            let lower = reason.to_lowercase();
+            if lower.contains("shape") || lower.contains("missing") || lower.contains("not found") {
+                CheckpointError::Incompatible {
+                    path: path.to_path_buf(),
+                    hidden: hidden.to_vec(),
+                    reason,
+                }
+            } else {
+                CheckpointError::Corrupt {
+                    path: path.to_path_buf(),
+                    reason,
+                }
+            }
+        })
+}
+
 pub fn picnn_config(model: &ModelConfig) -> PicnnConfig {
     PicnnConfig {
         hidden: model.hidden.clone(),
@@ -71,7 +152,7 @@ pub fn picnn_config(model: &ModelConfig) -> PicnnConfig {
 }
 
 impl Checkpoint {
-    /// Loads a checkpoint: config → architecture → weights, and the normalisation.
+    /// Loads a checkpoint's configuration, PICNN and normalisation.
     pub fn load(dir: &Path, device: &Device) -> Result<Self, CheckpointError> {
         if !dir.is_dir() {
             return Err(CheckpointError::Missing {
@@ -84,46 +165,34 @@ impl Checkpoint {
                 path: config_path.clone(),
                 reason: e.message().to_string(),
             })?;
-        let norm_path = dir.join(NORMALIZATION);
-        let norm: Normalization =
-            serde_json::from_str(&read(&norm_path)?).map_err(|e| CheckpointError::Corrupt {
-                path: norm_path.clone(),
-                reason: e.to_string(),
-            })?;
-        let weights = dir.join(WEIGHTS);
-        if !weights.is_file() {
-            return Err(CheckpointError::MissingFile { path: weights });
-        }
-        let hidden = config.model.hidden.clone();
-        let net = crate::foreign::contain(|| {
-            picnn_config(&config.model)
-                .init(device)
-                .try_load_file(&weights)
-        })
-        .map_err(|reason| CheckpointError::Corrupt {
-            path: weights.clone(),
-            reason,
-        })?
-        .map_err(|e| {
-            let reason = e.to_string();
-            if reason.to_lowercase().contains("shape") || reason.to_lowercase().contains("missing")
-            {
-                CheckpointError::Incompatible {
-                    path: weights.clone(),
-                    hidden,
-                    reason,
-                }
-            } else {
-                CheckpointError::Corrupt {
-                    path: weights.clone(),
-                    reason,
-                }
-            }
-        })?;
+        let norm: Normalization = read_json(&dir.join(NORMALIZATION))?;
+        let hidden = &config.model.hidden;
+        let net = load_weights(
+            picnn_config(&config.model).init(device),
+            &dir.join(WEIGHTS),
+            hidden,
+        )?;
         Ok(Self {
             dir: dir.to_path_buf(),
             config,
             model: FadeModel { net, norm },
         })
+    }
+
+    /// The MLP baseline and the constant-rate baseline stored with the checkpoint.
+    pub fn baselines(
+        &self,
+        device: &Device,
+    ) -> Result<(FadeModel<Mlp>, Baselines), CheckpointError> {
+        let hidden = &self.config.model.hidden;
+        let net = load_weights(mlp(hidden, device), &self.dir.join(MLP_WEIGHTS), hidden)?;
+        let baselines: Baselines = read_json(&self.dir.join(BASELINES))?;
+        Ok((
+            FadeModel {
+                net,
+                norm: self.model.norm.clone(),
+            },
+            baselines,
+        ))
     }
 }

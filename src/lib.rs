@@ -5,12 +5,15 @@
 //! tables; the model learns the relative capacity-fade rate r(age, temperature, C-rate),
 //! convex in the C-rate.
 
+pub mod app;
 pub mod checkpoint;
 pub mod config;
 pub mod data;
+pub mod device;
 pub mod foreign;
 pub mod fsio;
 pub mod model;
+pub mod plot;
 pub mod report;
 pub mod training;
 
@@ -20,6 +23,7 @@ pub fn is_input_error(err: &anyhow::Error) -> bool {
     err.chain().any(|cause| {
         cause.is::<data::DataError>()
             || cause.is::<config::ConfigError>()
+            || cause.is::<checkpoint::CheckpointError>()
             || cause.is::<std::io::Error>()
     })
 }

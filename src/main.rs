@@ -4,9 +4,7 @@ use std::process::ExitCode;
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 
-use v2g::config::TrainConfig;
-use v2g::data::prepare;
-use v2g::report;
+use v2g::app;
 
 /// User-centric V2G scheduling with a partially input-convex neural battery-degradation model.
 #[derive(Parser)]
@@ -27,6 +25,28 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Train the PICNN fade-rate model (and its baselines) and write a checkpoint.
+    Train {
+        #[arg(long, default_value = "configs/picnn.toml")]
+        config: PathBuf,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Score a checkpoint: capacity curves rebuilt from usage vs measured, R², RMSE, MAE.
+    Eval {
+        #[arg(long, default_value = "checkpoints/picnn")]
+        checkpoint: PathBuf,
+        /// Cell files to score (default: the checkpoint's validation and real-data cells).
+        #[arg(long, num_args = 1..)]
+        cells: Vec<PathBuf>,
+        /// Folder for the capacity plots (default: the checkpoint folder).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print exactly one JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 fn main() -> ExitCode {
@@ -35,74 +55,32 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
             let chain: Vec<String> = err.chain().map(ToString::to_string).collect();
-            eprintln!("error: {}", dedup_chain(&chain));
+            eprintln!("error: {}", one_line(&chain));
             ExitCode::from(if v2g::is_input_error(&err) { 2 } else { 1 })
         }
     }
 }
 
-/// Joins an error chain into one line, dropping causes already quoted by their parent.
-fn dedup_chain(chain: &[String]) -> String {
+/// Joins an error chain into one line, dropping causes their parent already quotes.
+fn one_line(chain: &[String]) -> String {
     let mut parts: Vec<&str> = Vec::new();
     for message in chain {
         if !parts.last().is_some_and(|p| p.contains(message.as_str())) {
             parts.push(message);
         }
     }
-    parts.join(": ")
+    parts.join(": ").replace('\n', " ")
 }
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Prepare { config, force } => run_prepare(&config, force),
+        Command::Prepare { config, force } => app::prepare::run(&config, force),
+        Command::Train { config, quiet } => app::train::run(&config, quiet),
+        Command::Eval {
+            checkpoint,
+            cells,
+            out,
+            json,
+        } => app::evaluate::run(&checkpoint, &cells, out.as_deref(), json),
     }
-}
-
-fn run_prepare(config: &std::path::Path, force: bool) -> Result<()> {
-    let config = TrainConfig::load(config)?;
-    let binning = config.data.binning();
-    let processed = &config.data.processed;
-    let sources = config.data.all_cells();
-    if force {
-        for source in &sources {
-            prepare::prepare_cell(processed, source, binning)?;
-        }
-    }
-    let cells = prepare::load_all(processed, &sources, binning)?;
-    let rows: Vec<Vec<String>> = cells
-        .iter()
-        .map(|c| {
-            let s = &c.summary;
-            vec![
-                s.name.clone(),
-                s.steps.to_string(),
-                s.references.to_string(),
-                format!("{:.4}", s.q0_ah),
-                format!("{:.4}", s.last_ah),
-                format!("{:.1}..{:.1}", s.temperature_min_c, s.temperature_max_c),
-                format!("{:+.2}..{:+.2}", s.c_rate_min, s.c_rate_max),
-                format!("{:.0}", s.hours),
-                s.usage_rows.to_string(),
-            ]
-        })
-        .collect();
-    println!(
-        "{}",
-        report::table(
-            &[
-                "cell",
-                "steps",
-                "refs",
-                "Q0 Ah",
-                "last Ah",
-                "temp °C",
-                "C-rate 1/h",
-                "hours",
-                "rows"
-            ],
-            &rows
-        )
-    );
-    println!("tables in {}", processed.display());
-    Ok(())
 }

@@ -54,10 +54,17 @@ pub struct Cell {
     pub name: String,
     pub source: PathBuf,
     pub procedure: String,
+    pub description: String,
     pub steps: Vec<Step>,
 }
 
 impl Cell {
+    /// Whether the file declares itself simulated (in `data.procedure` or `data.description`).
+    pub fn is_simulated(&self) -> bool {
+        let simulated = |text: &str| text.to_lowercase().contains("simulated");
+        simulated(&self.procedure) || simulated(&self.description)
+    }
+
     /// Indices of the reference-discharge steps, in time order.
     pub fn reference_steps(&self) -> Vec<usize> {
         self.steps

@@ -49,6 +49,7 @@ pub fn load_cell(path: &Path) -> Result<Cell, DataError> {
         _ => return Err(layout("`data` has no struct-array field `step`")),
     };
     let procedure = text(&data["procedure"]).unwrap_or_default();
+    let description = text(&data["description"]).unwrap_or_default();
 
     let mut parsed = Vec::with_capacity(steps.len());
     for (index, step) in steps.iter().enumerate() {
@@ -66,6 +67,7 @@ pub fn load_cell(path: &Path) -> Result<Cell, DataError> {
             .unwrap_or_default(),
         source: path.to_path_buf(),
         procedure,
+        description,
         steps: parsed,
     };
     validate_time_order(&cell)?;

@@ -20,7 +20,7 @@ use super::usage::{Binning, UsageTable, pieces};
 use crate::fsio;
 
 /// Version of the table layout; bump when the derived tables change meaning.
-const TABLE_FORMAT: u32 = 1;
+const TABLE_FORMAT: u32 = 2;
 
 /// What identifies the source a cell's tables were derived from.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -56,6 +56,8 @@ impl Fingerprint {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CellSummary {
     pub name: String,
+    /// The file declares itself simulated: results on it are results on simulated data.
+    pub simulated: bool,
     pub steps: usize,
     pub references: usize,
     pub q0_ah: f64,
@@ -115,6 +117,7 @@ pub fn prepare_cell(processed: &Path, source: &Path, binning: Binning) -> Result
     let (c_min, c_max) = min_max(raw.iter().map(|p| p.c_rate));
     let summary = CellSummary {
         name: cell.name.clone(),
+        simulated: cell.is_simulated(),
         steps: cell.steps.len(),
         references: curve.references.len(),
         q0_ah: curve.initial_ah(),
@@ -135,10 +138,7 @@ pub fn prepare_cell(processed: &Path, source: &Path, binning: Binning) -> Result
         fingerprint,
         summary: summary.clone(),
     };
-    fsio::write_atomic(
-        &dir.join("manifest.json"),
-        serde_json::to_string_pretty(&manifest)?.as_bytes(),
-    )?;
+    fsio::write_json(&dir.join("manifest.json"), &manifest)?;
     Ok(PreparedCell {
         summary,
         curve,

@@ -66,20 +66,21 @@ pub(crate) fn column(values: impl Iterator<Item = f64>, device: &Device) -> Tens
 }
 
 impl Normalization {
-    /// Normalised x `[batch, 2]` of raw ages and temperatures.
+    /// Normalised x `[batch, 2]` of raw ages and temperatures (a graph leaf: reusable across
+    /// backward passes).
     pub fn x(&self, conditions: &Conditions, device: &Device) -> Tensor<2> {
-        let age = column(
-            conditions.age_days.iter().map(|&a| self.age_days.apply(a)),
-            device,
-        );
-        let temperature = column(
-            conditions
-                .temperature_c
-                .iter()
-                .map(|&t| self.temperature_c.apply(t)),
-            device,
-        );
-        Tensor::cat(vec![age, temperature], 1)
+        let data: Vec<f32> = conditions
+            .age_days
+            .iter()
+            .zip(&conditions.temperature_c)
+            .flat_map(|(&a, &t)| {
+                [
+                    self.age_days.apply(a) as f32,
+                    self.temperature_c.apply(t) as f32,
+                ]
+            })
+            .collect();
+        Tensor::from_data(TensorData::new(data, [conditions.len(), 2]), device)
     }
 }
 

@@ -4,6 +4,7 @@ pub mod fade;
 pub mod mlp;
 pub mod normalization;
 pub mod picnn;
+pub mod weights;
 
 pub use fade::{Conditions, FadeModel, RateNet};
 pub use normalization::Normalization;

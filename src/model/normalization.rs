@@ -8,25 +8,35 @@ use serde::{Deserialize, Serialize};
 
 use crate::data::usage::UsageTable;
 
-/// An affine map v ↦ (v − mean)/std.
+/// An affine map v ↦ (v − mean)/std, with the range of the values it was fitted on.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Affine {
     pub mean: f64,
     pub std: f64,
+    pub min: f64,
+    pub max: f64,
 }
 
 impl Affine {
     /// Duration-weighted mean and standard deviation (std floored so that it never divides by 0).
     fn fit(values: impl Iterator<Item = (f64, f64)>) -> Self {
         let (mut w, mut s, mut s2) = (0.0, 0.0, 0.0);
+        let (mut min, mut max) = (f64::INFINITY, f64::NEG_INFINITY);
         for (v, weight) in values {
             w += weight;
             s += weight * v;
             s2 += weight * v * v;
+            min = min.min(v);
+            max = max.max(v);
         }
         let mean = s / w;
         let std = (s2 / w - mean * mean).max(0.0).sqrt().max(1e-6);
-        Self { mean, std }
+        Self {
+            mean,
+            std,
+            min,
+            max,
+        }
     }
 
     pub fn apply(&self, v: f64) -> f64 {

@@ -18,6 +18,8 @@ use burn::nn::{Linear, LinearConfig};
 use burn::tensor::activation::{relu, softplus, tanh};
 use burn::tensor::{Device, Tensor};
 
+use super::weights::{Dense, LayerWeights, PicnnWeights};
+
 /// Number of non-convex inputs x: age and temperature.
 pub const N_X: usize = 2;
 /// Number of convex inputs y: the C-rate.
@@ -87,8 +89,18 @@ impl PicnnConfig {
     }
 }
 
+/// Clamps a weight to ≥ 0 as a new graph leaf (a clamp node would be consumed by the
+/// first backward pass and break the next one).
 fn nonnegative(mut linear: Linear) -> Linear {
-    linear.weight = linear.weight.map(|w| w.clamp_min(0.0));
+    linear.weight = linear.weight.map(|w| {
+        let trainable = w.is_require_grad();
+        let clamped = w.clamp_min(0.0).detach();
+        if trainable {
+            clamped.require_grad()
+        } else {
+            clamped
+        }
+    });
     linear
 }
 
@@ -122,18 +134,38 @@ impl Picnn {
         self
     }
 
-    /// Every W⁽ᶻ⁾ weight, flattened (for checking convexity from loaded weights).
-    pub fn convex_weights(&self) -> Vec<f32> {
-        self.layers
-            .iter()
-            .filter_map(|l| l.z.as_ref())
-            .flat_map(|z| {
-                z.weight
-                    .val()
-                    .into_data()
-                    .try_to_vec::<f32>()
-                    .unwrap_or_default()
-            })
-            .collect()
+    /// The weights as plain numbers.
+    pub fn weights(&self) -> PicnnWeights {
+        PicnnWeights {
+            x_path: self.x_path.iter().map(dense).collect(),
+            layers: self
+                .layers
+                .iter()
+                .map(|l| LayerWeights {
+                    gate: l.gate.as_ref().map(dense),
+                    z: l.z.as_ref().map(dense),
+                    y_gate: dense(&l.y_gate),
+                    y: dense(&l.y),
+                    u: dense(&l.u),
+                })
+                .collect(),
+        }
+    }
+}
+
+fn values(t: Tensor<1>) -> Vec<f64> {
+    t.into_data()
+        .convert::<f64>()
+        .try_to_vec::<f64>()
+        .unwrap_or_default()
+}
+
+fn dense(linear: &Linear) -> Dense {
+    let [d_in, d_out] = linear.weight.val().dims();
+    Dense {
+        d_in,
+        d_out,
+        weight: values(linear.weight.val().flatten(0, 1)),
+        bias: linear.bias.as_ref().map(|b| values(b.val())),
     }
 }

@@ -1,7 +1,9 @@
 //! Fitting fade-rate models to measured capacity curves, and scoring them.
 
 pub mod dataset;
+pub mod evaluate;
 pub mod metrics;
+pub mod report;
 pub mod train;
 
 pub use metrics::Fit;

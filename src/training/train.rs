@@ -55,14 +55,6 @@ pub fn total_fade(cells: &[&PreparedCell]) -> f64 {
         .sum()
 }
 
-/// The CPU device with autodiff, seeded.
-#[allow(deprecated)] // burn 0.22 marks the ndarray+autodiff device deprecated; it is the CPU path.
-pub fn training_device(seed: u64) -> Device {
-    let device = Device::ndarray().autodiff();
-    device.seed(seed);
-    device
-}
-
 /// Trains the network built by `init` on `train`, reporting the loss on `validation`.
 pub fn train<N: RateNet>(
     init: impl FnOnce(&Device) -> N,
@@ -71,13 +63,13 @@ pub fn train<N: RateNet>(
     settings: &TrainSettings,
 ) -> Result<Trained<N>> {
     let start = Instant::now();
-    let device = training_device(settings.seed);
+    let device = crate::device::cpu_autodiff(settings.seed);
     let norm = Normalization::fit(
         &train.iter().map(|c| &c.usage).collect::<Vec<_>>(),
         total_fade(train),
     );
     let train_targets = FadeTargets::new(train, &norm, &device);
-    let inference = device.clone().inner();
+    let inference = device.clone().without_autodiff();
     let validation_targets = FadeTargets::new(validation, &norm, &inference);
 
     let mut model = FadeModel {

@@ -1,0 +1,5 @@
+//! The `v2g` subcommands: each reads its inputs, runs the library and writes its outputs.
+
+pub mod evaluate;
+pub mod prepare;
+pub mod train;

@@ -1,0 +1,143 @@
+//! `v2g train`: fit the PICNN and its baselines, score them, write the checkpoint.
+
+use std::path::Path;
+
+use anyhow::Result;
+use burn::module::Module;
+use polars::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::checkpoint::{self, Baselines, CheckpointContents, picnn_config};
+use crate::config::TrainConfig;
+use crate::data::{PreparedCell, prepare};
+use crate::model::FadeModel;
+use crate::model::mlp::mlp;
+use crate::training::evaluate::constant_rate;
+use crate::training::report::{Evaluation, evaluate};
+use crate::training::{EpochLoss, TrainSettings, train};
+use crate::{device, plot};
+
+/// `metrics.json` of a checkpoint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrainMetrics {
+    pub seed: u64,
+    pub epochs: usize,
+    /// Wall-clock seconds of the PICNN's training.
+    pub seconds: f64,
+    pub mlp_seconds: f64,
+    pub learning_rate_initial: f64,
+    pub learning_rate_final: f64,
+    pub final_train_loss: f64,
+    pub final_validation_loss: f64,
+    /// Scores on the validation cells, then the real-data cells.
+    pub evaluation: Evaluation,
+}
+
+fn loss_table(history: &[EpochLoss]) -> PolarsResult<DataFrame> {
+    df!(
+        "epoch" => history.iter().map(|e| e.epoch as u32).collect::<Vec<_>>(),
+        "learning_rate" => history.iter().map(|e| e.learning_rate).collect::<Vec<_>>(),
+        "train_loss" => history.iter().map(|e| e.train).collect::<Vec<_>>(),
+        "validation_loss" => history.iter().map(|e| e.validation).collect::<Vec<_>>(),
+    )
+}
+
+/// Trains from a configuration file and writes its checkpoint; returns the metrics.
+pub fn train_from_config(config: &TrainConfig, progress: bool) -> Result<TrainMetrics> {
+    let binning = config.data.binning();
+    let processed = &config.data.processed;
+    let load = |paths: &[std::path::PathBuf]| prepare::load_all(processed, paths, binning);
+    let (train_cells, validate_cells, real_cells) = (
+        load(&config.data.train)?,
+        load(&config.data.validate)?,
+        load(&config.data.real)?,
+    );
+    let train_set: Vec<&PreparedCell> = train_cells.iter().collect();
+    let validate_set: Vec<&PreparedCell> = validate_cells.iter().collect();
+
+    let t = &config.training;
+    let settings = TrainSettings {
+        seed: t.seed,
+        epochs: t.epochs,
+        learning_rate: t.learning_rate,
+        lr_decay: t.lr_decay,
+        progress,
+    };
+    let picnn = train(
+        |d| picnn_config(&config.model).init(d),
+        &train_set,
+        &validate_set,
+        &settings,
+    )?;
+    let baseline = train(
+        |d| mlp(&config.model.hidden, d),
+        &train_set,
+        &validate_set,
+        &settings,
+    )?;
+    let constant = constant_rate(&train_set);
+
+    let cpu = device::cpu();
+    let frozen = FadeModel {
+        net: picnn.model.net.valid(),
+        norm: picnn.model.norm.clone(),
+    };
+    let frozen_mlp = FadeModel {
+        net: baseline.model.net.valid(),
+        norm: baseline.model.norm.clone(),
+    };
+    let scored: Vec<&PreparedCell> = validate_cells.iter().chain(&real_cells).collect();
+    let evaluation = evaluate(&scored, &frozen, &frozen_mlp, constant, &cpu)?;
+    let last = picnn.history.last().copied();
+    let metrics = TrainMetrics {
+        seed: t.seed,
+        epochs: t.epochs,
+        seconds: picnn.seconds,
+        mlp_seconds: baseline.seconds,
+        learning_rate_initial: picnn.history.first().map_or(f64::NAN, |e| e.learning_rate),
+        learning_rate_final: last.map_or(f64::NAN, |e| e.learning_rate),
+        final_train_loss: last.map_or(f64::NAN, |e| e.train),
+        final_validation_loss: last.map_or(f64::NAN, |e| e.validation),
+        evaluation,
+    };
+    let history = picnn.history.clone();
+    let extra = |dir: &Path| -> Result<()> {
+        crate::fsio::write_json(&dir.join(checkpoint::METRICS), &metrics)?;
+        crate::data::tables::write_csv(&dir.join("loss.csv"), &mut loss_table(&history)?)?;
+        plot::loss(&dir.join("loss.png"), &history)
+    };
+    checkpoint::write(
+        &config.output.checkpoint,
+        CheckpointContents {
+            config,
+            model: &picnn.model,
+            mlp: &baseline.model.net,
+            baselines: Baselines {
+                constant_rate_per_h: constant,
+            },
+            extra: &extra,
+        },
+    )?;
+    Ok(metrics)
+}
+
+pub fn run(config_path: &Path, quiet: bool) -> Result<()> {
+    let config = TrainConfig::load(config_path)?;
+    let metrics = train_from_config(&config, !quiet)?;
+    println!(
+        "trained {} epochs in {:.1} s (MLP baseline {:.1} s); lr {:.3} → {:.4}; final loss train {:.3e}, validation {:.3e}",
+        metrics.epochs,
+        metrics.seconds,
+        metrics.mlp_seconds,
+        metrics.learning_rate_initial,
+        metrics.learning_rate_final,
+        metrics.final_train_loss,
+        metrics.final_validation_loss
+    );
+    println!("{}", super::evaluate::score_table(&metrics.evaluation));
+    println!(
+        "checkpoint written to {}",
+        config.output.checkpoint.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,190 @@
+//! PNG figures (plotters, bitmap backend; text in the bundled DejaVu Sans).
+//!
+//! Each figure is drawn into a temporary sibling file and renamed into place.
+
+use std::path::Path;
+use std::sync::Once;
+
+use anyhow::{Context, Result, anyhow};
+use plotters::prelude::*;
+
+use crate::training::EpochLoss;
+
+const FONT: &[u8] = include_bytes!("../data/fonts/DejaVuSans.ttf");
+pub const SIZE: (u32, u32) = (960, 540);
+
+fn register_font() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        // The font is compiled in; registering it cannot meet a missing file.
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+}
+
+/// Draws with `draw` onto a white PNG canvas at `path`, atomically.
+pub fn png(
+    path: &Path,
+    draw: impl FnOnce(&DrawingArea<BitMapBackend, plotters::coord::Shift>) -> Result<()>,
+) -> Result<()> {
+    register_font();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.{}.tmp.png", std::process::id()));
+    let result = (|| -> Result<()> {
+        let root = BitMapBackend::new(&tmp, SIZE).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+        draw(&root)?;
+        root.present().map_err(|e| anyhow!("{e}"))?;
+        drop(root);
+        std::fs::rename(&tmp, path)?;
+        Ok(())
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.with_context(|| format!("cannot draw {}", path.display()))
+}
+
+/// Converts a plotters drawing error into an anyhow error.
+pub fn drawing<T, E: std::fmt::Display>(r: std::result::Result<T, E>) -> Result<T> {
+    r.map_err(|e| anyhow!("{e}"))
+}
+
+/// Range of the finite values, widened by 5 % (and made non-empty).
+pub fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.05).max(1e-9 * hi.abs().max(1.0));
+    (lo - pad, hi + pad)
+}
+
+/// Train and validation loss per epoch (log scale).
+pub fn loss(path: &Path, history: &[EpochLoss]) -> Result<()> {
+    png(path, |root| {
+        let positive = history
+            .iter()
+            .flat_map(|e| [e.train, e.validation])
+            .filter(|v| *v > 0.0 && v.is_finite());
+        let (lo, hi) = positive.fold((f64::INFINITY, 0.0f64), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+        let (lo, hi) = if lo.is_finite() {
+            (lo / 1.5, hi * 1.5)
+        } else {
+            (1e-6, 1.0)
+        };
+        let mut chart = drawing(
+            ChartBuilder::on(root)
+                .caption(
+                    "PICNN training: normalised MSE of the cumulative fade",
+                    ("sans-serif", 22),
+                )
+                .margin(15)
+                .x_label_area_size(45)
+                .y_label_area_size(80)
+                .build_cartesian_2d(0..history.len().max(1), (lo..hi).log_scale()),
+        )?;
+        drawing(
+            chart
+                .configure_mesh()
+                .x_desc("epoch")
+                .y_desc("loss")
+                .y_label_formatter(&|v| format!("{v:.0e}"))
+                .draw(),
+        )?;
+        for (label, color, pick) in [
+            (
+                "train",
+                BLUE,
+                (|e: &EpochLoss| e.train) as fn(&EpochLoss) -> f64,
+            ),
+            ("validation", RED, |e: &EpochLoss| e.validation),
+        ] {
+            let points: Vec<(usize, f64)> = history
+                .iter()
+                .map(|e| (e.epoch, pick(e)))
+                .filter(|(_, v)| *v > 0.0 && v.is_finite())
+                .collect();
+            drawing(chart.draw_series(LineSeries::new(points, color.stroke_width(2))))?
+                .label(label)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                });
+        }
+        drawing(
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw(),
+        )?;
+        Ok(())
+    })
+}
+
+/// Measured and predicted capacity over the cell's age (the paper's Fig. 4).
+pub fn capacity(
+    path: &Path,
+    title: &str,
+    age_days: &[f64],
+    measured: &[f64],
+    predicted: &[f64],
+) -> Result<()> {
+    png(path, |root| {
+        let (x0, x1) = padded_range(age_days.iter().copied());
+        let (y0, y1) = padded_range(measured.iter().chain(predicted).copied());
+        let mut chart = drawing(
+            ChartBuilder::on(root)
+                .caption(title, ("sans-serif", 22))
+                .margin(15)
+                .x_label_area_size(45)
+                .y_label_area_size(70)
+                .build_cartesian_2d(x0..x1, y0..y1),
+        )?;
+        drawing(
+            chart
+                .configure_mesh()
+                .x_desc("age (days since first reference)")
+                .y_desc("capacity (Ah)")
+                .draw(),
+        )?;
+        let measured_points: Vec<(f64, f64)> = age_days
+            .iter()
+            .copied()
+            .zip(measured.iter().copied())
+            .collect();
+        drawing(
+            chart.draw_series(
+                measured_points
+                    .iter()
+                    .map(|&p| Circle::new(p, 4, BLACK.filled())),
+            ),
+        )?
+        .label("measured")
+        .legend(|(x, y)| Circle::new((x + 10, y), 4, BLACK.filled()));
+        let predicted_points: Vec<(f64, f64)> = age_days
+            .iter()
+            .copied()
+            .zip(predicted.iter().copied())
+            .collect();
+        drawing(chart.draw_series(LineSeries::new(predicted_points, BLUE.stroke_width(2))))?
+            .label("predicted from usage")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
+        drawing(
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw(),
+        )?;
+        Ok(())
+    })
+}
