@@ -128,7 +128,7 @@ fn load_weights<M: Module>(module: M, path: &Path, hidden: &[usize]) -> Result<M
             reason,
         })?
         .map_err(|e| {
-            let reason = e.to_string();
+            let reason = brief(&e.to_string());
             let lower = reason.to_lowercase();
             if lower.contains("shape") || lower.contains("missing") || lower.contains("not found") {
                 CheckpointError::Incompatible {
@@ -143,6 +143,14 @@ fn load_weights<M: Module>(module: M, path: &Path, hidden: &[usize]) -> Result<M
                 }
             }
         })
+}
+
+/// The first 160 characters of a long loader message (burn lists every mismatched tensor).
+fn brief(reason: &str) -> String {
+    match reason.char_indices().nth(160) {
+        Some((cut, _)) => format!("{}…", &reason[..cut]),
+        None => reason.to_string(),
+    }
 }
 
 pub fn picnn_config(model: &ModelConfig) -> PicnnConfig {

@@ -88,7 +88,8 @@ impl StagingDir {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| "output".to_string());
-        let path = dest.with_file_name(format!(".{name}.staging-{}", std::process::id()));
+        // One fixed name: a run killed before committing leaves it behind, the next one clears it.
+        let path = dest.with_file_name(format!(".{name}.staging"));
         if path.exists() {
             fs::remove_dir_all(&path)?;
         }

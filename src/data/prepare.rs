@@ -22,11 +22,11 @@ use crate::fsio;
 /// Version of the table layout; bump when the derived tables change meaning.
 const TABLE_FORMAT: u32 = 2;
 
-/// What identifies the source a cell's tables were derived from.
+/// What identifies the source a cell's tables were derived from (not its path, so that the
+/// same file named relatively or absolutely shares its tables).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 struct Fingerprint {
     format: u32,
-    source: PathBuf,
     source_bytes: u64,
     source_modified_ns: u128,
     binning: Binning,
@@ -44,7 +44,6 @@ impl Fingerprint {
             .map_or(0, |d| d.as_nanos());
         Ok(Self {
             format: TABLE_FORMAT,
-            source: source.to_path_buf(),
             source_bytes: meta.len(),
             source_modified_ns: modified,
             binning,

@@ -1,6 +1,7 @@
 //! The capacity-fade-rate models: the PICNN, its baselines and their normalisation.
 
 pub mod fade;
+pub mod ids;
 pub mod mlp;
 pub mod normalization;
 pub mod picnn;

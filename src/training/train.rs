@@ -73,7 +73,7 @@ pub fn train<N: RateNet>(
     let validation_targets = FadeTargets::new(validation, &norm, &inference);
 
     let mut model = FadeModel {
-        net: init(&device).project(),
+        net: crate::model::ids::with_sequential_ids(init(&device)).project(),
         norm,
     };
     let mut optimizer = AdamConfig::new().init();

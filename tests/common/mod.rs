@@ -169,3 +169,26 @@ pub fn write_config(dir: &Path, train: &[&Path], validate: &[&Path], extra: &str
     std::fs::write(&path, text).unwrap();
     path
 }
+
+/// `configs/picnn-test.toml` rewritten for a temp folder: absolute data paths, tables
+/// shared by all tests under `target/test-processed`, checkpoint in `dir/ckpt`.
+pub fn test_config(dir: &Path) -> PathBuf {
+    let repo = repo();
+    let text = std::fs::read_to_string(repo.join("configs/picnn-test.toml")).unwrap();
+    let text = text
+        .replace(
+            "\"data/processed\"",
+            &format!(
+                "{:?}",
+                repo.join("target/test-processed").display().to_string()
+            ),
+        )
+        .replace("\"data/", &format!("\"{}/data/", repo.display()))
+        .replace(
+            "\"checkpoints/picnn-test\"",
+            &format!("{:?}", dir.join("ckpt").display().to_string()),
+        );
+    let path = dir.join("picnn-test.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}

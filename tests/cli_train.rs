@@ -1,0 +1,239 @@
+//! `v2g train` and `v2g eval` through the real binary: outputs, determinism, durability,
+//! and clean errors for broken checkpoints.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+use std::time::Duration;
+
+use common::{assert_input_error, test_config, v2g};
+
+/// One checkpoint trained with the test config, shared by the tests that only read it.
+fn trained() -> &'static Path {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap().keep();
+        let config = test_config(&dir);
+        let out = v2g(
+            &dir,
+            &["train", "--config", config.to_str().unwrap(), "--quiet"],
+        );
+        assert!(out.status.success(), "{}", common::stderr(&out));
+        dir.join("ckpt")
+    })
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for entry in std::fs::read_dir(from).unwrap() {
+        let entry = entry.unwrap();
+        std::fs::copy(entry.path(), to.join(entry.file_name())).unwrap();
+    }
+}
+
+fn eval(dir: &Path, checkpoint: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec!["eval", "--checkpoint", checkpoint.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    v2g(dir, &args)
+}
+
+#[test]
+fn checkpoint_holds_weights_config_metrics_and_loss_history() {
+    let ckpt = trained();
+    for file in [
+        "model.bpk",
+        "baseline-mlp.bpk",
+        "config.toml",
+        "normalization.json",
+        "baselines.json",
+        "metrics.json",
+        "loss.csv",
+        "loss.png",
+    ] {
+        assert!(ckpt.join(file).is_file(), "{file} missing");
+    }
+    let loss = std::fs::read_to_string(ckpt.join("loss.csv")).unwrap();
+    assert_eq!(
+        loss.lines().next().unwrap(),
+        "epoch,learning_rate,train_loss,validation_loss"
+    );
+    assert_eq!(loss.lines().count(), 61);
+    let metrics: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(ckpt.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(metrics["epochs"], 60);
+    assert!((metrics["learning_rate_final"].as_f64().unwrap() - 0.004).abs() < 1e-9);
+    assert!(metrics["evaluation"]["cells"][0]["r2"].as_f64().unwrap() > 0.95);
+}
+
+#[test]
+fn eval_json_is_one_object_with_cells_and_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = eval(
+        dir.path(),
+        trained(),
+        &["--json", "--out", dir.path().to_str().unwrap()],
+    );
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let stdout = common::stdout(&out);
+    assert_eq!(stdout.trim().lines().count(), 1);
+    let report: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
+    let cells = report["cells"].as_array().unwrap();
+    let names: Vec<&str> = cells.iter().map(|c| c["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["sim-b", "RW26"]);
+    for cell in cells {
+        for key in ["r2", "rmse_ah", "mae_ah", "n"] {
+            assert!(cell[key].is_number(), "{key} in {cell}");
+        }
+    }
+    assert_eq!(cells[0]["n"], 30);
+    assert!(report["r2_mean"].is_number());
+    assert!(report["baselines"]["mlp"]["r2_mean"].is_number());
+    assert!(report["baselines"]["constant"]["r2_mean"].is_number());
+    assert!(
+        report["convexity"]["min_second_difference"]
+            .as_f64()
+            .unwrap()
+            >= -1e-9
+    );
+    assert!(dir.path().join("capacity-sim-b.png").is_file());
+    assert!(dir.path().join("capacity-RW26.png").is_file());
+}
+
+#[test]
+fn eval_table_names_cells_and_convexity() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = eval(
+        dir.path(),
+        trained(),
+        &["--out", dir.path().to_str().unwrap()],
+    );
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let stdout = common::stdout(&out);
+    assert!(
+        stdout.contains("sim-b") && stdout.contains("simulated") && stdout.contains("RW26"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("convexity:") && stdout.contains(": convex"),
+        "{stdout}"
+    );
+}
+
+#[test]
+fn same_seed_gives_byte_identical_weights_and_metrics() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = test_config(dir.path());
+    let out = v2g(
+        dir.path(),
+        &["train", "--config", config.to_str().unwrap(), "--quiet"],
+    );
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let ckpt = dir.path().join("ckpt");
+    for file in [
+        "model.bpk",
+        "baseline-mlp.bpk",
+        "normalization.json",
+        "loss.csv",
+    ] {
+        assert_eq!(
+            std::fs::read(ckpt.join(file)).unwrap(),
+            std::fs::read(trained().join(file)).unwrap(),
+            "{file}"
+        );
+    }
+    let metrics = |p: &Path| {
+        let mut v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(p.join("metrics.json")).unwrap())
+                .unwrap();
+        v["seconds"] = serde_json::Value::Null;
+        v["mlp_seconds"] = serde_json::Value::Null;
+        v
+    };
+    assert_eq!(metrics(&ckpt), metrics(trained()));
+}
+
+#[test]
+fn killed_training_leaves_the_previous_checkpoint_loadable() {
+    let dir = tempfile::tempdir().unwrap();
+    let ckpt = dir.path().join("ckpt");
+    copy_dir(trained(), &ckpt);
+    let before = std::fs::read(ckpt.join("model.bpk")).unwrap();
+    let config = test_config(dir.path());
+    let long = std::fs::read_to_string(&config)
+        .unwrap()
+        .replace("epochs = 60", "epochs = 100000");
+    std::fs::write(&config, long).unwrap();
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_v2g"))
+        .current_dir(dir.path())
+        .args(["train", "--config", config.to_str().unwrap(), "--quiet"])
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(2500));
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert_eq!(std::fs::read(ckpt.join("model.bpk")).unwrap(), before);
+    let out = eval(
+        dir.path(),
+        &ckpt,
+        &["--json", "--out", dir.path().to_str().unwrap()],
+    );
+    assert!(out.status.success(), "{}", common::stderr(&out));
+}
+
+#[test]
+fn missing_checkpoint_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = eval(dir.path(), &dir.path().join("nowhere"), &[]);
+    assert_input_error(&out, &["nowhere", "no such checkpoint folder", "v2g train"]);
+}
+
+fn broken(edit: impl FnOnce(&Path)) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let ckpt = dir.path().join("ckpt");
+    copy_dir(trained(), &ckpt);
+    edit(&ckpt);
+    (dir, ckpt)
+}
+
+#[test]
+fn truncated_weight_file() {
+    let (dir, ckpt) = broken(|c| {
+        let bytes = std::fs::read(c.join("model.bpk")).unwrap();
+        std::fs::write(c.join("model.bpk"), &bytes[..bytes.len() / 3]).unwrap();
+    });
+    assert_input_error(&eval(dir.path(), &ckpt, &[]), &["model.bpk", "corrupted"]);
+}
+
+#[test]
+fn corrupted_weight_file() {
+    let (dir, ckpt) = broken(|c| std::fs::write(c.join("model.bpk"), vec![0x5a; 4096]).unwrap());
+    assert_input_error(&eval(dir.path(), &ckpt, &[]), &["model.bpk", "corrupted"]);
+}
+
+#[test]
+fn missing_weight_file() {
+    let (dir, ckpt) = broken(|c| std::fs::remove_file(c.join("model.bpk")).unwrap());
+    assert_input_error(
+        &eval(dir.path(), &ckpt, &[]),
+        &["model.bpk", "missing from the checkpoint"],
+    );
+}
+
+#[test]
+fn checkpoint_from_an_incompatible_model_config() {
+    let (dir, ckpt) = broken(|c| {
+        let text = std::fs::read_to_string(c.join("config.toml")).unwrap();
+        std::fs::write(
+            c.join("config.toml"),
+            text.replace("hidden = [\n    32,", "hidden = [\n    16,"),
+        )
+        .unwrap();
+    });
+    let text = std::fs::read_to_string(ckpt.join("config.toml")).unwrap();
+    assert!(text.contains("16"), "edit did not apply: {text}");
+    assert_input_error(
+        &eval(dir.path(), &ckpt, &[]),
+        &["model.bpk", "[16, 8, 1]", "incompatible"],
+    );
+}

@@ -1,0 +1,125 @@
+//! The PICNN: convexity by construction, the clipping step, checkpoints, accuracy floor.
+
+mod common;
+
+use burn::module::Module;
+use burn::optim::{AdamConfig, GradientsParams};
+use burn::tensor::{Tensor, TensorData};
+use proptest::prelude::*;
+
+use v2g::checkpoint::Checkpoint;
+use v2g::config::TrainConfig;
+use v2g::device;
+use v2g::model::{Picnn, PicnnConfig};
+
+fn random_picnn(seed: u64) -> Picnn {
+    let device = device::cpu_autodiff(seed);
+    PicnnConfig {
+        hidden: vec![32, 8, 1],
+    }
+    .init(&device)
+    .clamp_convex_weights()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// f(x, y) is convex in y: second differences ≥ 0 (in f64) for random weights and inputs.
+    #[test]
+    fn convex_in_y_for_random_weights(seed in 0u64..1_000_000, age in -3.0f64..3.0, temp in -3.0f64..3.0,
+                                      y in -4.0f64..4.0, h in 0.01f64..2.0) {
+        let weights = random_picnn(seed).weights();
+        prop_assert!(weights.min_convex_weight() >= 0.0);
+        let f = |y: f64| weights.forward([age, temp], y);
+        let second = f(y - h) - 2.0 * f(y) + f(y + h);
+        prop_assert!(second >= -1e-12, "second difference {second} at y={y}, h={h}");
+        // Midpoint convexity too: f((a+b)/2) ≤ (f(a)+f(b))/2.
+        prop_assert!(f(y) <= 0.5 * (f(y - h) + f(y + h)) + 1e-12);
+        prop_assert!(f(y) >= 0.0, "softplus output is never negative");
+    }
+}
+
+#[test]
+fn f64_reference_matches_burn_forward() {
+    let net = random_picnn(3).valid();
+    let weights = net.weights();
+    let cpu = device::cpu();
+    let xs: Vec<f32> = (0..20)
+        .flat_map(|i| [i as f32 * 0.3 - 3.0, 1.5 - i as f32 * 0.15])
+        .collect();
+    let ys: Vec<f32> = (0..20).map(|i| i as f32 * 0.4 - 4.0).collect();
+    let x = Tensor::<2>::from_data(TensorData::new(xs.clone(), [20, 2]), &cpu);
+    let y = Tensor::<2>::from_data(TensorData::new(ys.clone(), [20, 1]), &cpu);
+    let burn_out = net.forward(x, y).into_data().try_to_vec::<f32>().unwrap();
+    for i in 0..20 {
+        let reference = weights.forward([xs[2 * i] as f64, xs[2 * i + 1] as f64], ys[i] as f64);
+        assert!(
+            (burn_out[i] as f64 - reference).abs() < 1e-5 * reference.abs().max(1.0),
+            "row {i}"
+        );
+    }
+}
+
+#[test]
+fn optimiser_step_then_clip_keeps_convex_weights_nonnegative() {
+    let device = device::cpu_autodiff(5);
+    let mut net = PicnnConfig {
+        hidden: vec![8, 4, 1],
+    }
+    .init(&device)
+    .clamp_convex_weights();
+    let x = Tensor::<2>::from_data(
+        TensorData::new(vec![0.5f32, -0.2, 1.0, 0.3], [2, 2]),
+        &device,
+    );
+    let y = Tensor::<2>::from_data(TensorData::new(vec![1.0f32, -1.0], [2, 1]), &device);
+    let mut optimizer = AdamConfig::new().init();
+    // Maximising the output pushes weights up; minimising it drives W(z) below zero.
+    let loss = net.forward(x.clone(), y.clone()).sum();
+    let grads = GradientsParams::from_grads(loss.backward(), &net);
+    let stepped = optimizer.step(0.5, net, grads);
+    assert!(
+        stepped.weights().min_convex_weight() < 0.0,
+        "the step alone must leave some W(z) negative"
+    );
+    net = stepped.clamp_convex_weights();
+    assert!(net.weights().min_convex_weight() >= 0.0);
+    // The clipped parameters stay trainable: a second step runs.
+    let loss = net.forward(x, y).sum();
+    let grads = GradientsParams::from_grads(loss.backward(), &net);
+    let net = optimizer.step(0.5, net, grads).clamp_convex_weights();
+    assert!(net.weights().min_convex_weight() >= 0.0);
+}
+
+#[test]
+fn trained_checkpoint_reloads_with_identical_predictions_and_beats_the_floor() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = TrainConfig::load(&common::test_config(dir.path())).unwrap();
+    let metrics = v2g::app::train::train_from_config(&config, false).unwrap();
+    let sim_b = metrics
+        .evaluation
+        .picnn
+        .cells
+        .iter()
+        .find(|c| c.name == "sim-b")
+        .unwrap();
+    // A constant rate reaches 0.84 on sim-b; a broken or untrained network far less.
+    assert!(sim_b.r2 > 0.95, "sim-b R² {}", sim_b.r2);
+    assert!(metrics.evaluation.convexity.holds());
+
+    let cpu = device::cpu();
+    let loaded = Checkpoint::load(&config.output.checkpoint, &cpu).unwrap();
+    let cells = v2g::data::prepare::load_all(
+        &config.data.processed,
+        &config.data.validate,
+        config.data.binning(),
+    )
+    .unwrap();
+    let conditions = v2g::training::evaluate::conditions(&cells[0]);
+    let reloaded = loaded.model.rates(&conditions, &cpu);
+    let score = v2g::training::evaluate::score(&cells[0], &reloaded).unwrap();
+    assert_eq!(
+        score.predicted_ah, sim_b.predicted_ah,
+        "reloaded model predicts differently"
+    );
+}
