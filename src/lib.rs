@@ -15,6 +15,7 @@ pub mod fsio;
 pub mod model;
 pub mod plot;
 pub mod report;
+pub mod schedule;
 pub mod training;
 
 /// Whether an error was caused by the user's input (files, configuration, arguments) rather
@@ -24,6 +25,8 @@ pub fn is_input_error(err: &anyhow::Error) -> bool {
         cause.is::<data::DataError>()
             || cause.is::<config::ConfigError>()
             || cause.is::<checkpoint::CheckpointError>()
+            || cause.is::<schedule::feasible::Infeasible>()
+            || cause.is::<schedule::series::SeriesError>()
             || cause.is::<std::io::Error>()
     })
 }

@@ -47,6 +47,22 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Optimal charging profile of one session (projected gradient descent on J).
+    Schedule {
+        #[arg(long, default_value = "checkpoints/picnn")]
+        checkpoint: PathBuf,
+        #[arg(long, default_value = "configs/session.toml")]
+        session: PathBuf,
+        /// User preference ρ ∈ [0, 1], overriding the session file's.
+        #[arg(long)]
+        rho: Option<f64>,
+        /// Output folder for schedule.csv, schedule.png, energy.png.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Print exactly one JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 fn main() -> ExitCode {
@@ -76,6 +92,13 @@ fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Prepare { config, force } => app::prepare::run(&config, force),
         Command::Train { config, quiet } => app::train::run(&config, quiet),
+        Command::Schedule {
+            checkpoint,
+            session,
+            rho,
+            out,
+            json,
+        } => app::schedule::run(&checkpoint, &session, rho, &out, json),
         Command::Eval {
             checkpoint,
             cells,

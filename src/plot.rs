@@ -188,3 +188,128 @@ pub fn capacity(
         Ok(())
     })
 }
+
+/// Charging power as bars over the tariff (the paper's Fig. 6a).
+pub fn schedule(
+    path: &Path,
+    title: &str,
+    dt_h: f64,
+    power_kw: &[f64],
+    tariff_eur_per_kwh: &[f64],
+    p_max_kw: f64,
+) -> Result<()> {
+    png(path, |root| {
+        let hours = dt_h * power_kw.len() as f64;
+        let (t0, t1) = padded_range(tariff_eur_per_kwh.iter().copied());
+        let mut chart = drawing(
+            ChartBuilder::on(root)
+                .caption(title, ("sans-serif", 22))
+                .margin(15)
+                .x_label_area_size(45)
+                .y_label_area_size(70)
+                .right_y_label_area_size(70)
+                .build_cartesian_2d(0.0..hours, -p_max_kw * 1.05..p_max_kw * 1.05),
+        )?
+        .set_secondary_coord(0.0..hours, t0..t1);
+        drawing(
+            chart
+                .configure_mesh()
+                .x_desc("hours from start")
+                .y_desc("battery power (kW, + charging)")
+                .draw(),
+        )?;
+        drawing(
+            chart
+                .configure_secondary_axes()
+                .y_desc("tariff (€/kWh)")
+                .draw(),
+        )?;
+        let bars = power_kw.iter().enumerate().map(|(t, &p)| {
+            let (x0, x1) = (t as f64 * dt_h, (t as f64 + 0.9) * dt_h);
+            let color = if p >= 0.0 {
+                BLUE.mix(0.7)
+            } else {
+                GREEN.mix(0.7)
+            };
+            Rectangle::new([(x0, 0.0), (x1, p)], color.filled())
+        });
+        drawing(chart.draw_series(bars))?
+            .label("power (blue: charge, green: discharge)")
+            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], BLUE.mix(0.7).filled()));
+        let steps: Vec<(f64, f64)> = tariff_eur_per_kwh
+            .iter()
+            .enumerate()
+            .flat_map(|(t, &a)| [(t as f64 * dt_h, a), ((t + 1) as f64 * dt_h, a)])
+            .collect();
+        drawing(chart.draw_secondary_series(LineSeries::new(steps, RED.stroke_width(2))))?
+            .label("tariff")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
+        drawing(
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw(),
+        )?;
+        Ok(())
+    })
+}
+
+/// Energy in the battery over the session with its bounds and target window (Fig. 6b).
+pub fn energy(
+    path: &Path,
+    title: &str,
+    dt_h: f64,
+    energy_pu: &[f64],
+    bounds: (f64, f64),
+    target: (f64, f64),
+) -> Result<()> {
+    png(path, |root| {
+        let hours = dt_h * (energy_pu.len() - 1) as f64;
+        let mut chart = drawing(
+            ChartBuilder::on(root)
+                .caption(title, ("sans-serif", 22))
+                .margin(15)
+                .x_label_area_size(45)
+                .y_label_area_size(70)
+                .build_cartesian_2d(0.0..hours, 0.0..1.0),
+        )?;
+        drawing(
+            chart
+                .configure_mesh()
+                .x_desc("hours from start")
+                .y_desc("energy (per unit of capacity)")
+                .draw(),
+        )?;
+        for (level, label) in [(bounds.0, "e_min"), (bounds.1, "e_max")] {
+            drawing(chart.draw_series(LineSeries::new(
+                vec![(0.0, level), (hours, level)],
+                BLACK.mix(0.5).stroke_width(1),
+            )))?
+            .label(label)
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.5)));
+        }
+        drawing(chart.draw_series(std::iter::once(Rectangle::new(
+            [(hours - dt_h, target.0), (hours, target.1)],
+            RED.mix(0.4).filled(),
+        ))))?
+        .label("target e_des ± eps")
+        .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], RED.mix(0.4).filled()));
+        let points: Vec<(f64, f64)> = energy_pu
+            .iter()
+            .enumerate()
+            .map(|(t, &e)| (t as f64 * dt_h, e))
+            .collect();
+        drawing(chart.draw_series(LineSeries::new(points, BLUE.stroke_width(3))))?
+            .label("energy")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(3)));
+        drawing(
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw(),
+        )?;
+        Ok(())
+    })
+}

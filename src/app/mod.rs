@@ -2,4 +2,5 @@
 
 pub mod evaluate;
 pub mod prepare;
+pub mod schedule;
 pub mod train;

@@ -1,0 +1,229 @@
+//! Projected gradient descent for min_{u∈Ω} J(u): accelerated (FISTA, Beck & Teboulle 2009)
+//! with backtracking on the Lipschitz estimate L and function-value restarts
+//! (O'Donoghue & Candès 2015).
+//!
+//! Each iteration takes y, its value and gradient, and the proximal step
+//! u⁺ = Π_Ω(y − ∇J(y)/L), doubling L until the descent condition
+//! J(u⁺) ≤ J(y) + ∇J(y)ᵀ(u⁺ − y) + L/2‖u⁺ − y‖² holds. L never decreases, so for convex J
+//! with L-Lipschitz gradient the classic O(1/k²) rate holds; a restart (momentum reset
+//! when J would increase) keeps the iterates monotone. The stopping test is the norm of the
+//! gradient mapping G(y) = L·(y − u⁺), which is zero exactly at a minimiser.
+
+use std::time::{Duration, Instant};
+
+use serde::{Deserialize, Serialize};
+
+use super::objective::Objective;
+use super::projection::{ProjectionFailed, Projector};
+
+/// Iteration limits and tolerances.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PgdSettings {
+    /// Most iterations (default 500).
+    pub max_iterations: usize,
+    /// Stop when ‖G‖ ≤ tolerance·max(1, ‖∇J(u₀)‖) (default 1e-5).
+    pub tolerance: f64,
+    /// Longest first gradient step, kW (default 1e4: far beyond any charger's range).
+    pub max_step_kw: f64,
+}
+
+impl Default for PgdSettings {
+    fn default() -> Self {
+        Self {
+            max_iterations: 500,
+            tolerance: 1e-5,
+            max_step_kw: 1e4,
+        }
+    }
+}
+
+/// Where the time went.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Timings {
+    /// Autodiff value-and-gradient passes.
+    pub gradient_ms: f64,
+    /// Forward-only values (backtracking tests).
+    pub value_ms: f64,
+    /// clarabel projections.
+    pub projection_ms: f64,
+    pub gradients: usize,
+    pub values: usize,
+    pub projections: usize,
+}
+
+/// The outcome of a solve: always a point of Ω (the best one found) and how it ended.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PgdResult {
+    pub power_kw: Vec<f64>,
+    pub objective: f64,
+    pub iterations: usize,
+    pub converged: bool,
+    pub grad_map_norm: f64,
+    /// Why it stopped early, if it did: an iteration limit or a projection status.
+    pub stopped_by: Option<String>,
+    pub timings: Timings,
+}
+
+fn ms(d: Duration) -> f64 {
+    d.as_secs_f64() * 1e3
+}
+
+struct Counted<'a, 'b> {
+    objective: &'a Objective<'b>,
+    projector: &'a mut Projector,
+    timings: Timings,
+}
+
+impl Counted<'_, '_> {
+    fn value_and_gradient(&mut self, u: &[f64]) -> (f64, Vec<f64>) {
+        let start = Instant::now();
+        let out = self.objective.value_and_gradient(u);
+        self.timings.gradient_ms += ms(start.elapsed());
+        self.timings.gradients += 1;
+        out
+    }
+    fn value(&mut self, u: &[f64]) -> f64 {
+        let start = Instant::now();
+        let out = self.objective.value(u);
+        self.timings.value_ms += ms(start.elapsed());
+        self.timings.values += 1;
+        out
+    }
+    fn project(&mut self, v: &[f64]) -> Result<Vec<f64>, ProjectionFailed> {
+        let start = Instant::now();
+        let out = self.projector.project(v);
+        self.timings.projection_ms += ms(start.elapsed());
+        self.timings.projections += 1;
+        out
+    }
+}
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Minimises `objective` over Ω from `start` (any point; it is projected first).
+pub fn solve(
+    objective: &Objective,
+    projector: &mut Projector,
+    start: &[f64],
+    settings: &PgdSettings,
+) -> Result<PgdResult, ProjectionFailed> {
+    let mut run = Counted {
+        objective,
+        projector,
+        timings: Timings::default(),
+    };
+    let mut x = run.project(start)?;
+    let (mut fx, gx) = run.value_and_gradient(&x);
+    let threshold = settings.tolerance * norm(&gx).max(1.0);
+    // Initial L: the gradient's change over a 1 kW step against it (a secant). For a (nearly)
+    // linear J that is ~0: the floor keeps the first step within `max_step_kw`, far enough
+    // for the projection to land on the optimal vertex, near enough for the solver's numerics.
+    let direction = norm(&gx).max(f64::MIN_POSITIVE);
+    let probe: Vec<f64> = x.iter().zip(&gx).map(|(u, g)| u - g / direction).collect();
+    let (_, g_probe) = run.value_and_gradient(&probe);
+    let diff: Vec<f64> = g_probe.iter().zip(&gx).map(|(a, b)| a - b).collect();
+    let mut lipschitz = norm(&diff).max(direction / settings.max_step_kw);
+
+    let (mut y, mut fy, mut gy) = (x.clone(), fx, gx);
+    let mut momentum = 1.0f64;
+    let mut grad_map_norm = f64::INFINITY;
+    for iteration in 1..=settings.max_iterations {
+        let (candidate, f_candidate, step) = loop {
+            let target: Vec<f64> = y.iter().zip(&gy).map(|(u, g)| u - g / lipschitz).collect();
+            let candidate = match run.project(&target) {
+                Ok(c) => c,
+                Err(failed) => {
+                    return Ok(stopped(
+                        x,
+                        fx,
+                        iteration,
+                        grad_map_norm,
+                        failed.to_string(),
+                        run.timings,
+                    ));
+                }
+            };
+            let step: Vec<f64> = candidate.iter().zip(&y).map(|(a, b)| a - b).collect();
+            let f_candidate = run.value(&candidate);
+            let model = fy + dot(&gy, &step) + 0.5 * lipschitz * dot(&step, &step);
+            if f_candidate <= model + 1e-7 * fy.abs().max(1e-3) {
+                break (candidate, f_candidate, step);
+            }
+            lipschitz *= 2.0;
+        };
+        grad_map_norm = lipschitz * norm(&step);
+        if grad_map_norm <= threshold {
+            let better = f_candidate <= fx;
+            let (x, fx) = if better {
+                (candidate, f_candidate)
+            } else {
+                (x, fx)
+            };
+            return Ok(PgdResult {
+                power_kw: x,
+                objective: fx,
+                iterations: iteration,
+                converged: true,
+                grad_map_norm,
+                stopped_by: None,
+                timings: run.timings,
+            });
+        }
+        if f_candidate > fx {
+            // Restart: drop the momentum and step from the best point.
+            momentum = 1.0;
+            y = x.clone();
+        } else {
+            let next = 0.5 * (1.0 + (1.0 + 4.0 * momentum * momentum).sqrt());
+            let beta = (momentum - 1.0) / next;
+            y = candidate
+                .iter()
+                .zip(&x)
+                .map(|(c, p)| c + beta * (c - p))
+                .collect();
+            momentum = next;
+            x = candidate;
+            fx = f_candidate;
+            if beta == 0.0 {
+                y.clone_from(&x);
+            }
+        }
+        let (f, g) = run.value_and_gradient(&y);
+        fy = f;
+        gy = g;
+    }
+    let limit = format!("iteration limit {} reached", settings.max_iterations);
+    Ok(stopped(
+        x,
+        fx,
+        settings.max_iterations,
+        grad_map_norm,
+        limit,
+        run.timings,
+    ))
+}
+
+fn stopped(
+    x: Vec<f64>,
+    fx: f64,
+    iterations: usize,
+    grad_map_norm: f64,
+    why: String,
+    timings: Timings,
+) -> PgdResult {
+    PgdResult {
+        power_kw: x,
+        objective: fx,
+        iterations,
+        converged: false,
+        grad_map_norm,
+        stopped_by: Some(why),
+        timings,
+    }
+}

@@ -1,0 +1,133 @@
+//! Euclidean projection onto Ω by clarabel.
+//!
+//! The QP  min ½‖u − v‖²  s.t. u ∈ Ω  is posed with explicit energies, x = (u₁…u_T, e₁…e_T):
+//!
+//! ```text
+//! P = diag(I_T, 0),  q = (−v, 0)
+//! e_t − e_{t−1} − k·u_t = 0        (e_0 = e₀)               ZeroCone(T)
+//! ±u_t ≤ p_max,  e_t ≤ hi_t,  −e_t ≤ −lo_t                  NonnegativeCone(4T)
+//! ```
+//!
+//! The matrices are built once per session; each projection only replaces q, so one solver
+//! (presolve off, as data updates require) serves every iteration.
+
+#![allow(non_snake_case)] // P, A, b: the names of clarabel's problem data
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+
+use super::feasible::Bounds;
+
+/// A projection that did not end `Solved`: clarabel's status, kept as data.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("projection onto the feasible set ended with clarabel status {status:?}")]
+pub struct ProjectionFailed {
+    pub status: String,
+}
+
+/// The reusable projector of one session.
+pub struct Projector {
+    steps: usize,
+    solver: DefaultSolver<f64>,
+    q: Vec<f64>,
+}
+
+impl std::fmt::Debug for Projector {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Projector")
+            .field("steps", &self.steps)
+            .finish()
+    }
+}
+
+fn settings() -> DefaultSettings<f64> {
+    DefaultSettingsBuilder::default()
+        .verbose(false)
+        .presolve_enable(false)
+        .tol_gap_abs(1e-10)
+        .tol_gap_rel(1e-10)
+        .tol_feas(1e-10)
+        .build()
+        .expect("valid clarabel settings")
+}
+
+impl Projector {
+    pub fn new(bounds: &Bounds) -> Result<Self, ProjectionFailed> {
+        let t_max = bounds.steps;
+        let n = 2 * t_max;
+        let (u, e) = (|t: usize| t, |t: usize| t_max + t); // column of u_t, e_t (0-based t)
+        let P = CscMatrix::new_from_triplets(
+            n,
+            n,
+            (0..t_max).collect(),
+            (0..t_max).collect(),
+            vec![1.0; t_max],
+        );
+        let (mut rows, mut cols, mut vals, mut b) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let mut push = |row: usize, col: usize, val: f64| {
+            rows.push(row);
+            cols.push(col);
+            vals.push(val);
+        };
+        for t in 0..t_max {
+            push(t, e(t), 1.0);
+            if t > 0 {
+                push(t, e(t - 1), -1.0);
+            }
+            push(t, u(t), -bounds.k);
+            b.push(if t == 0 { bounds.e0 } else { 0.0 });
+        }
+        let mut row = t_max;
+        for t in 0..t_max {
+            let (lo, hi) = bounds.energy_bounds(t + 1);
+            for (col, sign, limit) in [
+                (u(t), 1.0, bounds.p_max_kw),
+                (u(t), -1.0, bounds.p_max_kw),
+                (e(t), 1.0, hi),
+                (e(t), -1.0, -lo),
+            ] {
+                push(row, col, sign);
+                b.push(limit);
+                row += 1;
+            }
+        }
+        let A = CscMatrix::new_from_triplets(row, n, rows, cols, vals);
+        let cones = [
+            SupportedConeT::ZeroConeT(t_max),
+            SupportedConeT::NonnegativeConeT(4 * t_max),
+        ];
+        let q = vec![0.0; n];
+        let solver = DefaultSolver::new(&P, &q, &A, &b, &cones, settings()).map_err(|e| {
+            ProjectionFailed {
+                status: format!("setup error: {e}"),
+            }
+        })?;
+        Ok(Self {
+            steps: t_max,
+            solver,
+            q,
+        })
+    }
+
+    /// The point of Ω nearest to `v`.
+    pub fn project(&mut self, v: &[f64]) -> Result<Vec<f64>, ProjectionFailed> {
+        for (q, v) in self.q.iter_mut().zip(v) {
+            *q = -v;
+        }
+        self.solver
+            .update_q(&self.q)
+            .map_err(|e| ProjectionFailed {
+                status: format!("data update error: {e}"),
+            })?;
+        self.solver.solve();
+        match self.solver.solution.status {
+            SolverStatus::Solved => Ok(self.solver.solution.x[..self.steps].to_vec()),
+            status => Err(ProjectionFailed {
+                status: format!("{status:?}"),
+            }),
+        }
+    }
+}

@@ -1,0 +1,422 @@
+//! A parking session (`configs/session.toml`): the EV, the charger, the user's wishes and
+//! the tariff and temperature over the horizon. Defaults follow the paper's §VI-A.
+//!
+//! Energies are per unit of `capacity_kwh`; power P is positive when charging. File paths
+//! are relative to the current folder.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::series::{Columns, hourly_window, hours_needed, per_interval};
+use crate::config::{ConfigError, read_toml};
+
+/// The session file as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SessionFile {
+    pub horizon_h: f64,
+    pub dt_h: f64,
+    pub capacity_kwh: f64,
+    pub e_min: f64,
+    pub e_max: f64,
+    pub e0: f64,
+    pub e_des: f64,
+    pub eps: f64,
+    pub p_max_kw: f64,
+    /// Average charge/discharge efficiency: 0.9, the three-phase on-board charger efficiency
+    /// at mid-range currents in the EV specifications shipped in `data/ev/`.
+    pub eta: f64,
+    /// Effective capacity cost γ, €/kWh (paper: (207 − 0.7·45)/0.3 = 585).
+    pub gamma_eur_per_kwh: f64,
+    pub n_series: u32,
+    pub n_parallel: u32,
+    pub v_pack: f64,
+    /// Battery age in days since its first capacity check (model input).
+    pub age_days: f64,
+    /// User preference ρ ∈ [0, 1]: 1 = revenue only, 0 = battery health only.
+    pub rho: f64,
+    pub tariff: TariffSource,
+    pub temperature: TemperatureSource,
+}
+
+impl Default for SessionFile {
+    fn default() -> Self {
+        Self {
+            horizon_h: 12.0,
+            dt_h: 0.25,
+            capacity_kwh: 50.0,
+            e_min: 0.2,
+            e_max: 0.9,
+            e0: 0.5,
+            e_des: 0.7,
+            eps: 0.02,
+            p_max_kw: 22.0,
+            eta: 0.9,
+            gamma_eur_per_kwh: 585.0,
+            n_series: 83,
+            n_parallel: 94,
+            v_pack: 350.0,
+            age_days: 0.0,
+            rho: 0.5,
+            tariff: TariffSource {
+                file: Some(PathBuf::from("data/prices/nl_day_ahead_hourly_utc.csv")),
+                start: Some("2024-06-14T08:00:00Z".to_string()),
+                ..TariffSource::default()
+            },
+            temperature: TemperatureSource {
+                celsius: Some(25.0),
+                ..TemperatureSource::default()
+            },
+        }
+    }
+}
+
+/// `[tariff]`: inline prices, or an hourly day-ahead file (€/MWh) read from `start`.
+/// Without a `[tariff]` table: the shipped Dutch day-ahead prices from 2024-06-14 08:00 UTC.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TariffSource {
+    /// One price per interval, €/kWh (net cost of charging; negative = paid to charge).
+    pub values_eur_per_kwh: Option<Vec<f64>>,
+    pub file: Option<PathBuf>,
+    pub start: Option<String>,
+    pub time_column: String,
+    /// Price column, €/MWh.
+    pub value_column: String,
+}
+
+impl Default for TariffSource {
+    fn default() -> Self {
+        Self {
+            values_eur_per_kwh: None,
+            file: None,
+            start: None,
+            time_column: "datetime_utc".to_string(),
+            value_column: "price_eur_per_mwh".to_string(),
+        }
+    }
+}
+
+/// `[temperature]`: a constant, inline values, or an hourly file (°C) read from `start`.
+/// Without a `[temperature]` table: a constant 25 °C.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TemperatureSource {
+    pub celsius: Option<f64>,
+    pub values_c: Option<Vec<f64>>,
+    pub file: Option<PathBuf>,
+    pub start: Option<String>,
+    pub time_column: String,
+    pub value_column: String,
+}
+
+impl Default for TemperatureSource {
+    fn default() -> Self {
+        Self {
+            celsius: None,
+            values_c: None,
+            file: None,
+            start: None,
+            time_column: "datetime_local_cet".to_string(),
+            value_column: "temp_2m_c".to_string(),
+        }
+    }
+}
+
+/// A validated session with its tariff and temperature resolved per interval.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Session {
+    #[serde(flatten)]
+    pub file: SessionFile,
+    /// T = horizon_h / dt_h.
+    pub steps: usize,
+    /// αₜ, €/kWh.
+    pub tariff_eur_per_kwh: Vec<f64>,
+    /// Cell temperature forecast, °C.
+    pub temperature_c: Vec<f64>,
+}
+
+impl Session {
+    /// Reads, validates and resolves a session file.
+    pub fn load(path: &Path) -> Result<Self, anyhow::Error> {
+        let file: SessionFile = read_toml(path)?;
+        Self::resolve(file, path)
+    }
+
+    /// Validates `file` (read from `path`, named in errors) and resolves its series.
+    pub fn resolve(file: SessionFile, path: &Path) -> Result<Self, anyhow::Error> {
+        let invalid = |key: &str, value: String, fix: &str| ConfigError::Invalid {
+            path: path.to_path_buf(),
+            key: key.to_string(),
+            value,
+            fix: fix.to_string(),
+        };
+        let positive = [
+            ("horizon_h", file.horizon_h),
+            ("dt_h", file.dt_h),
+            ("capacity_kwh", file.capacity_kwh),
+            ("p_max_kw", file.p_max_kw),
+            ("v_pack", file.v_pack),
+        ];
+        for (key, value) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(invalid(key, value.to_string(), "must be a positive number").into());
+            }
+        }
+        let ratio = file.horizon_h / file.dt_h;
+        if (ratio - ratio.round()).abs() > 1e-9 * ratio.max(1.0) || ratio.round() < 1.0 {
+            return Err(invalid(
+                "dt_h",
+                file.dt_h.to_string(),
+                &format!(
+                    "must divide horizon_h = {} into a whole number of intervals",
+                    file.horizon_h
+                ),
+            )
+            .into());
+        }
+        let steps = ratio.round() as usize;
+        for (key, value) in [
+            ("e_min", file.e_min),
+            ("e_max", file.e_max),
+            ("e0", file.e0),
+            ("e_des", file.e_des),
+        ] {
+            if !(value.is_finite() && (0.0..=1.0).contains(&value)) {
+                return Err(invalid(
+                    key,
+                    value.to_string(),
+                    "energies are per unit of capacity: in [0, 1]",
+                )
+                .into());
+            }
+        }
+        if file.e_min >= file.e_max {
+            return Err(invalid(
+                "e_min",
+                file.e_min.to_string(),
+                &format!("must be below e_max = {}", file.e_max),
+            )
+            .into());
+        }
+        if !(file.e_min..=file.e_max).contains(&file.e_des) {
+            return Err(invalid(
+                "e_des",
+                file.e_des.to_string(),
+                &format!(
+                    "must lie in [e_min, e_max] = [{}, {}]",
+                    file.e_min, file.e_max
+                ),
+            )
+            .into());
+        }
+        if !(file.eps.is_finite() && file.eps >= 0.0) {
+            return Err(invalid(
+                "eps",
+                file.eps.to_string(),
+                "the tolerance on the final energy must be ≥ 0",
+            )
+            .into());
+        }
+        if !(file.eta.is_finite() && file.eta > 0.0 && file.eta <= 1.0) {
+            return Err(invalid("eta", file.eta.to_string(), "an efficiency in (0, 1]").into());
+        }
+        if !(file.gamma_eur_per_kwh.is_finite() && file.gamma_eur_per_kwh >= 0.0) {
+            return Err(invalid(
+                "gamma_eur_per_kwh",
+                file.gamma_eur_per_kwh.to_string(),
+                "a cost ≥ 0 in €/kWh",
+            )
+            .into());
+        }
+        if file.n_series == 0 || file.n_parallel == 0 {
+            return Err(invalid(
+                "n_series",
+                format!("{} × {}", file.n_series, file.n_parallel),
+                "cell counts must be ≥ 1",
+            )
+            .into());
+        }
+        if !(file.age_days.is_finite() && file.age_days >= 0.0) {
+            return Err(
+                invalid("age_days", file.age_days.to_string(), "an age ≥ 0 in days").into(),
+            );
+        }
+        check_rho(file.rho).map_err(|fix| invalid("rho", file.rho.to_string(), fix))?;
+        let tariff = resolve_tariff(&file.tariff, file.dt_h, steps, path)?;
+        let temperature = resolve_temperature(&file.temperature, file.dt_h, steps, path)?;
+        Ok(Self {
+            file,
+            steps,
+            tariff_eur_per_kwh: tariff,
+            temperature_c: temperature,
+        })
+    }
+
+    /// k = η·dt/capacity: energy (per unit) gained per kW over one interval.
+    pub fn energy_per_kw(&self) -> f64 {
+        self.file.eta * self.file.dt_h / self.file.capacity_kwh
+    }
+
+    /// The same session with another preference ρ.
+    pub fn with_rho(&self, rho: f64) -> Result<Self, ConfigError> {
+        check_rho(rho).map_err(|fix| ConfigError::Invalid {
+            path: PathBuf::from("--rho"),
+            key: "rho".to_string(),
+            value: rho.to_string(),
+            fix: fix.to_string(),
+        })?;
+        let mut session = self.clone();
+        session.file.rho = rho;
+        Ok(session)
+    }
+}
+
+fn check_rho(rho: f64) -> Result<(), &'static str> {
+    if rho.is_finite() && (0.0..=1.0).contains(&rho) {
+        Ok(())
+    } else {
+        Err("ρ must lie in [0, 1]")
+    }
+}
+
+fn exactly_one(path: &Path, table: &str, given: &[(&str, bool)]) -> Result<(), ConfigError> {
+    let set: Vec<&str> = given
+        .iter()
+        .filter(|(_, on)| *on)
+        .map(|(k, _)| *k)
+        .collect();
+    if set.len() == 1 {
+        return Ok(());
+    }
+    let options = given.iter().map(|(k, _)| *k).collect::<Vec<_>>().join(", ");
+    Err(ConfigError::Invalid {
+        path: path.to_path_buf(),
+        key: table.to_string(),
+        value: if set.is_empty() {
+            "nothing".to_string()
+        } else {
+            set.join(" and ")
+        },
+        fix: format!("give exactly one of {options}"),
+    })
+}
+
+fn inline(path: &Path, key: &str, values: &[f64], steps: usize) -> Result<Vec<f64>, ConfigError> {
+    let invalid = |value: String, fix: String| ConfigError::Invalid {
+        path: path.to_path_buf(),
+        key: key.to_string(),
+        value,
+        fix,
+    };
+    if values.len() != steps {
+        return Err(invalid(
+            format!("{} values", values.len()),
+            format!("give one value per interval: {steps}"),
+        ));
+    }
+    if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+        return Err(invalid(
+            values[i].to_string(),
+            format!("value {i} must be finite"),
+        ));
+    }
+    Ok(values.to_vec())
+}
+
+fn from_file(
+    path: &Path,
+    table: &str,
+    file: &Option<PathBuf>,
+    start: &Option<String>,
+    columns: (&str, &str),
+    dt_h: f64,
+    steps: usize,
+) -> Result<Vec<f64>, anyhow::Error> {
+    let file = file.as_ref().expect("checked by exactly_one");
+    let start = start.as_deref().ok_or_else(|| ConfigError::Invalid {
+        path: path.to_path_buf(),
+        key: format!("{table}.start"),
+        value: "nothing".to_string(),
+        fix: format!(
+            "give the first timestamp of the session in {}, e.g. 2024-06-14T08:00:00Z",
+            file.display()
+        ),
+    })?;
+    let (time_key, value_key) = (
+        format!("{table}.time_column"),
+        format!("{table}.value_column"),
+    );
+    let columns = Columns {
+        time: columns.0,
+        value: columns.1,
+        time_key: &time_key,
+        value_key: &value_key,
+    };
+    let hourly = hourly_window(file, &columns, start, hours_needed(dt_h, steps))?;
+    Ok(per_interval(&hourly, dt_h, steps))
+}
+
+fn resolve_tariff(
+    t: &TariffSource,
+    dt_h: f64,
+    steps: usize,
+    path: &Path,
+) -> Result<Vec<f64>, anyhow::Error> {
+    exactly_one(
+        path,
+        "tariff",
+        &[
+            ("values_eur_per_kwh", t.values_eur_per_kwh.is_some()),
+            ("file", t.file.is_some()),
+        ],
+    )?;
+    match &t.values_eur_per_kwh {
+        Some(values) => Ok(inline(path, "tariff.values_eur_per_kwh", values, steps)?),
+        None => {
+            let per_mwh = from_file(
+                path,
+                "tariff",
+                &t.file,
+                &t.start,
+                (&t.time_column, &t.value_column),
+                dt_h,
+                steps,
+            )?;
+            Ok(per_mwh.into_iter().map(|p| p / 1000.0).collect())
+        }
+    }
+}
+
+fn resolve_temperature(
+    t: &TemperatureSource,
+    dt_h: f64,
+    steps: usize,
+    path: &Path,
+) -> Result<Vec<f64>, anyhow::Error> {
+    exactly_one(
+        path,
+        "temperature",
+        &[
+            ("celsius", t.celsius.is_some()),
+            ("values_c", t.values_c.is_some()),
+            ("file", t.file.is_some()),
+        ],
+    )?;
+    if let Some(c) = t.celsius {
+        return Ok(inline(path, "temperature.celsius", &vec![c; steps], steps)?);
+    }
+    if let Some(values) = &t.values_c {
+        return Ok(inline(path, "temperature.values_c", values, steps)?);
+    }
+    from_file(
+        path,
+        "temperature",
+        &t.file,
+        &t.start,
+        (&t.time_column, &t.value_column),
+        dt_h,
+        steps,
+    )
+}
