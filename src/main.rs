@@ -63,6 +63,22 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// The ρ trade-off curve: one optimal schedule per ρ from 0 to 1, plus references.
+    Tradeoff {
+        #[arg(long, default_value = "checkpoints/picnn")]
+        checkpoint: PathBuf,
+        #[arg(long, default_value = "configs/session.toml")]
+        session: PathBuf,
+        /// Number of ρ values, evenly spaced over [0, 1].
+        #[arg(long, default_value_t = 11)]
+        points: usize,
+        /// Output folder for tradeoff.csv and tradeoff.png.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Print exactly one JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 fn main() -> ExitCode {
@@ -99,6 +115,13 @@ fn run(cli: Cli) -> Result<()> {
             out,
             json,
         } => app::schedule::run(&checkpoint, &session, rho, &out, json),
+        Command::Tradeoff {
+            checkpoint,
+            session,
+            points,
+            out,
+            json,
+        } => app::tradeoff::run(&checkpoint, &session, points, &out, json),
         Command::Eval {
             checkpoint,
             cells,

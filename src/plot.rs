@@ -313,3 +313,66 @@ pub fn energy(
         Ok(())
     })
 }
+
+/// One labelled point of a trade-off figure.
+pub struct TradeoffPoint {
+    pub label: String,
+    pub degradation_cost_eur: f64,
+    pub v2g_cost_eur: f64,
+}
+
+/// V2G cost against degradation cost along ρ, with reference points (the paper's Fig. 5).
+pub fn tradeoff(
+    path: &Path,
+    title: &str,
+    curve: &[TradeoffPoint],
+    references: &[TradeoffPoint],
+) -> Result<()> {
+    png(path, |root| {
+        let all = || curve.iter().chain(references);
+        let (x0, x1) = padded_range(all().map(|p| p.degradation_cost_eur));
+        let (y0, y1) = padded_range(all().map(|p| p.v2g_cost_eur));
+        let mut chart = drawing(
+            ChartBuilder::on(root)
+                .caption(title, ("sans-serif", 22))
+                .margin(20)
+                .x_label_area_size(45)
+                .y_label_area_size(70)
+                .build_cartesian_2d(x0..x1, y0..y1),
+        )?;
+        drawing(
+            chart
+                .configure_mesh()
+                .x_desc("degradation cost θ2 (€)")
+                .y_desc("V2G cost θ1 (€, negative = revenue)")
+                .draw(),
+        )?;
+        let points: Vec<(f64, f64)> = curve
+            .iter()
+            .map(|p| (p.degradation_cost_eur, p.v2g_cost_eur))
+            .collect();
+        drawing(chart.draw_series(LineSeries::new(points.clone(), BLUE.stroke_width(2))))?
+            .label("optimal schedules, ρ from 0 to 1")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
+        drawing(chart.draw_series(curve.iter().map(|p| {
+            EmptyElement::at((p.degradation_cost_eur, p.v2g_cost_eur))
+                + Circle::new((0, 0), 4, BLUE.filled())
+                + Text::new(p.label.clone(), (6, -14), ("sans-serif", 13))
+        })))?;
+        drawing(chart.draw_series(references.iter().map(|p| {
+            EmptyElement::at((p.degradation_cost_eur, p.v2g_cost_eur))
+                + TriangleMarker::new((0, 0), 7, RED.filled())
+                + Text::new(p.label.clone(), (8, 4), ("sans-serif", 14))
+        })))?
+        .label("references")
+        .legend(|(x, y)| TriangleMarker::new((x + 10, y), 6, RED.filled()));
+        drawing(
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw(),
+        )?;
+        Ok(())
+    })
+}

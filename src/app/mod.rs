@@ -3,4 +3,5 @@
 pub mod evaluate;
 pub mod prepare;
 pub mod schedule;
+pub mod tradeoff;
 pub mod train;

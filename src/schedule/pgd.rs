@@ -5,9 +5,9 @@
 //! Each iteration takes y, its value and gradient, and the proximal step
 //! u⁺ = Π_Ω(y − ∇J(y)/L), doubling L until the descent condition
 //! J(u⁺) ≤ J(y) + ∇J(y)ᵀ(u⁺ − y) + L/2‖u⁺ − y‖² holds. L never decreases, so for convex J
-//! with L-Lipschitz gradient the classic O(1/k²) rate holds; a restart (momentum reset
-//! when J would increase) keeps the iterates monotone. The stopping test is the norm of the
-//! gradient mapping G(y) = L·(y − u⁺), which is zero exactly at a minimiser.
+//! with L-Lipschitz gradient the classic O(1/k²) rate holds; restarts (momentum reset when
+//! the step turns against it) keep it fast on the strongly convex pieces. The stopping test
+//! is the norm of the gradient mapping G(y) = L·(y − u⁺), zero exactly at a minimiser.
 
 use std::time::{Duration, Instant};
 
@@ -152,7 +152,9 @@ pub fn solve(
             let step: Vec<f64> = candidate.iter().zip(&y).map(|(a, b)| a - b).collect();
             let f_candidate = run.value(&candidate);
             let model = fy + dot(&gy, &step) + 0.5 * lipschitz * dot(&step, &step);
-            if f_candidate <= model + 1e-7 * fy.abs().max(1e-3) {
+            // The network runs in f32: values carry ~1e-7 relative noise, so the test allows
+            // a slack well above it (1e-6 relative) rather than doubling L on noise.
+            if f_candidate <= model + 1e-6 * fy.abs().max(1e-3) {
                 break (candidate, f_candidate, step);
             }
             lipschitz *= 2.0;
@@ -175,10 +177,22 @@ pub fn solve(
                 timings: run.timings,
             });
         }
-        if f_candidate > fx {
-            // Restart: drop the momentum and step from the best point.
+        // Gradient restart (O'Donoghue & Candès): drop the momentum when the step turns
+        // against it, (y − u⁺)ᵀ(u⁺ − x) > 0; it needs no (noisy) function values.
+        let against: f64 = y
+            .iter()
+            .zip(&candidate)
+            .zip(&x)
+            .map(|((y, c), p)| (y - c) * (c - p))
+            .sum();
+        if against > 0.0 && f_candidate > fx {
             momentum = 1.0;
             y = x.clone();
+        } else if against > 0.0 {
+            momentum = 1.0;
+            x = candidate;
+            fx = f_candidate;
+            y.clone_from(&x);
         } else {
             let next = 0.5 * (1.0 + (1.0 + 4.0 * momentum * momentum).sqrt());
             let beta = (momentum - 1.0) / next;

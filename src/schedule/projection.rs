@@ -9,7 +9,9 @@
 //! ```
 //!
 //! The matrices are built once per session; each projection only replaces q, so one solver
-//! (presolve off, as data updates require) serves every iteration.
+//! (presolve off, as data updates require) serves every iteration. Tolerances (gap
+//! 1e-12, feasibility 1e-11) put the result inside Ω to ~1e-9 and within ~1e-5 kW of the
+//! exact projection (an interior-point gap ε leaves a distance of order √ε).
 
 #![allow(non_snake_case)] // P, A, b: the names of clarabel's problem data
 
@@ -46,9 +48,9 @@ fn settings() -> DefaultSettings<f64> {
     DefaultSettingsBuilder::default()
         .verbose(false)
         .presolve_enable(false)
-        .tol_gap_abs(1e-10)
-        .tol_gap_rel(1e-10)
-        .tol_feas(1e-10)
+        .tol_gap_abs(1e-12)
+        .tol_gap_rel(1e-12)
+        .tol_feas(1e-11)
         .build()
         .expect("valid clarabel settings")
 }

@@ -192,3 +192,46 @@ pub fn test_config(dir: &Path) -> PathBuf {
     std::fs::write(&path, text).unwrap();
     path
 }
+
+/// A checkpoint trained once per test binary with the test config.
+pub fn shared_checkpoint() -> &'static Path {
+    static DIR: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    DIR.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap().keep();
+        let config = test_config(&dir);
+        let out = v2g(
+            &dir,
+            &["train", "--config", config.to_str().unwrap(), "--quiet"],
+        );
+        assert!(out.status.success(), "{}", stderr(&out));
+        dir.join("ckpt")
+    })
+}
+
+/// The default session file with the shipped tariff named by absolute path, plus `extra` lines
+/// (appended before the tables; later keys of the same name are not allowed in TOML, so
+/// callers replace keys with [`session_with`]).
+pub fn session_text() -> String {
+    let text = std::fs::read_to_string(repo().join("configs/session.toml")).unwrap();
+    text.replace("\"data/", &format!("\"{}/data/", repo().display()))
+}
+
+/// `session_text()` with `from` replaced by `to`, written to `dir/session.toml`.
+pub fn session_with(dir: &Path, from: &str, to: &str) -> PathBuf {
+    let text = session_text();
+    assert!(
+        from.is_empty() || text.contains(from),
+        "`{from}` not in the session file"
+    );
+    let path = dir.join("session.toml");
+    std::fs::write(
+        &path,
+        if from.is_empty() {
+            text
+        } else {
+            text.replacen(from, to, 1)
+        },
+    )
+    .unwrap();
+    path
+}

@@ -1,0 +1,179 @@
+//! `v2g tradeoff`: optimal schedules along ρ ∈ [0, 1] and two reference schedules.
+
+use std::path::Path;
+
+use anyhow::{Result, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+use polars::prelude::*;
+use serde::Serialize;
+
+use super::schedule::{load_model, load_session};
+use crate::data::tables::write_csv;
+use crate::plot::{self, TradeoffPoint};
+use crate::schedule::pgd::PgdSettings;
+use crate::schedule::session::Session;
+use crate::schedule::{Schedule, Scheduler, describe};
+
+/// One row of the trade-off table.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TradeoffRow {
+    /// `rho=0.30`, `uncontrolled` or `price-only`.
+    pub label: String,
+    pub rho: f64,
+    pub v2g_cost_eur: f64,
+    pub degradation_cost_eur: f64,
+    pub objective_eur: f64,
+    pub iterations: usize,
+    pub converged: bool,
+    pub solve_ms: f64,
+}
+
+impl TradeoffRow {
+    fn of(label: String, s: &Schedule) -> Self {
+        Self {
+            label,
+            rho: s.rho,
+            v2g_cost_eur: s.v2g_cost_eur,
+            degradation_cost_eur: s.degradation_cost_eur,
+            objective_eur: s.objective_eur,
+            iterations: s.iterations,
+            converged: s.converged,
+            solve_ms: s.solve_ms,
+        }
+    }
+}
+
+/// The curve (one row per ρ, increasing) and the references (uncontrolled, price-only).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Tradeoff {
+    pub curve: Vec<TradeoffRow>,
+    pub references: Vec<TradeoffRow>,
+}
+
+/// Solves `session` for `points` values of ρ from 0 to 1, each warm-started from the last.
+pub fn tradeoff(
+    scheduler: &Scheduler,
+    session: &Session,
+    points: usize,
+    progress: bool,
+) -> Result<Tradeoff> {
+    if points < 2 {
+        bail!("--points {points}: at least 2 points (ρ = 0 and ρ = 1) are needed");
+    }
+    let bar = if progress {
+        ProgressBar::new(points as u64)
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} ρ {pos}/{len} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let mut curve = Vec::with_capacity(points);
+    let mut warm: Option<Vec<f64>> = None;
+    let mut last: Option<Schedule> = None;
+    for i in 0..points {
+        let rho = i as f64 / (points - 1) as f64;
+        let mut prepared = scheduler.prepare(&session.with_rho(rho)?)?;
+        let schedule = scheduler.solve(&mut prepared, warm.as_deref())?;
+        bar.set_message(format!("ρ = {rho:.2}: {} iterations", schedule.iterations));
+        bar.inc(1);
+        curve.push(TradeoffRow::of(format!("rho={rho:.2}"), &schedule));
+        warm = Some(schedule.power_kw.clone());
+        last = Some(schedule);
+    }
+    bar.finish_and_clear();
+    let prepared = scheduler.prepare(&session.with_rho(1.0)?)?;
+    let uncontrolled = describe(&prepared, prepared.bounds.uncontrolled(session.file.e_des));
+    let mut references = vec![TradeoffRow::of("uncontrolled".to_string(), &uncontrolled)];
+    if let Some(price_only) = last {
+        references.push(TradeoffRow::of("price-only".to_string(), &price_only));
+    }
+    Ok(Tradeoff { curve, references })
+}
+
+fn table(rows: &[&TradeoffRow]) -> PolarsResult<DataFrame> {
+    df!(
+        "label" => rows.iter().map(|r| r.label.clone()).collect::<Vec<_>>(),
+        "rho" => rows.iter().map(|r| r.rho).collect::<Vec<_>>(),
+        "v2g_cost_eur" => rows.iter().map(|r| r.v2g_cost_eur).collect::<Vec<_>>(),
+        "degradation_cost_eur" => rows.iter().map(|r| r.degradation_cost_eur).collect::<Vec<_>>(),
+        "objective_eur" => rows.iter().map(|r| r.objective_eur).collect::<Vec<_>>(),
+        "iterations" => rows.iter().map(|r| r.iterations as u32).collect::<Vec<_>>(),
+        "converged" => rows.iter().map(|r| r.converged).collect::<Vec<_>>(),
+        "solve_ms" => rows.iter().map(|r| r.solve_ms).collect::<Vec<_>>(),
+    )
+}
+
+fn point(r: &TradeoffRow, label: String) -> TradeoffPoint {
+    TradeoffPoint {
+        label,
+        degradation_cost_eur: r.degradation_cost_eur,
+        v2g_cost_eur: r.v2g_cost_eur,
+    }
+}
+
+pub fn run(checkpoint: &Path, session: &Path, points: usize, out: &Path, json: bool) -> Result<()> {
+    let (model, device) = load_model(checkpoint)?;
+    let session = load_session(session, None)?;
+    let scheduler = Scheduler {
+        model: &model,
+        device,
+        settings: PgdSettings::default(),
+    };
+    let result = tradeoff(&scheduler, &session, points, !json)?;
+    std::fs::create_dir_all(out)?;
+    let rows: Vec<&TradeoffRow> = result.curve.iter().chain(&result.references).collect();
+    write_csv(&out.join("tradeoff.csv"), &mut table(&rows)?)?;
+    let curve: Vec<TradeoffPoint> = result
+        .curve
+        .iter()
+        .map(|r| point(r, format!("ρ={:.2}", r.rho)))
+        .collect();
+    let references: Vec<TradeoffPoint> = result
+        .references
+        .iter()
+        .map(|r| point(r, r.label.clone()))
+        .collect();
+    plot::tradeoff(
+        &out.join("tradeoff.png"),
+        "Trade-off: V2G cost vs battery degradation cost",
+        &curve,
+        &references,
+    )?;
+    if json {
+        println!("{}", serde_json::to_string(&result)?);
+    } else {
+        let body: Vec<Vec<String>> = rows
+            .iter()
+            .map(|r| {
+                vec![
+                    r.label.clone(),
+                    format!("{:.4}", r.v2g_cost_eur),
+                    format!("{:.4}", r.degradation_cost_eur),
+                    format!("{:.4}", r.objective_eur),
+                    r.iterations.to_string(),
+                    r.converged.to_string(),
+                    format!("{:.1}", r.solve_ms),
+                ]
+            })
+            .collect();
+        println!(
+            "{}",
+            crate::report::table(
+                &[
+                    "schedule",
+                    "θ1 V2G €",
+                    "θ2 degradation €",
+                    "J €",
+                    "iterations",
+                    "converged",
+                    "ms"
+                ],
+                &body
+            )
+        );
+        println!("tradeoff.csv, tradeoff.png in {}", out.display());
+    }
+    Ok(())
+}
