@@ -165,7 +165,7 @@ pub fn hourly_window(
         });
     }
     let mut window = Vec::with_capacity(hours);
-    for i in lo..lo + hours {
+    for (i, value) in values.iter().enumerate().skip(lo).take(hours) {
         if i > lo {
             let (previous, found) = (timestamp(i - 1)?, timestamp(i)?);
             if found - previous != Duration::hours(1) {
@@ -177,7 +177,7 @@ pub fn hourly_window(
                 });
             }
         }
-        let value = values[i]
+        let value = value
             .as_deref()
             .and_then(|v| v.trim().parse::<f64>().ok())
             .filter(|v| v.is_finite());

@@ -1,0 +1,350 @@
+//! `v2g schedule` and `v2g tradeoff` through the real binary, and every bad session input.
+
+mod common;
+
+use std::path::Path;
+
+use common::{assert_input_error, session_with, shared_checkpoint, v2g};
+
+fn schedule(dir: &Path, session: &Path, extra: &[&str]) -> std::process::Output {
+    let ckpt = shared_checkpoint().to_str().unwrap().to_string();
+    let out = dir.join("out").to_str().unwrap().to_string();
+    let mut args = vec![
+        "schedule",
+        "--checkpoint",
+        &ckpt,
+        "--session",
+        session.to_str().unwrap(),
+        "--out",
+        &out,
+    ];
+    args.extend_from_slice(extra);
+    v2g(dir, &args)
+}
+
+#[test]
+fn schedule_json_and_outputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let session = session_with(dir.path(), "", "");
+    let out = schedule(dir.path(), &session, &["--json", "--rho", "0.3"]);
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let stdout = common::stdout(&out);
+    assert_eq!(stdout.trim().lines().count(), 1);
+    let s: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
+    assert_eq!(s["rho"], 0.3);
+    assert_eq!(s["dt_h"], 0.25);
+    assert_eq!(s["power_kw"].as_array().unwrap().len(), 48);
+    let energy = s["energy_pu"].as_array().unwrap();
+    assert_eq!(energy.len(), 49);
+    assert_eq!(energy[0], 0.5);
+    let last = energy[48].as_f64().unwrap();
+    assert!(
+        (0.68 - 1e-7..=0.72 + 1e-7).contains(&last),
+        "final energy {last}"
+    );
+    for key in [
+        "v2g_cost_eur",
+        "degradation_cost_eur",
+        "objective_eur",
+        "grad_map_norm",
+        "solve_ms",
+    ] {
+        assert!(s[key].is_number(), "{key}");
+    }
+    assert_eq!(s["converged"], true);
+    assert!(s["iterations"].as_u64().unwrap() >= 1);
+    let csv = std::fs::read_to_string(dir.path().join("out/schedule.csv")).unwrap();
+    assert_eq!(
+        csv.lines().next().unwrap(),
+        "t,start_h,tariff_eur_per_kwh,temperature_c,power_kw,energy_pu,fade"
+    );
+    assert_eq!(csv.lines().count(), 49);
+    assert!(
+        dir.path().join("out/schedule.png").is_file()
+            && dir.path().join("out/energy.png").is_file()
+    );
+}
+
+#[test]
+fn tradeoff_writes_table_and_plot() {
+    let dir = tempfile::tempdir().unwrap();
+    let session = session_with(dir.path(), "", "");
+    let ckpt = shared_checkpoint().to_str().unwrap();
+    let out_dir = dir.path().join("out");
+    let args = [
+        "tradeoff",
+        "--checkpoint",
+        ckpt,
+        "--session",
+        session.to_str().unwrap(),
+        "--points",
+        "5",
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--json",
+    ];
+    let out = v2g(dir.path(), &args);
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let t: serde_json::Value = serde_json::from_str(common::stdout(&out).trim()).unwrap();
+    assert_eq!(t["curve"].as_array().unwrap().len(), 5);
+    assert_eq!(t["references"][0]["label"], "uncontrolled");
+    let csv = std::fs::read_to_string(out_dir.join("tradeoff.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 5 + 2);
+    assert!(out_dir.join("tradeoff.png").is_file());
+}
+
+fn bad_session(from: &str, to: &str, needles: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    let session = session_with(dir.path(), from, to);
+    let out = schedule(dir.path(), &session, &[]);
+    assert_input_error(&out, needles);
+    assert!(
+        !dir.path().join("out/schedule.csv").exists(),
+        "no output on error"
+    );
+}
+
+#[test]
+fn infeasible_session_shows_the_reachable_range() {
+    bad_session(
+        "p_max_kw = 22",
+        "p_max_kw = 0.5",
+        &["infeasible session", "reachable range", "[0.392, 0.608]"],
+    );
+}
+
+#[test]
+fn session_syntax_error() {
+    bad_session(
+        "e0 = 0.5",
+        "e0 = 0..5",
+        &["session.toml", "line 7, column 8"],
+    );
+}
+
+#[test]
+fn session_unknown_key() {
+    bad_session(
+        "e0 = 0.5",
+        "e_0 = 0.5",
+        &["session.toml", "unknown field `e_0`"],
+    );
+}
+
+#[test]
+fn session_wrong_type() {
+    bad_session(
+        "e0 = 0.5",
+        "e0 = \"half\"",
+        &["session.toml", "expected f64"],
+    );
+}
+
+#[test]
+fn session_rho_outside_unit_interval() {
+    bad_session("rho = 0.5", "rho = 1.5", &["`rho` = 1.5", "[0, 1]"]);
+}
+
+#[test]
+fn cli_rho_outside_unit_interval() {
+    let dir = tempfile::tempdir().unwrap();
+    let session = session_with(dir.path(), "", "");
+    assert_input_error(
+        &schedule(dir.path(), &session, &["--rho=-0.1"]),
+        &["--rho", "`rho` = -0.1"],
+    );
+}
+
+#[test]
+fn session_energy_bounds_out_of_order() {
+    bad_session(
+        "e_min = 0.2",
+        "e_min = 0.95",
+        &["`e_min` = 0.95", "below e_max"],
+    );
+}
+
+#[test]
+fn session_target_outside_bounds() {
+    bad_session(
+        "e_des = 0.7",
+        "e_des = 0.95",
+        &["`e_des` = 0.95", "[e_min, e_max]"],
+    );
+}
+
+#[test]
+fn session_negative_tolerance() {
+    bad_session("eps = 0.02", "eps = -0.01", &["`eps` = -0.01", "≥ 0"]);
+}
+
+#[test]
+fn session_interval_does_not_divide_horizon() {
+    bad_session(
+        "dt_h = 0.25",
+        "dt_h = 0.7",
+        &["`dt_h` = 0.7", "divide horizon_h"],
+    );
+}
+
+#[test]
+fn session_nonpositive_power() {
+    bad_session(
+        "p_max_kw = 22",
+        "p_max_kw = 0",
+        &["`p_max_kw` = 0", "positive"],
+    );
+}
+
+#[test]
+fn session_nonpositive_capacity() {
+    bad_session(
+        "capacity_kwh = 50",
+        "capacity_kwh = -50",
+        &["`capacity_kwh` = -50", "positive"],
+    );
+}
+
+#[test]
+fn tariff_values_of_wrong_length() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = common::session_text();
+    let start = text.find("[tariff]").unwrap();
+    let end = text.find("[temperature]").unwrap();
+    let text = format!(
+        "{}[tariff]\nvalues_eur_per_kwh = [0.1, 0.2, 0.3]\n\n{}",
+        &text[..start],
+        &text[end..]
+    );
+    let path = dir.path().join("session.toml");
+    std::fs::write(&path, text).unwrap();
+    assert_input_error(
+        &schedule(dir.path(), &path, &[]),
+        &["tariff.values_eur_per_kwh", "3 values", "48"],
+    );
+}
+
+fn tariff_file(dir: &Path, csv: &str, start: &str) -> std::path::PathBuf {
+    std::fs::write(dir.join("prices.csv"), csv).unwrap();
+    let text = common::session_text();
+    let begin = text.find("[tariff]").unwrap();
+    let end = text.find("[temperature]").unwrap();
+    let tariff = format!(
+        "[tariff]\nfile = {:?}\nstart = \"{start}\"\n\n",
+        dir.join("prices.csv").display().to_string()
+    );
+    let path = dir.join("session.toml");
+    std::fs::write(&path, format!("{}{tariff}{}", &text[..begin], &text[end..])).unwrap();
+    path
+}
+
+fn hourly_csv(header: &str, hours: usize, value: impl Fn(usize) -> String) -> String {
+    let mut csv = format!("{header}\n");
+    for h in 0..hours {
+        csv.push_str(&format!("2024-06-14T{:02}:00:00Z,{}\n", h, value(h)));
+    }
+    csv
+}
+
+#[test]
+fn tariff_file_with_wrong_column_names() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = hourly_csv("time,price", 13, |_| "50".into());
+    let session = tariff_file(dir.path(), &csv, "2024-06-14T00:00:00Z");
+    assert_input_error(
+        &schedule(dir.path(), &session, &[]),
+        &[
+            "prices.csv",
+            "no column `datetime_utc`",
+            "time, price",
+            "tariff.time_column",
+        ],
+    );
+}
+
+#[test]
+fn tariff_start_outside_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = hourly_csv("datetime_utc,price_eur_per_mwh", 13, |_| "50".into());
+    let session = tariff_file(dir.path(), &csv, "2025-01-01T00:00:00Z");
+    assert_input_error(
+        &schedule(dir.path(), &session, &[]),
+        &["prices.csv", "outside the file", "2024-06-14T00:00:00Z"],
+    );
+}
+
+#[test]
+fn tariff_file_too_short_for_the_horizon() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = hourly_csv("datetime_utc,price_eur_per_mwh", 10, |_| "50".into());
+    let session = tariff_file(dir.path(), &csv, "2024-06-14T00:00:00Z");
+    assert_input_error(
+        &schedule(dir.path(), &session, &[]),
+        &["prices.csv", "needs 12 hourly rows", "ends after 10"],
+    );
+}
+
+#[test]
+fn tariff_file_with_nan() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = hourly_csv("datetime_utc,price_eur_per_mwh", 13, |h| {
+        if h == 4 { "NaN".into() } else { "50".into() }
+    });
+    let session = tariff_file(dir.path(), &csv, "2024-06-14T00:00:00Z");
+    assert_input_error(
+        &schedule(dir.path(), &session, &[]),
+        &["prices.csv", "row 6", "not finite"],
+    );
+}
+
+#[test]
+fn tariff_file_with_a_missing_hour() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = hourly_csv("datetime_utc,price_eur_per_mwh", 14, |_| "50".into())
+        .replace("2024-06-14T05:00:00Z,50\n", "");
+    let session = tariff_file(dir.path(), &csv, "2024-06-14T00:00:00Z");
+    assert_input_error(
+        &schedule(dir.path(), &session, &[]),
+        &["prices.csv", "hour missing", "06:00"],
+    );
+}
+
+#[test]
+fn shipped_price_gap_is_detected() {
+    // 2023-12-30 23:00 is missing from the shipped file.
+    let dir = tempfile::tempdir().unwrap();
+    let session = session_with(dir.path(), "2024-06-14T08:00:00Z", "2023-12-30T18:00:00Z");
+    assert_input_error(
+        &schedule(dir.path(), &session, &[]),
+        &["nl_day_ahead_hourly_utc.csv", "hour missing"],
+    );
+}
+
+#[test]
+fn temperature_from_the_weather_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let weather = common::repo().join("data/weather/hourly_temp2m_2010_degC.csv");
+    let session = session_with(
+        dir.path(),
+        "celsius = 25",
+        &format!(
+            "file = {:?}\nstart = \"2010-07-10 08:00:00+02:00\"",
+            weather.display().to_string()
+        ),
+    );
+    let out = schedule(dir.path(), &session, &["--json"]);
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let s: serde_json::Value = serde_json::from_str(common::stdout(&out).trim()).unwrap();
+    // 08:00 local on 2010-07-10 was 23.58 °C, the next hour 25.94 °C.
+    assert_eq!(s["temperature_c"][0], 23.58);
+    assert_eq!(s["temperature_c"][4], 25.94);
+}
+
+#[test]
+fn temperature_given_twice() {
+    bad_session(
+        "celsius = 25",
+        "celsius = 25\nvalues_c = [20.0]",
+        &["`temperature`", "exactly one of"],
+    );
+}
