@@ -8,8 +8,8 @@ use std::path::Path;
 use criterion::{Criterion, criterion_group, criterion_main};
 
 use v2g::app::schedule::{load_model, load_session};
-use v2g::schedule::Scheduler;
 use v2g::schedule::pgd::PgdSettings;
+use v2g::schedule::{Scheduler, conic};
 
 fn schedule(c: &mut Criterion) {
     let checkpoint = Path::new("checkpoints/picnn");

@@ -27,6 +27,7 @@ pub fn is_input_error(err: &anyhow::Error) -> bool {
             || cause.is::<checkpoint::CheckpointError>()
             || cause.is::<schedule::feasible::Infeasible>()
             || cause.is::<schedule::series::SeriesError>()
+            || cause.is::<schedule::fleet::FleetError>()
             || cause.is::<std::io::Error>()
     })
 }

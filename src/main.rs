@@ -56,6 +56,9 @@ enum Command {
         /// User preference ρ ∈ [0, 1], overriding the session file's.
         #[arg(long)]
         rho: Option<f64>,
+        /// pgd (projected gradient), conic (exact cone program with dual bound) or both.
+        #[arg(long, value_enum, default_value = "pgd")]
+        method: app::schedule::Method,
         /// Output folder for schedule.csv, schedule.png, energy.png.
         #[arg(long, default_value = "out")]
         out: PathBuf,
@@ -74,6 +77,30 @@ enum Command {
         points: usize,
         /// Output folder for tradeoff.csv and tradeoff.png.
         #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Print exactly one JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Write a checkpoint's PICNN (weights, activations, normalisation, units) as JSON.
+    Export {
+        #[arg(long, default_value = "checkpoints/picnn")]
+        checkpoint: PathBuf,
+        #[arg(long, default_value = "weights.json")]
+        out: PathBuf,
+    },
+    /// Schedule many EV sessions (one per row of a CSV) in parallel.
+    Fleet {
+        #[arg(long, default_value = "checkpoints/picnn")]
+        checkpoint: PathBuf,
+        /// One row per EV: id, start (or arrival, departure), horizon_h, e0, e_des, capacity_kwh, p_max_kw, rho, age_days.
+        #[arg(long)]
+        sessions: PathBuf,
+        /// Base session: defaults and the shared tariff and temperature sources.
+        #[arg(long, default_value = "configs/session.toml")]
+        session: PathBuf,
+        /// Per-EV results; the profiles go to <name>-profiles.csv beside it.
+        #[arg(long, default_value = "out/fleet-results.csv")]
         out: PathBuf,
         /// Print exactly one JSON object on stdout.
         #[arg(long)]
@@ -112,9 +139,10 @@ fn run(cli: Cli) -> Result<()> {
             checkpoint,
             session,
             rho,
+            method,
             out,
             json,
-        } => app::schedule::run(&checkpoint, &session, rho, &out, json),
+        } => app::schedule::run(&checkpoint, &session, rho, method, &out, json),
         Command::Tradeoff {
             checkpoint,
             session,
@@ -122,6 +150,14 @@ fn run(cli: Cli) -> Result<()> {
             out,
             json,
         } => app::tradeoff::run(&checkpoint, &session, points, &out, json),
+        Command::Export { checkpoint, out } => app::export::run(&checkpoint, &out),
+        Command::Fleet {
+            checkpoint,
+            sessions,
+            session,
+            out,
+            json,
+        } => app::fleet::run(&checkpoint, &sessions, &session, &out, json),
         Command::Eval {
             checkpoint,
             cells,

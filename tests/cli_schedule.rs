@@ -269,7 +269,11 @@ fn tariff_start_outside_the_file() {
     let session = tariff_file(dir.path(), &csv, "2025-01-01T00:00:00Z");
     assert_input_error(
         &schedule(dir.path(), &session, &[]),
-        &["prices.csv", "outside the file", "2024-06-14T00:00:00Z"],
+        &[
+            "prices.csv",
+            "outside the file",
+            "covers 2024-06-14T00:00:00+00:00",
+        ],
     );
 }
 

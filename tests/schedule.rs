@@ -12,6 +12,7 @@ use v2g::app::tradeoff::tradeoff;
 use v2g::schedule::feasible::Bounds;
 use v2g::schedule::pgd::PgdSettings;
 use v2g::schedule::projection::Projector;
+use v2g::schedule::series::SeriesCache;
 use v2g::schedule::session::{Session, SessionFile, TariffSource, TemperatureSource};
 use v2g::schedule::{Scheduler, describe};
 
@@ -29,7 +30,7 @@ fn session(edit: impl FnOnce(&mut SessionFile)) -> Session {
         ..SessionFile::default()
     };
     edit(&mut file);
-    Session::resolve(file, Path::new("test-session")).unwrap()
+    Session::resolve(file, Path::new("test-session"), &SeriesCache::default()).unwrap()
 }
 
 fn dist(a: &[f64], b: &[f64]) -> f64 {

@@ -1,6 +1,8 @@
 //! The `v2g` subcommands: each reads its inputs, runs the library and writes its outputs.
 
 pub mod evaluate;
+pub mod export;
+pub mod fleet;
 pub mod prepare;
 pub mod schedule;
 pub mod tradeoff;

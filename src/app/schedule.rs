@@ -9,9 +9,10 @@ use polars::prelude::*;
 use crate::checkpoint::Checkpoint;
 use crate::data::tables::write_csv;
 use crate::model::{FadeModel, Picnn};
+use crate::schedule::conic;
 use crate::schedule::pgd::PgdSettings;
 use crate::schedule::session::Session;
-use crate::schedule::{Schedule, Scheduler};
+use crate::schedule::{Schedule, Scheduler, describe};
 use crate::{device, plot};
 
 /// The checkpoint's PICNN with constant weights on the autodiff device (∇ w.r.t. inputs only).
@@ -100,10 +101,81 @@ pub fn summary(s: &Schedule) -> String {
     )
 }
 
+/// How to solve the schedule problem.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// Projected gradient descent (burn autodiff + clarabel projections).
+    Pgd,
+    /// The exact exponential-cone program in clarabel, with its dual bound.
+    Conic,
+    /// Both, reporting how far PGD is from the certified optimum.
+    Both,
+}
+
+/// A schedule with the method that produced it and, with the cone program, its certificate.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Report {
+    #[serde(flatten)]
+    pub schedule: Schedule,
+    pub method: Method,
+    /// Dual bound of the cone program: no schedule in Ω has a lower J, €.
+    pub lower_bound_eur: Option<f64>,
+    /// Relative primal-dual gap of the cone program.
+    pub gap_rel: Option<f64>,
+    /// The cone program's own primal objective (exact softplus, f64), €.
+    pub conic_objective_eur: Option<f64>,
+    pub conic_solve_ms: Option<f64>,
+    /// `both`: (J_pgd − J_conic)/|J_conic|, both evaluated by the same network.
+    pub pgd_vs_conic_rel: Option<f64>,
+}
+
+/// Solves `session` with `method`.
+pub fn solve(scheduler: &Scheduler, session: &Session, method: Method) -> Result<Report> {
+    let mut prepared = scheduler.prepare(session)?;
+    let pgd = match method {
+        Method::Conic => None,
+        Method::Pgd | Method::Both => Some(scheduler.solve(&mut prepared, None)?),
+    };
+    let mut report = Report {
+        schedule: Schedule::default(),
+        method,
+        lower_bound_eur: None,
+        gap_rel: None,
+        conic_objective_eur: None,
+        conic_solve_ms: None,
+        pgd_vs_conic_rel: None,
+    };
+    if method == Method::Pgd {
+        report.schedule = pgd.expect("solved above");
+        return Ok(report);
+    }
+    let certified = conic::solve(scheduler.model, session)?;
+    let mut exact = describe(&prepared, certified.power_kw.clone());
+    exact.iterations = certified.iterations as usize;
+    exact.converged = certified.status == "Solved";
+    exact.solve_ms = certified.solve_ms;
+    report.lower_bound_eur = Some(certified.lower_bound_eur);
+    report.gap_rel = Some(certified.gap_rel);
+    report.conic_objective_eur = Some(certified.objective_eur);
+    report.conic_solve_ms = Some(certified.solve_ms);
+    report.schedule = match pgd {
+        Some(pgd) => {
+            report.pgd_vs_conic_rel = Some(
+                (pgd.objective_eur - exact.objective_eur) / exact.objective_eur.abs().max(1e-12),
+            );
+            pgd
+        }
+        None => exact,
+    };
+    Ok(report)
+}
+
 pub fn run(
     checkpoint: &Path,
     session: &Path,
     rho: Option<f64>,
+    method: Method,
     out: &Path,
     json: bool,
 ) -> Result<()> {
@@ -114,12 +186,24 @@ pub fn run(
         device,
         settings: PgdSettings::default(),
     };
-    let schedule = scheduler.schedule(&session)?;
-    write_outputs(out, &session, &schedule)?;
+    let report = solve(&scheduler, &session, method)?;
+    write_outputs(out, &session, &report.schedule)?;
     if json {
-        println!("{}", serde_json::to_string(&schedule)?);
+        println!("{}", serde_json::to_string(&report)?);
     } else {
-        println!("{}", summary(&schedule));
+        println!("{}", summary(&report.schedule));
+        if let (Some(bound), Some(gap)) = (report.lower_bound_eur, report.gap_rel) {
+            println!(
+                "cone program: objective {:.6} €, dual bound {:.6} €, relative gap {:.1e}, {:.1} ms",
+                report.conic_objective_eur.unwrap_or(f64::NAN),
+                bound,
+                gap,
+                report.conic_solve_ms.unwrap_or(f64::NAN)
+            );
+        }
+        if let Some(diff) = report.pgd_vs_conic_rel {
+            println!("PGD vs certified optimum: (J_pgd − J_conic)/|J_conic| = {diff:.2e}");
+        }
         println!(
             "schedule.csv, schedule.png, energy.png in {}",
             out.display()

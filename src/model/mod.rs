@@ -1,5 +1,6 @@
 //! The capacity-fade-rate models: the PICNN, its baselines and their normalisation.
 
+pub mod export;
 pub mod fade;
 pub mod ids;
 pub mod mlp;

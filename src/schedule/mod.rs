@@ -1,8 +1,11 @@
 //! User-centric smart charging: the session, its feasible set Ω, the objective J and the
 //! projected-gradient solver (burn autodiff for ∇J, clarabel for Π_Ω).
 
+pub mod conic;
 pub mod feasible;
+pub mod fleet;
 pub mod objective;
+pub mod omega;
 pub mod pgd;
 pub mod projection;
 pub mod series;
@@ -22,7 +25,7 @@ use projection::Projector;
 use session::Session;
 
 /// One optimised (or reference) schedule with everything a user reads off it.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct Schedule {
     pub rho: f64,
     pub dt_h: f64,

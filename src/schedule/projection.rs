@@ -21,6 +21,7 @@ use clarabel::solver::{
 };
 
 use super::feasible::Bounds;
+use super::omega::Rows;
 
 /// A projection that did not end `Solved`: clarabel's status, kept as data.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -67,42 +68,16 @@ impl Projector {
             (0..t_max).collect(),
             vec![1.0; t_max],
         );
-        let (mut rows, mut cols, mut vals, mut b) =
-            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-        let mut push = |row: usize, col: usize, val: f64| {
-            rows.push(row);
-            cols.push(col);
-            vals.push(val);
-        };
-        for t in 0..t_max {
-            push(t, e(t), 1.0);
-            if t > 0 {
-                push(t, e(t - 1), -1.0);
-            }
-            push(t, u(t), -bounds.k);
-            b.push(if t == 0 { bounds.e0 } else { 0.0 });
-        }
-        let mut row = t_max;
-        for t in 0..t_max {
-            let (lo, hi) = bounds.energy_bounds(t + 1);
-            for (col, sign, limit) in [
-                (u(t), 1.0, bounds.p_max_kw),
-                (u(t), -1.0, bounds.p_max_kw),
-                (e(t), 1.0, hi),
-                (e(t), -1.0, -lo),
-            ] {
-                push(row, col, sign);
-                b.push(limit);
-                row += 1;
-            }
-        }
-        let A = CscMatrix::new_from_triplets(row, n, rows, cols, vals);
+        let mut rows = Rows::default();
+        rows.energy_balance(bounds, u, e);
+        rows.bounds(bounds, u, e);
+        let A = rows.matrix(n);
         let cones = [
             SupportedConeT::ZeroConeT(t_max),
             SupportedConeT::NonnegativeConeT(4 * t_max),
         ];
         let q = vec![0.0; n];
-        let solver = DefaultSolver::new(&P, &q, &A, &b, &cones, settings()).map_err(|e| {
+        let solver = DefaultSolver::new(&P, &q, &A, &rows.b, &cones, settings()).map_err(|e| {
             ProjectionFailed {
                 status: format!("setup error: {e}"),
             }

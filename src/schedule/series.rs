@@ -12,6 +12,8 @@ use polars::prelude::*;
 
 #[derive(Debug, thiserror::Error)]
 pub enum SeriesError {
+    #[error("{}: file not found; check `file` (paths are relative to the current folder)", path.display())]
+    Missing { path: PathBuf },
     #[error("{}: cannot read: {reason}", path.display())]
     Unreadable { path: PathBuf, reason: String },
     #[error("{}: no column `{column}` (columns: {available}); set `{key}` to one of them", path.display())]
@@ -78,115 +80,173 @@ pub struct Columns<'a> {
     pub value_key: &'a str,
 }
 
-/// Reads `hours` consecutive hourly values starting at `start`.
-pub fn hourly_window(
-    path: &Path,
-    columns: &Columns,
-    start: &str,
-    hours: usize,
-) -> Result<Vec<f64>, SeriesError> {
-    let start_time = parse_timestamp(start).ok_or_else(|| SeriesError::BadStart {
-        start: start.to_string(),
-    })?;
-    let frame = CsvReadOptions::default()
-        .with_has_header(true)
-        .with_infer_schema_length(Some(0)) // every column as text: parsed and checked here
-        .try_into_reader_with_file_path(Some(path.to_path_buf()))
-        .and_then(|r| r.finish())
-        .map_err(|e| SeriesError::Unreadable {
-            path: path.to_path_buf(),
-            reason: e.to_string(),
-        })?;
-    let text_column = |name: &str, key: &str| -> Result<Vec<Option<String>>, SeriesError> {
-        let column = frame.column(name).map_err(|_| SeriesError::MissingColumn {
-            path: path.to_path_buf(),
-            column: name.to_string(),
-            available: frame
-                .get_column_names()
-                .iter()
-                .map(|c| c.as_str())
-                .collect::<Vec<_>>()
-                .join(", "),
-            key: key.to_string(),
-        })?;
-        let strings = column.str().map_err(|e| SeriesError::Unreadable {
-            path: path.to_path_buf(),
-            reason: e.to_string(),
-        })?;
-        Ok(strings.into_iter().map(|v| v.map(str::to_string)).collect())
-    };
-    let times = text_column(columns.time, columns.time_key)?;
-    let values = text_column(columns.value, columns.value_key)?;
-    // Data rows are numbered from 2: row 1 is the header.
-    let timestamp = |i: usize| -> Result<DateTime<FixedOffset>, SeriesError> {
-        let text = times[i].clone().unwrap_or_default();
-        parse_timestamp(&text).ok_or(SeriesError::BadTimestamp {
-            path: path.to_path_buf(),
-            row: i + 2,
-            value: text,
-        })
-    };
-    let n = times.len();
-    let outside = || -> Result<SeriesError, SeriesError> {
-        let edge = |i: usize| times.get(i).cloned().flatten().unwrap_or_default();
-        Ok(SeriesError::StartOutside {
-            path: path.to_path_buf(),
-            start: start.to_string(),
-            first: edge(0),
-            last: edge(n.saturating_sub(1)),
-        })
-    };
-    if n == 0 {
-        return Err(outside()?);
-    }
-    let (first, last) = (timestamp(0)?, timestamp(n - 1)?);
-    if start_time < first || start_time > last {
-        return Err(outside()?);
-    }
-    // Rows are hourly and ordered, so the start row is found by bisection on the timestamps.
-    let (mut lo, mut hi) = (0, n - 1);
-    while lo < hi {
-        let mid = (lo + hi) / 2;
-        if timestamp(mid)? < start_time {
-            lo = mid + 1
-        } else {
-            hi = mid
+/// A series file read once: timestamps parsed, values kept as text until a window needs them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HourlySeries {
+    path: PathBuf,
+    times: Vec<DateTime<FixedOffset>>,
+    values: Vec<Option<String>>,
+}
+
+impl HourlySeries {
+    pub fn read(path: &Path, columns: &Columns) -> Result<Self, SeriesError> {
+        if !path.is_file() {
+            return Err(SeriesError::Missing {
+                path: path.to_path_buf(),
+            });
         }
-    }
-    if timestamp(lo)? != start_time {
-        return Err(outside()?);
-    }
-    if lo + hours > n {
-        return Err(SeriesError::TooShort {
+        let bytes = std::fs::read(path).map_err(|e| SeriesError::Unreadable {
             path: path.to_path_buf(),
-            start: start.to_string(),
-            needed: hours,
-            available: n - lo,
-        });
+            reason: e.to_string(),
+        })?;
+        Self::parse(path, bytes, columns)
     }
-    let mut window = Vec::with_capacity(hours);
-    for (i, value) in values.iter().enumerate().skip(lo).take(hours) {
-        if i > lo {
-            let (previous, found) = (timestamp(i - 1)?, timestamp(i)?);
-            if found - previous != Duration::hours(1) {
-                return Err(SeriesError::Gap {
+
+    /// Parses CSV `bytes` (named `path` in errors).
+    pub fn parse(path: &Path, bytes: Vec<u8>, columns: &Columns) -> Result<Self, SeriesError> {
+        let unreadable = |reason: String| SeriesError::Unreadable {
+            path: path.to_path_buf(),
+            reason,
+        };
+        let frame = crate::foreign::contain(|| {
+            CsvReadOptions::default()
+                .with_has_header(true)
+                .with_infer_schema_length(Some(0)) // every column as text: parsed and checked here
+                .into_reader_with_file_handle(std::io::Cursor::new(bytes))
+                .finish()
+        })
+        .map_err(unreadable)?
+        .map_err(|e| unreadable(e.to_string()))?;
+        let unreadable = |e: PolarsError| unreadable(e.to_string());
+        let text_column = |name: &str, key: &str| -> Result<Vec<Option<String>>, SeriesError> {
+            let column = frame.column(name).map_err(|_| SeriesError::MissingColumn {
+                path: path.to_path_buf(),
+                column: name.to_string(),
+                available: frame
+                    .get_column_names()
+                    .iter()
+                    .map(|c| c.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                key: key.to_string(),
+            })?;
+            Ok(column
+                .str()
+                .map_err(unreadable)?
+                .into_iter()
+                .map(|v| v.map(str::to_string))
+                .collect())
+        };
+        // Data rows are numbered from 2: row 1 is the header.
+        let times = text_column(columns.time, columns.time_key)?
+            .into_iter()
+            .enumerate()
+            .map(|(i, text)| {
+                let text = text.unwrap_or_default();
+                parse_timestamp(&text).ok_or(SeriesError::BadTimestamp {
                     path: path.to_path_buf(),
                     row: i + 2,
-                    previous: previous.to_rfc3339(),
-                    found: found.to_rfc3339(),
+                    value: text,
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let values = text_column(columns.value, columns.value_key)?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            times,
+            values,
+        })
+    }
+
+    /// `hours` consecutive hourly values from `start` on.
+    pub fn window(&self, start: &str, hours: usize) -> Result<Vec<f64>, SeriesError> {
+        let path = || self.path.clone();
+        let start_time = parse_timestamp(start).ok_or_else(|| SeriesError::BadStart {
+            start: start.to_string(),
+        })?;
+        let n = self.times.len();
+        let outside = || SeriesError::StartOutside {
+            path: path(),
+            start: start.to_string(),
+            first: self
+                .times
+                .first()
+                .map(|t| t.to_rfc3339())
+                .unwrap_or_default(),
+            last: self
+                .times
+                .last()
+                .map(|t| t.to_rfc3339())
+                .unwrap_or_default(),
+        };
+        // Rows are hourly and ordered: the start row is found by bisection.
+        let first = self.times.partition_point(|t| *t < start_time);
+        if first >= n || self.times[first] != start_time {
+            return Err(outside());
+        }
+        if first + hours > n {
+            return Err(SeriesError::TooShort {
+                path: path(),
+                start: start.to_string(),
+                needed: hours,
+                available: n - first,
+            });
+        }
+        let mut window = Vec::with_capacity(hours);
+        for i in first..first + hours {
+            if i > first && self.times[i] - self.times[i - 1] != Duration::hours(1) {
+                return Err(SeriesError::Gap {
+                    path: path(),
+                    row: i + 2,
+                    previous: self.times[i - 1].to_rfc3339(),
+                    found: self.times[i].to_rfc3339(),
                 });
             }
+            let value = self.values[i]
+                .as_deref()
+                .and_then(|v| v.trim().parse::<f64>().ok())
+                .filter(|v| v.is_finite());
+            window.push(value.ok_or(SeriesError::BadValue {
+                path: path(),
+                row: i + 2,
+            })?);
         }
-        let value = value
-            .as_deref()
-            .and_then(|v| v.trim().parse::<f64>().ok())
-            .filter(|v| v.is_finite());
-        window.push(value.ok_or(SeriesError::BadValue {
-            path: path.to_path_buf(),
-            row: i + 2,
-        })?);
+        Ok(window)
     }
-    Ok(window)
+}
+
+/// Series files read so far, so that many sessions share one read of each file.
+#[derive(Debug, Default)]
+pub struct SeriesCache {
+    files: std::sync::Mutex<
+        std::collections::HashMap<(PathBuf, String, String), std::sync::Arc<HourlySeries>>,
+    >,
+}
+
+impl SeriesCache {
+    pub fn get(
+        &self,
+        path: &Path,
+        columns: &Columns,
+    ) -> Result<std::sync::Arc<HourlySeries>, SeriesError> {
+        let key = (
+            path.to_path_buf(),
+            columns.time.to_string(),
+            columns.value.to_string(),
+        );
+        let lock = || {
+            self.files
+                .lock()
+                .unwrap_or_else(|poisoned| poisoned.into_inner())
+        };
+        if let Some(series) = lock().get(&key) {
+            return Ok(series.clone());
+        }
+        // Read without holding the lock: the CSV reader runs on a thread pool, and a worker
+        // waiting for it may pick up another session that asks this cache.
+        let series = std::sync::Arc::new(HourlySeries::read(path, columns)?);
+        Ok(lock().entry(key).or_insert(series).clone())
+    }
 }
 
 /// Holds hourly values constant within each hour: the value of interval t (length `dt_h`).

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::series::{Columns, hourly_window, hours_needed, per_interval};
+use super::series::{Columns, SeriesCache, hours_needed, per_interval};
 use crate::config::{ConfigError, read_toml};
 
 /// The session file as written.
@@ -141,11 +141,16 @@ impl Session {
     /// Reads, validates and resolves a session file.
     pub fn load(path: &Path) -> Result<Self, anyhow::Error> {
         let file: SessionFile = read_toml(path)?;
-        Self::resolve(file, path)
+        Self::resolve(file, path, &SeriesCache::default())
     }
 
-    /// Validates `file` (read from `path`, named in errors) and resolves its series.
-    pub fn resolve(file: SessionFile, path: &Path) -> Result<Self, anyhow::Error> {
+    /// Validates `file` (read from `path`, named in errors) and resolves its series, reading
+    /// series files through `cache`.
+    pub fn resolve(
+        file: SessionFile,
+        path: &Path,
+        cache: &SeriesCache,
+    ) -> Result<Self, anyhow::Error> {
         let invalid = |key: &str, value: String, fix: &str| ConfigError::Invalid {
             path: path.to_path_buf(),
             key: key.to_string(),
@@ -244,8 +249,8 @@ impl Session {
             );
         }
         check_rho(file.rho).map_err(|fix| invalid("rho", file.rho.to_string(), fix))?;
-        let tariff = resolve_tariff(&file.tariff, file.dt_h, steps, path)?;
-        let temperature = resolve_temperature(&file.temperature, file.dt_h, steps, path)?;
+        let tariff = resolve_tariff(&file.tariff, file.dt_h, steps, path, cache)?;
+        let temperature = resolve_temperature(&file.temperature, file.dt_h, steps, path, cache)?;
         Ok(Self {
             file,
             steps,
@@ -325,15 +330,29 @@ fn inline(path: &Path, key: &str, values: &[f64], steps: usize) -> Result<Vec<f6
     Ok(values.to_vec())
 }
 
+/// A series file named by a `[tariff]` or `[temperature]` table.
+struct FileSource<'a> {
+    table: &'a str,
+    file: &'a Option<PathBuf>,
+    start: &'a Option<String>,
+    time_column: &'a str,
+    value_column: &'a str,
+}
+
 fn from_file(
     path: &Path,
-    table: &str,
-    file: &Option<PathBuf>,
-    start: &Option<String>,
-    columns: (&str, &str),
+    source: FileSource,
     dt_h: f64,
     steps: usize,
+    cache: &SeriesCache,
 ) -> Result<Vec<f64>, anyhow::Error> {
+    let FileSource {
+        table,
+        file,
+        start,
+        time_column,
+        value_column,
+    } = source;
     let file = file.as_ref().expect("checked by exactly_one");
     let start = start.as_deref().ok_or_else(|| ConfigError::Invalid {
         path: path.to_path_buf(),
@@ -349,12 +368,14 @@ fn from_file(
         format!("{table}.value_column"),
     );
     let columns = Columns {
-        time: columns.0,
-        value: columns.1,
+        time: time_column,
+        value: value_column,
         time_key: &time_key,
         value_key: &value_key,
     };
-    let hourly = hourly_window(file, &columns, start, hours_needed(dt_h, steps))?;
+    let hourly = cache
+        .get(file, &columns)?
+        .window(start, hours_needed(dt_h, steps))?;
     Ok(per_interval(&hourly, dt_h, steps))
 }
 
@@ -363,6 +384,7 @@ fn resolve_tariff(
     dt_h: f64,
     steps: usize,
     path: &Path,
+    cache: &SeriesCache,
 ) -> Result<Vec<f64>, anyhow::Error> {
     exactly_one(
         path,
@@ -377,12 +399,16 @@ fn resolve_tariff(
         None => {
             let per_mwh = from_file(
                 path,
-                "tariff",
-                &t.file,
-                &t.start,
-                (&t.time_column, &t.value_column),
+                FileSource {
+                    table: "tariff",
+                    file: &t.file,
+                    start: &t.start,
+                    time_column: &t.time_column,
+                    value_column: &t.value_column,
+                },
                 dt_h,
                 steps,
+                cache,
             )?;
             Ok(per_mwh.into_iter().map(|p| p / 1000.0).collect())
         }
@@ -394,6 +420,7 @@ fn resolve_temperature(
     dt_h: f64,
     steps: usize,
     path: &Path,
+    cache: &SeriesCache,
 ) -> Result<Vec<f64>, anyhow::Error> {
     exactly_one(
         path,
@@ -412,11 +439,15 @@ fn resolve_temperature(
     }
     from_file(
         path,
-        "temperature",
-        &t.file,
-        &t.start,
-        (&t.time_column, &t.value_column),
+        FileSource {
+            table: "temperature",
+            file: &t.file,
+            start: &t.start,
+            time_column: &t.time_column,
+            value_column: &t.value_column,
+        },
         dt_h,
         steps,
+        cache,
     )
 }

@@ -135,6 +135,9 @@ pub fn stdout(output: &Output) -> String {
 /// Asserts a clean input error: exit code 2, one `error:` line naming `needles`, no panic.
 pub fn assert_input_error(output: &Output, needles: &[&str]) {
     let err = stderr(output);
+    if std::env::var_os("V2G_SHOW_ERRORS").is_some() {
+        println!("SHOWN {}", err.trim_end());
+    }
     assert_eq!(output.status.code(), Some(2), "exit code; stderr: {err}");
     assert!(
         !err.contains("panicked") && !err.contains("RUST_BACKTRACE"),

@@ -1,0 +1,273 @@
+//! Fleet scheduling: many EV sessions sharing one tariff and temperature source, solved in
+//! parallel; one bad row never stops the others.
+//!
+//! `sessions.csv` has one row per EV with the column `id` and any of `start` (RFC 3339; or
+//! `arrival` with `departure`, which also sets the horizon), `horizon_h`, `e0`, `e_des`,
+//! `capacity_kwh`, `p_max_kw`, `rho`, `age_days`. Missing columns and empty cells take the
+//! base session's values; `start` moves the tariff and temperature windows when those come
+//! from files.
+
+use std::path::{Path, PathBuf};
+
+use chrono::{DateTime, FixedOffset};
+use indicatif::ProgressBar;
+use polars::prelude::*;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::series::{SeriesCache, parse_timestamp};
+use super::session::{Session, SessionFile};
+use super::{Schedule, Scheduler};
+use crate::model::{FadeModel, Picnn};
+
+pub const COLUMNS: [&str; 12] = [
+    "id",
+    "start",
+    "arrival",
+    "departure",
+    "horizon_h",
+    "e0",
+    "e_des",
+    "capacity_kwh",
+    "p_max_kw",
+    "rho",
+    "age_days",
+    "eta",
+];
+
+#[derive(Debug, thiserror::Error)]
+pub enum FleetError {
+    #[error("{}: cannot read: {reason}", path.display())]
+    Unreadable { path: PathBuf, reason: String },
+    #[error("{}: unknown column `{column}`; the columns are {}", path.display(), COLUMNS.join(", "))]
+    UnknownColumn { path: PathBuf, column: String },
+    #[error("{}: no column `id`", path.display())]
+    NoId { path: PathBuf },
+}
+
+/// One EV of the fleet file, as text.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FleetRow {
+    /// Row number in the file (the header is row 1).
+    pub row: usize,
+    pub id: String,
+    fields: Vec<(String, String)>,
+}
+
+/// Reads the rows of a fleet file (every cell as text; checked per row later).
+pub fn read_rows(path: &Path) -> Result<Vec<FleetRow>, FleetError> {
+    let unreadable = |reason: String| FleetError::Unreadable {
+        path: path.to_path_buf(),
+        reason,
+    };
+    if !path.is_file() {
+        return Err(unreadable("file not found".to_string()));
+    }
+    let frame = CsvReadOptions::default()
+        .with_has_header(true)
+        .with_infer_schema_length(Some(0))
+        .try_into_reader_with_file_path(Some(path.to_path_buf()))
+        .and_then(|r| r.finish())
+        .map_err(|e| unreadable(e.to_string()))?;
+    let names: Vec<String> = frame
+        .get_column_names()
+        .iter()
+        .map(|c| c.to_string())
+        .collect();
+    if let Some(column) = names.iter().find(|n| !COLUMNS.contains(&n.as_str())) {
+        return Err(FleetError::UnknownColumn {
+            path: path.to_path_buf(),
+            column: column.clone(),
+        });
+    }
+    if !names.iter().any(|n| n == "id") {
+        return Err(FleetError::NoId {
+            path: path.to_path_buf(),
+        });
+    }
+    let columns: Vec<Vec<Option<String>>> = names
+        .iter()
+        .map(|n| {
+            let column = frame.column(n).map_err(|e| unreadable(e.to_string()))?;
+            let text = column.str().map_err(|e| unreadable(e.to_string()))?;
+            Ok(text
+                .into_iter()
+                .map(|v| v.map(|s| s.trim().to_string()))
+                .collect())
+        })
+        .collect::<Result<_, FleetError>>()?;
+    let rows = (0..frame.height())
+        .map(|i| {
+            let fields: Vec<(String, String)> = names
+                .iter()
+                .zip(&columns)
+                .filter_map(|(n, c)| {
+                    c[i].clone()
+                        .filter(|v| !v.is_empty())
+                        .map(|v| (n.clone(), v))
+                })
+                .collect();
+            let id = fields
+                .iter()
+                .find(|(n, _)| n == "id")
+                .map(|(_, v)| v.clone())
+                .unwrap_or_default();
+            FleetRow {
+                row: i + 2,
+                id,
+                fields,
+            }
+        })
+        .collect();
+    Ok(rows)
+}
+
+impl FleetRow {
+    fn get(&self, name: &str) -> Option<&str> {
+        self.fields
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| v.as_str())
+    }
+
+    fn number(&self, name: &str) -> Result<Option<f64>, String> {
+        self.get(name)
+            .map(|v| {
+                v.parse::<f64>()
+                    .map_err(|_| format!("`{name}` = {v:?} is not a number"))
+            })
+            .transpose()
+    }
+
+    fn time(&self, name: &str) -> Result<Option<DateTime<FixedOffset>>, String> {
+        self.get(name)
+            .map(|v| {
+                parse_timestamp(v)
+                    .ok_or_else(|| format!("`{name}` = {v:?} is not an RFC 3339 timestamp"))
+            })
+            .transpose()
+    }
+
+    /// The session of this EV: `base` with this row's values.
+    pub fn session_file(&self, base: &SessionFile) -> Result<SessionFile, String> {
+        let mut file = base.clone();
+        let start = match (
+            self.time("start")?,
+            self.time("arrival")?,
+            self.time("departure")?,
+        ) {
+            (Some(start), None, None) => Some(start),
+            (None, Some(arrival), Some(departure)) => {
+                file.horizon_h = (departure - arrival).num_seconds() as f64 / 3600.0;
+                Some(arrival)
+            }
+            (None, None, None) => None,
+            _ => return Err("give either `start`, or `arrival` and `departure`".to_string()),
+        };
+        if let Some(start) = start {
+            let text = start.to_rfc3339();
+            if file.tariff.file.is_some() {
+                file.tariff.start = Some(text.clone());
+            }
+            if file.temperature.file.is_some() {
+                file.temperature.start = Some(text);
+            }
+        }
+        let numbers: [(&str, &mut f64); 8] = [
+            ("horizon_h", &mut file.horizon_h),
+            ("e0", &mut file.e0),
+            ("e_des", &mut file.e_des),
+            ("capacity_kwh", &mut file.capacity_kwh),
+            ("p_max_kw", &mut file.p_max_kw),
+            ("rho", &mut file.rho),
+            ("age_days", &mut file.age_days),
+            ("eta", &mut file.eta),
+        ];
+        for (name, slot) in numbers {
+            if let Some(v) = self.number(name)? {
+                *slot = v;
+            }
+        }
+        Ok(file)
+    }
+}
+
+/// What became of one EV.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FleetResult {
+    pub id: String,
+    pub row: usize,
+    /// `ok`, `infeasible` or `invalid`.
+    pub status: String,
+    pub reason: String,
+    #[serde(skip)]
+    pub schedule: Option<Schedule>,
+}
+
+/// Schedules every row, in parallel over the cores; each worker has its own model copy.
+pub fn schedule_fleet(
+    model: &FadeModel<Picnn>,
+    device: &burn::tensor::Device,
+    settings: super::pgd::PgdSettings,
+    base: &SessionFile,
+    base_path: &Path,
+    rows: &[FleetRow],
+    bar: &ProgressBar,
+) -> Vec<FleetResult> {
+    let cache = SeriesCache::default();
+    // Read the shared series files once, before the workers start (errors surface per row).
+    let _ = Session::resolve(base.clone(), base_path, &cache);
+    rows.par_iter()
+        .map_init(
+            || model.clone(),
+            |model, row| {
+                let scheduler = Scheduler {
+                    model,
+                    device: device.clone(),
+                    settings,
+                };
+                let label =
+                    base_path.with_file_name(format!("sessions row {} (id {})", row.row, row.id));
+                let outcome = row
+                    .session_file(base)
+                    .map_err(|e| ("invalid", format!("{}: {e}", label.display())))
+                    .and_then(|file| {
+                        Session::resolve(file, &label, &cache)
+                            .map_err(|e| ("invalid", format!("{e:#}")))
+                    })
+                    .and_then(|session| {
+                        scheduler.schedule(&session).map_err(|e| {
+                            let kind = if e.is::<super::feasible::Infeasible>() {
+                                "infeasible"
+                            } else {
+                                "error"
+                            };
+                            (kind, format!("{e:#}"))
+                        })
+                    });
+                bar.inc(1);
+                match outcome {
+                    Ok(schedule) => FleetResult {
+                        id: row.id.clone(),
+                        row: row.row,
+                        status: if schedule.converged {
+                            "ok"
+                        } else {
+                            "not converged"
+                        }
+                        .to_string(),
+                        reason: schedule.stopped_by.clone().unwrap_or_default(),
+                        schedule: Some(schedule),
+                    },
+                    Err((kind, reason)) => FleetResult {
+                        id: row.id.clone(),
+                        row: row.row,
+                        status: kind.to_string(),
+                        reason,
+                        schedule: None,
+                    },
+                }
+            },
+        )
+        .collect()
+}

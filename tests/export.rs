@@ -1,0 +1,120 @@
+//! `v2g export`: the JSON rebuilds the network exactly, without burn.
+
+mod common;
+
+use serde_json::Value;
+
+use v2g::checkpoint::Checkpoint;
+use v2g::device;
+use v2g::model::Conditions;
+
+/// `out = in · W + b` from a JSON Dense layer.
+fn dense(layer: &Value, input: &[f64]) -> Vec<f64> {
+    let (d_in, d_out) = (
+        layer["d_in"].as_u64().unwrap() as usize,
+        layer["d_out"].as_u64().unwrap() as usize,
+    );
+    assert_eq!(input.len(), d_in);
+    let w: Vec<f64> = layer["weight"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert_eq!(w.len(), d_in * d_out);
+    let mut out: Vec<f64> = match layer["bias"].as_array() {
+        Some(b) => b.iter().map(|v| v.as_f64().unwrap()).collect(),
+        None => vec![0.0; d_out],
+    };
+    for (i, x) in input.iter().enumerate() {
+        for (j, o) in out.iter_mut().enumerate() {
+            *o += x * w[i * d_out + j];
+        }
+    }
+    out
+}
+
+fn softplus(a: f64) -> f64 {
+    if a > 30.0 { a } else { a.exp().ln_1p() }
+}
+
+/// The documented formula, read off the JSON alone.
+fn rate(model: &Value, age: f64, temperature: f64, c_rate: f64) -> f64 {
+    let n = &model["normalization"];
+    let norm = |key: &str, v: f64| {
+        (v - n[key]["mean"].as_f64().unwrap()) / n[key]["std"].as_f64().unwrap()
+    };
+    let mut u = vec![norm("age_days", age), norm("temperature_c", temperature)];
+    let y = norm("c_rate", c_rate);
+    let mut z: Option<Vec<f64>> = None;
+    let x_path = model["x_path"].as_array().unwrap();
+    for (i, layer) in model["layers"].as_array().unwrap().iter().enumerate() {
+        let y_gate = dense(&layer["y_gate"], &u);
+        let mut pre: Vec<f64> = dense(&layer["y"], &[y * y_gate[0]])
+            .iter()
+            .zip(dense(&layer["u"], &u))
+            .map(|(a, b)| a + b)
+            .collect();
+        if let Some(z_prev) = &z {
+            let gate = dense(&layer["gate"], &u);
+            let gated: Vec<f64> = z_prev
+                .iter()
+                .zip(gate)
+                .map(|(z, g)| z * g.max(0.0))
+                .collect();
+            for (p, v) in pre.iter_mut().zip(dense(&layer["z"], &gated)) {
+                *p += v;
+            }
+        }
+        z = Some(pre.into_iter().map(softplus).collect());
+        if let Some(step) = x_path.get(i) {
+            u = dense(step, &u).into_iter().map(f64::tanh).collect();
+        }
+    }
+    z.unwrap()[0] * n["rate_scale_per_h"].as_f64().unwrap()
+}
+
+#[test]
+fn exported_json_reproduces_burn_to_1e6() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_path = dir.path().join("weights.json");
+    let out = common::v2g(
+        dir.path(),
+        &[
+            "export",
+            "--checkpoint",
+            common::shared_checkpoint().to_str().unwrap(),
+            "--out",
+            out_path.to_str().unwrap(),
+        ],
+    );
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let model: Value = serde_json::from_str(&std::fs::read_to_string(&out_path).unwrap()).unwrap();
+    assert_eq!(model["format"], "v2g-picnn/1");
+    assert_eq!(model["inputs"]["x"][0], "age_days");
+
+    let cpu = device::cpu();
+    let checkpoint = Checkpoint::load(common::shared_checkpoint(), &cpu).unwrap();
+    let mut conditions = Conditions::default();
+    for i in 0..60 {
+        conditions.age_days.push(i as f64 * 2.5);
+        conditions.temperature_c.push(20.0 + (i % 7) as f64 * 4.0);
+        conditions.c_rate.push(-1.6 + (i % 11) as f64 * 0.32);
+    }
+    let burn = checkpoint.model.rates(&conditions, &cpu);
+    let scale = model["normalization"]["rate_scale_per_h"].as_f64().unwrap();
+    for (i, &from_burn) in burn.iter().enumerate() {
+        let json = rate(
+            &model,
+            conditions.age_days[i],
+            conditions.temperature_c[i],
+            conditions.c_rate[i],
+        );
+        // Compared in the network's own units (rate / scale, of order one).
+        let (a, b) = (json / scale, from_burn / scale);
+        assert!(
+            (a - b).abs() <= 1e-6 * a.abs().max(1.0),
+            "row {i}: JSON {a} vs burn {b}"
+        );
+    }
+}
