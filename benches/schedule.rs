@@ -9,6 +9,8 @@ use criterion::{Criterion, criterion_group, criterion_main};
 
 use v2g::app::schedule::{load_model, load_session};
 use v2g::schedule::pgd::PgdSettings;
+use v2g::schedule::series::SeriesCache;
+use v2g::schedule::session::Session;
 use v2g::schedule::{Scheduler, conic};
 
 fn schedule(c: &mut Criterion) {
@@ -45,6 +47,38 @@ fn schedule(c: &mut Criterion) {
     c.bench_function("schedule T=48 (PGD only)", |b| {
         b.iter(|| scheduler.solve(&mut prepared, None).expect("solve"))
     });
+
+    // Conic vs PGD at T = 48 (12 h) and T = 96 (24 h).
+    let mut group = c.benchmark_group("conic vs pgd");
+    group.sample_size(10);
+    for horizon_h in [12.0, 24.0] {
+        let mut file = session.file.clone();
+        file.horizon_h = horizon_h;
+        let long = Session::resolve(
+            file,
+            Path::new("configs/session.toml"),
+            &SeriesCache::default(),
+        )
+        .expect("session");
+        let steps = long.steps;
+        let exact = conic::solve(&model, &long).expect("conic");
+        let pgd = scheduler.schedule(&long).expect("pgd");
+        println!(
+            "T = {steps}: conic {} iterations, gap {:.1e}, {} exponential cones; PGD {} iterations; J_pgd − J_conic = {:.2e} €",
+            exact.iterations,
+            exact.gap_rel,
+            exact.exponential_cones,
+            pgd.iterations,
+            pgd.objective_eur - exact.objective_eur
+        );
+        group.bench_function(format!("pgd T={steps}"), |b| {
+            b.iter(|| scheduler.schedule(&long).expect("pgd"))
+        });
+        group.bench_function(format!("conic T={steps}"), |b| {
+            b.iter(|| conic::solve(&model, &long).expect("conic"))
+        });
+    }
+    group.finish();
 }
 
 criterion_group!(benches, schedule);
