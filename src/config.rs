@@ -178,7 +178,9 @@ impl TrainConfig {
         Ok(config)
     }
 
-    fn validate(&self, path: &Path) -> Result<(), ConfigError> {
+    /// Checks what the types cannot: non-empty, disjoint cell lists, positive bin widths, an
+    /// architecture ending in one output, a usable learning-rate schedule.
+    pub fn validate(&self, path: &Path) -> Result<(), ConfigError> {
         let invalid = |key: &str, value: String, fix: &str| ConfigError::Invalid {
             path: path.to_path_buf(),
             key: key.to_string(),

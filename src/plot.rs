@@ -52,6 +52,35 @@ pub fn drawing<T, E: std::fmt::Display>(r: std::result::Result<T, E>) -> Result<
     r.map_err(|e| anyhow!("{e}"))
 }
 
+/// A chart builder with the figures' caption, margins and label areas.
+fn builder<'a, 'b>(
+    root: &'a DrawingArea<BitMapBackend<'b>, plotters::coord::Shift>,
+    title: &str,
+) -> ChartBuilder<'a, 'b, BitMapBackend<'b>> {
+    let mut builder = ChartBuilder::on(root);
+    builder
+        .caption(title, ("sans-serif", 22))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(75);
+    builder
+}
+
+/// The legend box of a chart, where the figure leaves room.
+fn legend<'a, X: Ranged, Y: Ranged>(
+    chart: &mut ChartContext<'a, BitMapBackend<'a>, Cartesian2d<X, Y>>,
+    position: SeriesLabelPosition,
+) -> Result<()> {
+    drawing(
+        chart
+            .configure_series_labels()
+            .position(position)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw(),
+    )
+}
+
 /// Range of the finite values, widened by 5 % (and made non-empty).
 pub fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = values
@@ -82,15 +111,11 @@ pub fn loss(path: &Path, history: &[EpochLoss]) -> Result<()> {
             (1e-6, 1.0)
         };
         let mut chart = drawing(
-            ChartBuilder::on(root)
-                .caption(
-                    "PICNN training: normalised MSE of the cumulative fade",
-                    ("sans-serif", 22),
-                )
-                .margin(15)
-                .x_label_area_size(45)
-                .y_label_area_size(80)
-                .build_cartesian_2d(0..history.len().max(1), (lo..hi).log_scale()),
+            builder(
+                root,
+                "PICNN training: normalised MSE of the cumulative fade",
+            )
+            .build_cartesian_2d(0..history.len().max(1), (lo..hi).log_scale()),
         )?;
         drawing(
             chart
@@ -119,13 +144,7 @@ pub fn loss(path: &Path, history: &[EpochLoss]) -> Result<()> {
                     PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
                 });
         }
-        drawing(
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw(),
-        )?;
+        legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         Ok(())
     })
 }
@@ -141,14 +160,7 @@ pub fn capacity(
     png(path, |root| {
         let (x0, x1) = padded_range(age_days.iter().copied());
         let (y0, y1) = padded_range(measured.iter().chain(predicted).copied());
-        let mut chart = drawing(
-            ChartBuilder::on(root)
-                .caption(title, ("sans-serif", 22))
-                .margin(15)
-                .x_label_area_size(45)
-                .y_label_area_size(70)
-                .build_cartesian_2d(x0..x1, y0..y1),
-        )?;
+        let mut chart = drawing(builder(root, title).build_cartesian_2d(x0..x1, y0..y1))?;
         drawing(
             chart
                 .configure_mesh()
@@ -178,13 +190,7 @@ pub fn capacity(
         drawing(chart.draw_series(LineSeries::new(predicted_points, BLUE.stroke_width(2))))?
             .label("predicted from usage")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
-        drawing(
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw(),
-        )?;
+        legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         Ok(())
     })
 }
@@ -202,12 +208,8 @@ pub fn schedule(
         let hours = dt_h * power_kw.len() as f64;
         let (t0, t1) = padded_range(tariff_eur_per_kwh.iter().copied());
         let mut chart = drawing(
-            ChartBuilder::on(root)
-                .caption(title, ("sans-serif", 22))
-                .margin(15)
-                .x_label_area_size(45)
-                .y_label_area_size(70)
-                .right_y_label_area_size(70)
+            builder(root, title)
+                .right_y_label_area_size(75)
                 .build_cartesian_2d(0.0..hours, -p_max_kw * 1.05..p_max_kw * 1.05),
         )?
         .set_secondary_coord(0.0..hours, t0..t1);
@@ -244,13 +246,7 @@ pub fn schedule(
         drawing(chart.draw_secondary_series(LineSeries::new(steps, RED.stroke_width(2))))?
             .label("tariff")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
-        drawing(
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw(),
-        )?;
+        legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
         Ok(())
     })
 }
@@ -266,14 +262,7 @@ pub fn energy(
 ) -> Result<()> {
     png(path, |root| {
         let hours = dt_h * (energy_pu.len() - 1) as f64;
-        let mut chart = drawing(
-            ChartBuilder::on(root)
-                .caption(title, ("sans-serif", 22))
-                .margin(15)
-                .x_label_area_size(45)
-                .y_label_area_size(70)
-                .build_cartesian_2d(0.0..hours, 0.0..1.0),
-        )?;
+        let mut chart = drawing(builder(root, title).build_cartesian_2d(0.0..hours, 0.0..1.0))?;
         drawing(
             chart
                 .configure_mesh()
@@ -284,10 +273,15 @@ pub fn energy(
         for (level, label) in [(bounds.0, "e_min"), (bounds.1, "e_max")] {
             drawing(chart.draw_series(LineSeries::new(
                 vec![(0.0, level), (hours, level)],
-                BLACK.mix(0.5).stroke_width(1),
+                RGBColor(90, 90, 90).stroke_width(2),
             )))?
             .label(label)
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.5)));
+            .legend(|(x, y)| {
+                PathElement::new(
+                    vec![(x, y), (x + 20, y)],
+                    RGBColor(90, 90, 90).stroke_width(2),
+                )
+            });
         }
         drawing(chart.draw_series(std::iter::once(Rectangle::new(
             [(hours - dt_h, target.0), (hours, target.1)],
@@ -303,13 +297,7 @@ pub fn energy(
         drawing(chart.draw_series(LineSeries::new(points, BLUE.stroke_width(3))))?
             .label("energy")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(3)));
-        drawing(
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw(),
-        )?;
+        legend(&mut chart, SeriesLabelPosition::LowerMiddle)?;
         Ok(())
     })
 }
@@ -332,14 +320,7 @@ pub fn tradeoff(
         let all = || curve.iter().chain(references);
         let (x0, x1) = padded_range(all().map(|p| p.degradation_cost_eur));
         let (y0, y1) = padded_range(all().map(|p| p.v2g_cost_eur));
-        let mut chart = drawing(
-            ChartBuilder::on(root)
-                .caption(title, ("sans-serif", 22))
-                .margin(20)
-                .x_label_area_size(45)
-                .y_label_area_size(70)
-                .build_cartesian_2d(x0..x1, y0..y1),
-        )?;
+        let mut chart = drawing(builder(root, title).build_cartesian_2d(x0..x1, y0..y1))?;
         drawing(
             chart
                 .configure_mesh()
@@ -366,13 +347,7 @@ pub fn tradeoff(
         })))?
         .label("references")
         .legend(|(x, y)| TriangleMarker::new((x + 10, y), 6, RED.filled()));
-        drawing(
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw(),
-        )?;
+        legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         Ok(())
     })
 }

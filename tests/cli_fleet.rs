@@ -2,26 +2,33 @@
 
 mod common;
 
+use std::path::Path;
+
+/// Runs `v2g fleet` on `sessions` with the default session and the shared checkpoint.
+fn fleet(dir: &Path, sessions: &Path, extra: &[&str]) -> std::process::Output {
+    let session = common::session_with(dir, "", "");
+    let mut args = vec![
+        "fleet",
+        "--checkpoint",
+        common::shared_checkpoint().to_str().unwrap(),
+        "--sessions",
+        sessions.to_str().unwrap(),
+        "--session",
+        session.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    common::v2g(dir, &args)
+}
+
 #[test]
 fn fleet_schedules_good_rows_and_reports_bad_ones() {
     let dir = tempfile::tempdir().unwrap();
-    let session = common::session_with(dir.path(), "", "");
     let sessions = common::repo().join("configs/fleet-sessions.csv");
     let results = dir.path().join("results.csv");
-    let out = common::v2g(
+    let out = fleet(
         dir.path(),
-        &[
-            "fleet",
-            "--checkpoint",
-            common::shared_checkpoint().to_str().unwrap(),
-            "--sessions",
-            sessions.to_str().unwrap(),
-            "--session",
-            session.to_str().unwrap(),
-            "--out",
-            results.to_str().unwrap(),
-            "--json",
-        ],
+        &sessions,
+        &["--out", results.to_str().unwrap(), "--json"],
     );
     assert!(out.status.success(), "{}", common::stderr(&out));
     let report: serde_json::Value = serde_json::from_str(common::stdout(&out).trim()).unwrap();
@@ -67,18 +74,6 @@ fn fleet_file_with_an_unknown_column() {
     let dir = tempfile::tempdir().unwrap();
     let sessions = dir.path().join("sessions.csv");
     std::fs::write(&sessions, "id,soc\nev-1,0.5\n").unwrap();
-    let session = common::session_with(dir.path(), "", "");
-    let out = common::v2g(
-        dir.path(),
-        &[
-            "fleet",
-            "--checkpoint",
-            common::shared_checkpoint().to_str().unwrap(),
-            "--sessions",
-            sessions.to_str().unwrap(),
-            "--session",
-            session.to_str().unwrap(),
-        ],
-    );
+    let out = fleet(dir.path(), &sessions, &[]);
     common::assert_input_error(&out, &["sessions.csv", "unknown column `soc`", "e0"]);
 }

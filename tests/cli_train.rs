@@ -4,24 +4,13 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
 use std::time::Duration;
 
 use common::{assert_input_error, test_config, v2g};
 
-/// One checkpoint trained with the test config, shared by the tests that only read it.
+/// The checkpoint trained once with the test config, shared by the tests that only read it.
 fn trained() -> &'static Path {
-    static DIR: OnceLock<PathBuf> = OnceLock::new();
-    DIR.get_or_init(|| {
-        let dir = tempfile::tempdir().unwrap().keep();
-        let config = test_config(&dir);
-        let out = v2g(
-            &dir,
-            &["train", "--config", config.to_str().unwrap(), "--quiet"],
-        );
-        assert!(out.status.success(), "{}", common::stderr(&out));
-        dir.join("ckpt")
-    })
+    common::shared_checkpoint()
 }
 
 fn copy_dir(from: &Path, to: &Path) {

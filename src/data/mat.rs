@@ -31,8 +31,9 @@ pub fn load_cell(path: &Path) -> Result<Cell, DataError> {
             bytes.len()
         )));
     }
+    // The reader panics on some corruptions (e.g. a cut-off compressed stream).
     let mat = foreign::contain(|| matrw::load_matfile_from_u8(&bytes))
-        .map_err(not_mat)?
+        .map_err(|_| not_mat("truncated or corrupted content".to_string()))?
         .map_err(|e| not_mat(first_line(&e.to_string())))?;
 
     let layout = |what: &str| DataError::Layout {
