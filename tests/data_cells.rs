@@ -164,3 +164,105 @@ fn aggregation_preserves_integrals_on_sim_a() {
         },
     );
 }
+
+mod aggregation_property {
+    use proptest::prelude::*;
+    use v2g::data::reference::CapacityCurve;
+    use v2g::data::usage::Binning;
+    use v2g::data::{Cell, Step};
+
+    /// A cell built in memory: reference discharges of 1 A with usage steps in between whose
+    /// currents, temperatures, durations and sampling are drawn at random.
+    fn cell(usage: &[(f64, f64, f64, usize)], references: usize) -> Cell {
+        let mut steps = Vec::new();
+        let mut t = 0.0;
+        let mut push = |comment: &str,
+                        current: f64,
+                        temperature: f64,
+                        seconds: f64,
+                        samples: usize,
+                        t: &mut f64| {
+            let relative: Vec<f64> = (0..samples)
+                .map(|i| seconds * i as f64 / (samples - 1) as f64)
+                .collect();
+            let time: Vec<f64> = relative.iter().map(|r| *t + r).collect();
+            *t = time.last().unwrap() + 0.7;
+            steps.push(Step {
+                comment: comment.to_string(),
+                kind: if current > 0.0 { 'D' } else { 'C' },
+                voltage_v: vec![3.7; samples],
+                current_a: (0..samples)
+                    .map(|i| current * (1.0 + 0.01 * i as f64))
+                    .collect(),
+                temperature_c: (0..samples).map(|i| temperature + 0.1 * i as f64).collect(),
+                relative_time_s: relative,
+                time_s: time,
+            });
+        };
+        for k in 0..references {
+            push(
+                "reference discharge",
+                1.0,
+                25.0,
+                7000.0 - 50.0 * k as f64,
+                50,
+                &mut t,
+            );
+            for &(current, temperature, seconds, samples) in usage {
+                push(
+                    "random walk",
+                    current,
+                    temperature,
+                    seconds,
+                    samples,
+                    &mut t,
+                );
+            }
+        }
+        Cell {
+            name: "prop".into(),
+            source: "prop.mat".into(),
+            procedure: String::new(),
+            description: String::new(),
+            steps,
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(32))]
+
+        /// Σ hours, ∫c dt, ∫T dt and ∫age dt of the grouped table equal the raw sums over pieces.
+        #[test]
+        fn grouped_integrals_equal_raw_sums(
+            usage in prop::collection::vec((-4.5f64..4.5, 15.0f64..45.0, 10.0f64..4000.0, 2usize..40), 1..8),
+            references in 3usize..6,
+            c_width in 0.01f64..1.0,
+            t_width in 0.1f64..5.0,
+        ) {
+            let cell = cell(&usage, references);
+            let curve = CapacityCurve::measure(&cell).unwrap();
+            let table = v2g::data::usage::UsageTable::build(&cell, &curve, Binning { c_rate: c_width, temperature_c: t_width }).unwrap();
+            let pieces = v2g::data::usage::pieces(&cell, &curve);
+            let origin = curve.origin_s();
+            let raw = pieces.iter().fold([0.0; 4], |mut s, p| {
+                let h = (p.end_s - p.start_s) / 3600.0;
+                s[0] += h;
+                s[1] += h * p.c_rate;
+                s[2] += h * p.temperature_c;
+                s[3] += h * ((p.start_s + p.end_s) / 2.0 - origin) / 86_400.0;
+                s
+            });
+            let grouped = (0..table.len()).fold([0.0; 4], |mut s, i| {
+                let h = table.hours[i];
+                s[0] += h;
+                s[1] += h * table.c_rate[i];
+                s[2] += h * table.temperature_c[i];
+                s[3] += h * table.age_days[i];
+                s
+            });
+            for k in 0..4 {
+                prop_assert!((grouped[k] - raw[k]).abs() <= 1e-9 * raw[k].abs().max(1.0), "integral {}: {} vs {}", k, grouped[k], raw[k]);
+            }
+        }
+    }
+}
