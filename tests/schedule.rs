@@ -55,10 +55,10 @@ proptest! {
         let s = session(|f| f.e0 = e0);
         let bounds = Bounds::of(&s);
         let mut projector = Projector::new(&bounds).unwrap();
-        let pa = projector.project(&a).unwrap();
-        let pb = projector.project(&b).unwrap();
+        let pa = projector.project(&a).unwrap().point;
+        let pb = projector.project(&b).unwrap().point;
         prop_assert!(bounds.violation(&pa) <= 1e-7, "violation {}", bounds.violation(&pa));
-        let paa = projector.project(&pa).unwrap();
+        let paa = projector.project(&pa).unwrap().point;
         prop_assert!(dist(&paa, &pa) <= 1e-4, "not idempotent: {}", dist(&paa, &pa));
         prop_assert!(dist(&pa, &pb) <= dist(&a, &b) + 1e-4);
     }
@@ -146,7 +146,7 @@ fn pgd_beats_every_random_feasible_point() {
         assert!(best.violation <= 1e-7);
         for _ in 0..40 {
             let v: Vec<f64> = (0..48).map(|_| 44.0 * uniform() - 22.0).collect();
-            let point = prepared.projector.project(&v).unwrap();
+            let point = prepared.projector.project(&v).unwrap().point;
             let other = describe(&prepared, point);
             assert!(
                 best.objective_eur

@@ -78,7 +78,7 @@ pub fn write_outputs(out: &Path, session: &Session, s: &Schedule) -> Result<()> 
 
 pub fn summary(s: &Schedule) -> String {
     format!(
-        "ρ = {:.3}: V2G cost {:.4} €, degradation cost {:.4} €, objective {:.4} €\nfinal energy {:.4} pu; {} iterations, converged: {}, gradient-mapping norm {:.2e}, {:.1} ms (gradients {:.1} ms in {}, values {:.1} ms in {}, projections {:.1} ms in {}){}",
+        "ρ = {:.3}: V2G cost {:.4} €, degradation cost {:.4} €, objective {:.4} €\nfinal energy {:.4} pu; {} iterations, converged: {}, gradient-mapping norm {:.2e}, {:.1} ms (gradients {:.1} ms in {}, values {:.1} ms in {}, projections {:.1} ms in {}){}{}",
         s.rho,
         s.v2g_cost_eur,
         s.degradation_cost_eur,
@@ -94,6 +94,14 @@ pub fn summary(s: &Schedule) -> String {
         s.timings.values,
         s.timings.projection_ms,
         s.timings.projections,
+        if s.timings.inexact_projections > 0 {
+            format!(
+                "; {} projections at clarabel's reduced accuracy, constraint violation {:.1e}",
+                s.timings.inexact_projections, s.violation
+            )
+        } else {
+            String::new()
+        },
         s.stopped_by
             .as_ref()
             .map(|w| format!("\nstopped: {w}"))

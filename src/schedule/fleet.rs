@@ -48,6 +48,8 @@ pub enum FleetError {
 /// One EV of the fleet file, as text.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FleetRow {
+    /// The file the row comes from.
+    pub source: PathBuf,
     /// Row number in the file (the header is row 1).
     pub row: usize,
     pub id: String,
@@ -113,6 +115,7 @@ pub fn read_rows(path: &Path) -> Result<Vec<FleetRow>, FleetError> {
                 .map(|(_, v)| v.clone())
                 .unwrap_or_default();
             FleetRow {
+                source: path.to_path_buf(),
                 row: i + 2,
                 id,
                 fields,
@@ -226,8 +229,12 @@ pub fn schedule_fleet(
                     device: device.clone(),
                     settings,
                 };
-                let label =
-                    base_path.with_file_name(format!("sessions row {} (id {})", row.row, row.id));
+                let label = PathBuf::from(format!(
+                    "{} row {} (id {})",
+                    row.source.display(),
+                    row.row,
+                    row.id
+                ));
                 let outcome = row
                     .session_file(base)
                     .map_err(|e| ("invalid", format!("{}: {e}", label.display())))

@@ -23,6 +23,10 @@ pub struct PgdSettings {
     pub max_iterations: usize,
     /// Stop when ‖G‖ ≤ tolerance·max(1, ‖∇J(u₀)‖) (default 1e-5).
     pub tolerance: f64,
+    /// Accuracy of one projection, kW (default 1e-5, clarabel at the projector's
+    /// tolerances): ‖G‖ = L·‖y − u⁺‖ cannot be resolved below L times it, so the stopping
+    /// test also accepts ‖G‖ ≤ L·projection_accuracy_kw.
+    pub projection_accuracy_kw: f64,
     /// Longest first gradient step, kW (default 1e4: far beyond any charger's range).
     pub max_step_kw: f64,
 }
@@ -32,6 +36,7 @@ impl Default for PgdSettings {
         Self {
             max_iterations: 500,
             tolerance: 1e-5,
+            projection_accuracy_kw: 1e-5,
             max_step_kw: 1e4,
         }
     }
@@ -49,6 +54,8 @@ pub struct Timings {
     pub gradients: usize,
     pub values: usize,
     pub projections: usize,
+    /// Projections that reached only clarabel's reduced accuracy (`AlmostSolved`).
+    pub inexact_projections: usize,
 }
 
 /// The outcome of a solve: always a point of Ω (the best one found) and how it ended.
@@ -94,7 +101,10 @@ impl Counted<'_, '_> {
         let out = self.projector.project(v);
         self.timings.projection_ms += ms(start.elapsed());
         self.timings.projections += 1;
-        out
+        out.map(|p| {
+            self.timings.inexact_projections += usize::from(!p.exact);
+            p.point
+        })
     }
 }
 
@@ -160,7 +170,7 @@ pub fn solve(
             lipschitz *= 2.0;
         };
         grad_map_norm = lipschitz * norm(&step);
-        if grad_map_norm <= threshold {
+        if grad_map_norm <= threshold.max(lipschitz * settings.projection_accuracy_kw) {
             let better = f_candidate <= fx;
             let (x, fx) = if better {
                 (candidate, f_candidate)

@@ -30,6 +30,14 @@ pub struct ProjectionFailed {
     pub status: String,
 }
 
+/// A projected point; `exact` is false when clarabel reached only its reduced accuracy
+/// (`AlmostSolved`), which the caller counts and reports.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Projection {
+    pub point: Vec<f64>,
+    pub exact: bool,
+}
+
 /// The reusable projector of one session.
 pub struct Projector {
     steps: usize,
@@ -90,7 +98,7 @@ impl Projector {
     }
 
     /// The point of Ω nearest to `v`.
-    pub fn project(&mut self, v: &[f64]) -> Result<Vec<f64>, ProjectionFailed> {
+    pub fn project(&mut self, v: &[f64]) -> Result<Projection, ProjectionFailed> {
         for (q, v) in self.q.iter_mut().zip(v) {
             *q = -v;
         }
@@ -101,7 +109,10 @@ impl Projector {
             })?;
         self.solver.solve();
         match self.solver.solution.status {
-            SolverStatus::Solved => Ok(self.solver.solution.x[..self.steps].to_vec()),
+            status @ (SolverStatus::Solved | SolverStatus::AlmostSolved) => Ok(Projection {
+                point: self.solver.solution.x[..self.steps].to_vec(),
+                exact: status == SolverStatus::Solved,
+            }),
             status => Err(ProjectionFailed {
                 status: format!("{status:?}"),
             }),
