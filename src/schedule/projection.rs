@@ -38,9 +38,28 @@ pub struct Projection {
     pub exact: bool,
 }
 
+/// The problem data that stay fixed over a session.
+struct Data {
+    P: CscMatrix<f64>,
+    A: CscMatrix<f64>,
+    b: Vec<f64>,
+    cones: [SupportedConeT<f64>; 2],
+}
+
+impl Data {
+    fn solver(&self, q: &[f64]) -> Result<DefaultSolver<f64>, ProjectionFailed> {
+        DefaultSolver::new(&self.P, q, &self.A, &self.b, &self.cones, settings()).map_err(|e| {
+            ProjectionFailed {
+                status: format!("setup error: {e}"),
+            }
+        })
+    }
+}
+
 /// The reusable projector of one session.
 pub struct Projector {
     steps: usize,
+    data: Data,
     solver: DefaultSolver<f64>,
     q: Vec<f64>,
 }
@@ -85,13 +104,16 @@ impl Projector {
             SupportedConeT::NonnegativeConeT(4 * t_max),
         ];
         let q = vec![0.0; n];
-        let solver = DefaultSolver::new(&P, &q, &A, &rows.b, &cones, settings()).map_err(|e| {
-            ProjectionFailed {
-                status: format!("setup error: {e}"),
-            }
-        })?;
+        let data = Data {
+            P,
+            A,
+            b: rows.b,
+            cones,
+        };
+        let solver = data.solver(&q)?;
         Ok(Self {
             steps: t_max,
+            data,
             solver,
             q,
         })
@@ -108,6 +130,15 @@ impl Projector {
                 status: format!("data update error: {e}"),
             })?;
         self.solver.solve();
+        if !matches!(
+            self.solver.solution.status,
+            SolverStatus::Solved | SolverStatus::AlmostSolved
+        ) {
+            // A reused interior-point solver occasionally stalls (InsufficientProgress) where a
+            // fresh one succeeds: rebuild it once from the fixed data before giving up.
+            self.solver = self.data.solver(&self.q)?;
+            self.solver.solve();
+        }
         match self.solver.solution.status {
             status @ (SolverStatus::Solved | SolverStatus::AlmostSolved) => Ok(Projection {
                 point: self.solver.solution.x[..self.steps].to_vec(),
