@@ -7,10 +7,11 @@
 //!
 //! Value and gradient come from one burn autodiff pass through the loaded network.
 
-use burn::tensor::{Device, Tensor, TensorData};
+use burn::tensor::{Device, Tensor};
 use serde::{Deserialize, Serialize};
 
 use super::session::Session;
+use crate::model::fade::column;
 use crate::model::{Conditions, FadeModel, Picnn};
 
 /// Both costs of a schedule, €.
@@ -42,11 +43,6 @@ pub struct Objective<'a> {
     steps: usize,
 }
 
-fn column(values: &[f64], device: &Device) -> Tensor<2> {
-    let data: Vec<f32> = values.iter().map(|&v| v as f32).collect();
-    Tensor::from_data(TensorData::new(data, [values.len(), 1]), device)
-}
-
 fn to_vec(t: Tensor<2>) -> Vec<f64> {
     t.into_data()
         .convert::<f64>()
@@ -73,16 +69,12 @@ impl<'a> Objective<'a> {
             device: device.clone(),
             rho: s.rho,
             x: model.norm.x(&conditions, device),
-            price_dt: column(&price_dt, device),
+            price_dt: column(price_dt.into_iter(), device),
             dt_h: s.dt_h,
             fade_price_eur: s.gamma_eur_per_kwh * s.capacity_kwh,
             capacity_kwh: s.capacity_kwh,
             steps: session.steps,
         }
-    }
-
-    pub fn rho(&self) -> f64 {
-        self.rho
     }
 
     /// θ1 and the fade of each interval (r·dt, `[T, 1]`) as tensors of `u` `[T, 1]`.
@@ -96,7 +88,7 @@ impl<'a> Objective<'a> {
 
     /// J(u) and ∇J(u) (€/kW) by reverse-mode autodiff.
     pub fn value_and_gradient(&self, power_kw: &[f64]) -> (f64, Vec<f64>) {
-        let u = column(power_kw, &self.device).require_grad();
+        let u = column(power_kw.iter().copied(), &self.device).require_grad();
         let (v2g, fade) = self.terms(u.clone());
         let j =
             v2g * self.rho as f32 + fade.sum() * ((1.0 - self.rho) * self.fade_price_eur) as f32;
@@ -116,7 +108,7 @@ impl<'a> Objective<'a> {
 
     /// θ1, θ2 and the fade of each interval (fraction of Q₀), without a gradient.
     pub fn evaluate(&self, power_kw: &[f64]) -> (Costs, Vec<f64>) {
-        let (v2g, fade) = self.terms(column(power_kw, &self.device));
+        let (v2g, fade) = self.terms(column(power_kw.iter().copied(), &self.device));
         let fade = to_vec(fade);
         let costs = Costs {
             v2g_cost_eur: v2g
