@@ -8,7 +8,6 @@ use std::path::Path;
 use criterion::{Criterion, criterion_group, criterion_main};
 
 use v2g::app::schedule::{load_model, load_session};
-use v2g::schedule::pgd::PgdSettings;
 use v2g::schedule::series::SeriesCache;
 use v2g::schedule::session::Session;
 use v2g::schedule::{Scheduler, conic};
@@ -19,11 +18,7 @@ fn schedule(c: &mut Criterion) {
         load_model(checkpoint).expect("train the default checkpoint first: v2g train");
     let session =
         load_session(Path::new("configs/session.toml"), Some(0.5)).expect("configs/session.toml");
-    let scheduler = Scheduler {
-        model: &model,
-        device,
-        settings: PgdSettings::default(),
-    };
+    let scheduler = Scheduler::new(&model, device);
     let once = scheduler.schedule(&session).expect("schedule");
     let t = once.timings;
     println!(

@@ -4,18 +4,13 @@ mod common;
 
 use v2g::app::schedule::{Method, load_model, load_session, solve};
 use v2g::schedule::Scheduler;
-use v2g::schedule::pgd::PgdSettings;
 
 #[test]
 fn conic_certifies_pgd_on_the_default_session_for_every_rho() {
     let dir = tempfile::tempdir().unwrap();
     let session_path = common::session_with(dir.path(), "", "");
     let (model, device) = load_model(common::shared_checkpoint()).unwrap();
-    let scheduler = Scheduler {
-        model: &model,
-        device,
-        settings: PgdSettings::default(),
-    };
+    let scheduler = Scheduler::new(&model, device);
     for rho in [0.0, 0.25, 0.5, 0.75, 1.0] {
         let session = load_session(&session_path, Some(rho)).unwrap();
         let report = solve(&scheduler, &session, Method::Both).unwrap();
@@ -38,11 +33,7 @@ fn conic_schedule_is_feasible_and_matches_its_own_objective() {
     let dir = tempfile::tempdir().unwrap();
     let session = load_session(&common::session_with(dir.path(), "", ""), None).unwrap();
     let (model, device) = load_model(common::shared_checkpoint()).unwrap();
-    let scheduler = Scheduler {
-        model: &model,
-        device,
-        settings: PgdSettings::default(),
-    };
+    let scheduler = Scheduler::new(&model, device);
     let report = solve(&scheduler, &session, Method::Conic).unwrap();
     assert!(
         report.schedule.violation <= 1e-6,

@@ -10,7 +10,6 @@ use proptest::prelude::*;
 use v2g::app::schedule::load_model;
 use v2g::app::tradeoff::tradeoff;
 use v2g::schedule::feasible::Bounds;
-use v2g::schedule::pgd::PgdSettings;
 use v2g::schedule::projection::Projector;
 use v2g::schedule::series::SeriesCache;
 use v2g::schedule::session::{Session, SessionFile, TariffSource, TemperatureSource};
@@ -80,11 +79,7 @@ fn linear_prices_rho_one_gives_the_known_optimum() {
             ..TariffSource::default()
         };
     });
-    let scheduler = Scheduler {
-        model: &model,
-        device,
-        settings: PgdSettings::default(),
-    };
+    let scheduler = Scheduler::new(&model, device);
     let schedule = scheduler.schedule(&s).unwrap();
     let k = 0.0045;
     let expected = [22.0, 22.0, 22.0, 22.0, 0.004 / k, -0.002 / k, -22.0, -22.0];
@@ -108,11 +103,7 @@ fn constant_price_rho_one_buys_the_least_energy() {
             ..TariffSource::default()
         };
     });
-    let scheduler = Scheduler {
-        model: &model,
-        device,
-        settings: PgdSettings::default(),
-    };
+    let scheduler = Scheduler::new(&model, device);
     let schedule = scheduler.schedule(&s).unwrap();
     // J* = α·(e_des − ε − e0)·capacity/η = 0.2 · 0.18 · 50 / 0.9 = 2.0 €.
     assert!(
@@ -126,11 +117,7 @@ fn constant_price_rho_one_buys_the_least_energy() {
 #[test]
 fn pgd_beats_every_random_feasible_point() {
     let (model, device) = load_model(common::shared_checkpoint()).unwrap();
-    let scheduler = Scheduler {
-        model: &model,
-        device,
-        settings: PgdSettings::default(),
-    };
+    let scheduler = Scheduler::new(&model, device);
     let mut rng = 0x2545_f491_4f6c_dd1du64;
     let mut uniform = move || {
         rng ^= rng << 13;
@@ -162,11 +149,7 @@ fn pgd_beats_every_random_feasible_point() {
 #[test]
 fn tradeoff_is_monotone_in_rho() {
     let (model, device) = load_model(common::shared_checkpoint()).unwrap();
-    let scheduler = Scheduler {
-        model: &model,
-        device,
-        settings: PgdSettings::default(),
-    };
+    let scheduler = Scheduler::new(&model, device);
     let result = tradeoff(&scheduler, &session(|_| {}), 11, false).unwrap();
     assert_eq!(result.curve.len(), 11);
     for w in result.curve.windows(2) {

@@ -10,7 +10,6 @@ use crate::checkpoint::Checkpoint;
 use crate::data::tables::write_csv;
 use crate::model::{FadeModel, Picnn};
 use crate::schedule::conic;
-use crate::schedule::pgd::PgdSettings;
 use crate::schedule::session::Session;
 use crate::schedule::{Schedule, Scheduler, describe};
 use crate::{device, plot};
@@ -189,11 +188,7 @@ pub fn run(
 ) -> Result<()> {
     let (model, device) = load_model(checkpoint)?;
     let session = load_session(session, rho)?;
-    let scheduler = Scheduler {
-        model: &model,
-        device,
-        settings: PgdSettings::default(),
-    };
+    let scheduler = Scheduler::new(&model, device);
     let report = solve(&scheduler, &session, method)?;
     write_outputs(out, &session, &report.schedule)?;
     if json {

@@ -10,7 +10,6 @@ use serde::Serialize;
 use super::schedule::{load_model, load_session};
 use crate::data::tables::write_csv;
 use crate::plot::{self, TradeoffPoint};
-use crate::schedule::pgd::PgdSettings;
 use crate::schedule::session::Session;
 use crate::schedule::{Schedule, Scheduler, describe};
 
@@ -116,11 +115,7 @@ fn point(r: &TradeoffRow, label: String) -> TradeoffPoint {
 pub fn run(checkpoint: &Path, session: &Path, points: usize, out: &Path, json: bool) -> Result<()> {
     let (model, device) = load_model(checkpoint)?;
     let session = load_session(session, None)?;
-    let scheduler = Scheduler {
-        model: &model,
-        device,
-        settings: PgdSettings::default(),
-    };
+    let scheduler = Scheduler::new(&model, device);
     let result = tradeoff(&scheduler, &session, points, !json)?;
     std::fs::create_dir_all(out)?;
     let rows: Vec<&TradeoffRow> = result.curve.iter().chain(&result.references).collect();

@@ -65,6 +65,15 @@ pub struct Prepared<'a> {
 }
 
 impl<'a> Scheduler<'a> {
+    /// A scheduler with the default PGD settings.
+    pub fn new(model: &'a FadeModel<Picnn>, device: Device) -> Self {
+        Self {
+            model,
+            device,
+            settings: PgdSettings::default(),
+        }
+    }
+
     /// Checks Ω and builds the projector and objective of `session`.
     pub fn prepare(&self, session: &Session) -> Result<Prepared<'a>> {
         let bounds = Bounds::of(session);
