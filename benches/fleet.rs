@@ -39,16 +39,19 @@ fn fleet(c: &mut Criterion) {
     sessions_csv(&path);
     let rows = read_rows(&path).expect("rows");
     let bar = ProgressBar::hidden();
+    let run = || {
+        schedule_fleet(
+            &model,
+            &device,
+            PgdSettings::default(),
+            &base,
+            Path::new("configs/session.toml"),
+            &rows,
+            &bar,
+        )
+    };
     let start = std::time::Instant::now();
-    let results = schedule_fleet(
-        &model,
-        &device,
-        PgdSettings::default(),
-        &base,
-        Path::new("configs/session.toml"),
-        &rows,
-        &bar,
-    );
+    let results = run();
     let seconds = start.elapsed().as_secs_f64();
     let ok = results.iter().filter(|r| r.status == "ok").count();
     println!(
@@ -58,19 +61,7 @@ fn fleet(c: &mut Criterion) {
     );
     let mut group = c.benchmark_group("fleet");
     group.sample_size(10);
-    group.bench_function("1000 sessions", |b| {
-        b.iter(|| {
-            schedule_fleet(
-                &model,
-                &device,
-                PgdSettings::default(),
-                &base,
-                Path::new("configs/session.toml"),
-                &rows,
-                &bar,
-            )
-        })
-    });
+    group.bench_function("1000 sessions", |b| b.iter(run));
     group.finish();
 }
 
