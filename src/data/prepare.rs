@@ -93,10 +93,14 @@ pub fn cell_dir(processed: &Path, source: &Path) -> PathBuf {
     processed.join(name)
 }
 
-/// Whether the tables of `source` are missing or out of date.
-pub fn is_stale(processed: &Path, source: &Path, binning: Binning) -> Result<bool, DataError> {
+/// The manifest of `source`'s tables if they are up to date (None: missing or stale).
+fn current_manifest(
+    processed: &Path,
+    source: &Path,
+    binning: Binning,
+) -> Result<Option<Manifest>, DataError> {
     let current = Fingerprint::of(source, binning)?;
-    Ok(read_manifest(&cell_dir(processed, source)).is_none_or(|m| m.fingerprint != current))
+    Ok(read_manifest(&cell_dir(processed, source)).filter(|m| m.fingerprint == current))
 }
 
 fn read_manifest(dir: &Path) -> Option<Manifest> {
@@ -147,11 +151,10 @@ pub fn prepare_cell(processed: &Path, source: &Path, binning: Binning) -> Result
 
 /// Reads a cell's tables, preparing them first if they are missing or stale.
 pub fn load_prepared(processed: &Path, source: &Path, binning: Binning) -> Result<PreparedCell> {
-    if is_stale(processed, source, binning)? {
+    let Some(manifest) = current_manifest(processed, source, binning)? else {
         return prepare_cell(processed, source, binning);
-    }
+    };
     let dir = cell_dir(processed, source);
-    let manifest = read_manifest(&dir).context("manifest vanished while reading")?;
     let curve = curve_from_table(&read_csv(&dir.join("references.csv"))?)
         .with_context(|| format!("{}: malformed references table", dir.display()))?;
     let usage = UsageTable::from_frame(&read_csv(&dir.join("usage.csv"))?)
