@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! <checkpoint>/
-//!   model.bpk           burn record (burnpack) of the PICNN weights
+//!   model.bpk           burn record (burnpack) of the calendar and cycling PICNNs
 //!   baseline-mlp.bpk    burn record of the unconstrained MLP baseline
 //!   config.toml         the resolved training configuration (architecture, data, seed)
 //!   normalization.json  input statistics and output scale, from the training cells
@@ -25,7 +25,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::{ModelConfig, TrainConfig};
 use crate::fsio::{self, StagingDir};
 use crate::model::mlp::{Mlp, mlp};
-use crate::model::{FadeModel, Normalization, Picnn, PicnnConfig};
+use crate::model::{FadeModel, FadeNet, FadeNetConfig, Normalization};
 
 pub const WEIGHTS: &str = "model.bpk";
 pub const MLP_WEIGHTS: &str = "baseline-mlp.bpk";
@@ -68,13 +68,13 @@ pub struct Baselines {
 pub struct Checkpoint {
     pub dir: PathBuf,
     pub config: TrainConfig,
-    pub model: FadeModel<Picnn>,
+    pub model: FadeModel<FadeNet>,
 }
 
 /// Everything a training run produced, to be written as one checkpoint.
 pub struct CheckpointContents<'a> {
     pub config: &'a TrainConfig,
-    pub model: &'a FadeModel<Picnn>,
+    pub model: &'a FadeModel<FadeNet>,
     pub mlp: &'a Mlp,
     pub baselines: Baselines,
     /// Writes the caller's further files (metrics, loss table and plot) into the staging folder.
@@ -153,10 +153,17 @@ fn brief(reason: &str) -> String {
     }
 }
 
-pub fn picnn_config(model: &ModelConfig) -> PicnnConfig {
-    PicnnConfig {
+pub fn fade_net_config(model: &ModelConfig, n_x: usize) -> FadeNetConfig {
+    FadeNetConfig {
+        n_x,
         hidden: model.hidden.clone(),
+        scale_width: model.scale_width,
     }
+}
+
+/// Number of inputs of the MLP baseline: x, the state of charge and the C-rate.
+pub fn mlp_inputs(n_x: usize) -> usize {
+    n_x + 2
 }
 
 impl Checkpoint {
@@ -173,10 +180,26 @@ impl Checkpoint {
                 path: config_path.clone(),
                 reason: e.message().to_string(),
             })?;
-        let norm: Normalization = read_json(&dir.join(NORMALIZATION))?;
+        config
+            .validate(&config_path)
+            .map_err(|e| CheckpointError::Corrupt {
+                path: config_path.clone(),
+                reason: e.to_string(),
+            })?;
+        let norm_path = dir.join(NORMALIZATION);
+        let norm: Normalization = read_json(&norm_path)?;
+        if norm.inputs() != config.model.optional_inputs() {
+            return Err(CheckpointError::Corrupt {
+                path: norm_path,
+                reason: format!(
+                    "its inputs do not match `model.inputs` = {:?} of config.toml",
+                    config.model.inputs
+                ),
+            });
+        }
         let hidden = &config.model.hidden;
         let net = load_weights(
-            picnn_config(&config.model).init(device),
+            fade_net_config(&config.model, norm.n_x()).init(device),
             &dir.join(WEIGHTS),
             hidden,
         )?;
@@ -193,7 +216,12 @@ impl Checkpoint {
         device: &Device,
     ) -> Result<(FadeModel<Mlp>, Baselines), CheckpointError> {
         let hidden = &self.config.model.hidden;
-        let net = load_weights(mlp(hidden, device), &self.dir.join(MLP_WEIGHTS), hidden)?;
+        let n_in = mlp_inputs(self.model.norm.n_x());
+        let net = load_weights(
+            mlp(n_in, hidden, device),
+            &self.dir.join(MLP_WEIGHTS),
+            hidden,
+        )?;
         let baselines: Baselines = read_json(&self.dir.join(BASELINES))?;
         Ok((
             FadeModel {

@@ -89,6 +89,9 @@ pub struct DataConfig {
     /// Width of the temperature bins of the training table, °C.
     #[serde(default = "default_temperature_bin")]
     pub temperature_bin_c: f64,
+    /// Width of the state-of-charge bins of the training table, per unit.
+    #[serde(default = "default_soc_bin")]
+    pub soc_bin: f64,
 }
 
 fn default_real() -> Vec<PathBuf> {
@@ -104,11 +107,16 @@ fn default_temperature_bin() -> f64 {
     Binning::default().temperature_c
 }
 
+fn default_soc_bin() -> f64 {
+    Binning::default().soc
+}
+
 impl DataConfig {
     pub fn binning(&self) -> Binning {
         Binning {
             c_rate: self.c_rate_bin,
             temperature_c: self.temperature_bin_c,
+            soc: self.soc_bin,
         }
     }
 
@@ -127,14 +135,37 @@ impl DataConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ModelConfig {
-    /// Sizes of the PICNN's layers; the last must be 1 (the fade rate).
+    /// Sizes of each convex network's layers; the last must be 1.
     pub hidden: Vec<usize>,
+    /// Hidden units of each input's term in the state-dependent scales.
+    pub scale_width: usize,
+    /// The model's inputs: `age_days`, `temperature_c` and `c_rate` always, `efc`
+    /// (throughput, non-convex) and `soc` (state of charge, convex in the calendar part)
+    /// if listed.
+    pub inputs: Vec<String>,
 }
+
+/// Every input a model may take, in the order they are listed.
+pub const INPUTS: [&str; 5] = ["age_days", "temperature_c", "efc", "soc", "c_rate"];
+/// The inputs every model takes.
+const REQUIRED_INPUTS: [&str; 3] = ["age_days", "temperature_c", "c_rate"];
 
 impl Default for ModelConfig {
     fn default() -> Self {
         Self {
             hidden: vec![32, 8, 1],
+            scale_width: 8,
+            inputs: INPUTS.iter().map(|s| s.to_string()).collect(),
+        }
+    }
+}
+
+impl ModelConfig {
+    pub fn optional_inputs(&self) -> crate::model::OptionalInputs {
+        let has = |name: &str| self.inputs.iter().any(|i| i == name);
+        crate::model::OptionalInputs {
+            efc: has("efc"),
+            soc: has("soc"),
         }
     }
 }
@@ -216,6 +247,7 @@ impl TrainConfig {
         for (key, value) in [
             ("data.c_rate_bin", self.data.c_rate_bin),
             ("data.temperature_bin_c", self.data.temperature_bin_c),
+            ("data.soc_bin", self.data.soc_bin),
         ] {
             if !(value.is_finite() && value > 0.0) {
                 return Err(invalid(
@@ -231,6 +263,27 @@ impl TrainConfig {
                 "model.hidden",
                 format!("{hidden:?}"),
                 "positive layer sizes ending in 1 (the fade rate), e.g. [32, 8, 1]",
+            ));
+        }
+        if self.model.scale_width == 0 {
+            return Err(invalid(
+                "model.scale_width",
+                "0".into(),
+                "at least one hidden unit per input term, e.g. 8",
+            ));
+        }
+        let inputs = &self.model.inputs;
+        let unknown = inputs.iter().find(|i| !INPUTS.contains(&i.as_str()));
+        let missing = REQUIRED_INPUTS.iter().find(|r| !inputs.iter().any(|i| i == *r));
+        let repeated = inputs
+            .iter()
+            .enumerate()
+            .any(|(k, i)| inputs[..k].contains(i));
+        if unknown.is_some() || missing.is_some() || repeated {
+            return Err(invalid(
+                "model.inputs",
+                format!("{inputs:?}"),
+                "each of age_days, temperature_c, c_rate once, optionally efc and soc",
             ));
         }
         if self.training.epochs == 0 {

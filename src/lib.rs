@@ -2,8 +2,9 @@
 //! battery-degradation model.
 //!
 //! Pipeline: [`data`] turns NASA Randomized Battery Usage cells into capacity curves and usage
-//! tables; the model learns the relative capacity-fade rate r(age, temperature, C-rate),
-//! convex in the C-rate.
+//! tables; the model learns the relative capacity-fade rate as calendar ageing plus cycling
+//! wear, r = r_cal(age, temperature, throughput, soc) + r_cyc(age, temperature, throughput,
+//! C-rate), convex in the state of charge and the C-rate, with r_cyc ≥ 0 and r_cyc(c = 0) = 0.
 
 pub mod app;
 pub mod checkpoint;
@@ -28,6 +29,12 @@ pub fn is_input_error(err: &anyhow::Error) -> bool {
             || cause.is::<schedule::feasible::Infeasible>()
             || cause.is::<schedule::series::SeriesError>()
             || cause.is::<schedule::fleet::FleetError>()
+            || cause.is::<schedule::range::MissingEfc>()
+            || cause.is::<schedule::range::OutOfRange>()
+            || matches!(
+                cause.downcast_ref::<schedule::conic::ConicError>(),
+                Some(schedule::conic::ConicError::NotConvex(_))
+            )
             || cause.is::<std::io::Error>()
     })
 }

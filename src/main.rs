@@ -65,6 +65,9 @@ enum Command {
         /// Print exactly one JSON object on stdout.
         #[arg(long)]
         json: bool,
+        /// Fail (exit 2) when a session condition lies outside the model's training range.
+        #[arg(long)]
+        strict: bool,
     },
     /// The ρ trade-off curve: one optimal schedule per ρ from 0 to 1, plus references.
     Tradeoff {
@@ -76,6 +79,32 @@ enum Command {
         #[arg(long, default_value_t = 11)]
         points: usize,
         /// Output folder for tradeoff.csv and tradeoff.png.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
+        /// Print exactly one JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+        /// Fail (exit 2) when a session condition lies outside the model's training range.
+        #[arg(long)]
+        strict: bool,
+    },
+    /// What a checkpoint believes: r, r_cal and r_cyc over C-rates from −1.5 to 1.5, and a plot.
+    Rates {
+        #[arg(long, default_value = "checkpoints/picnn")]
+        checkpoint: PathBuf,
+        /// Battery age, days since its first capacity check.
+        #[arg(long)]
+        age_days: f64,
+        /// Equivalent full cycles done (required when the checkpoint uses throughput).
+        #[arg(long)]
+        efc: Option<f64>,
+        /// Cell temperature, °C.
+        #[arg(long)]
+        celsius: f64,
+        /// State of charge for the calendar part (checkpoints with a soc input; default 0.5).
+        #[arg(long)]
+        soc: Option<f64>,
+        /// Folder for rates.png.
         #[arg(long, default_value = "out")]
         out: PathBuf,
         /// Print exactly one JSON object on stdout.
@@ -142,14 +171,35 @@ fn run(cli: Cli) -> Result<()> {
             method,
             out,
             json,
-        } => app::schedule::run(&checkpoint, &session, rho, method, &out, json),
+            strict,
+        } => app::schedule::run(&checkpoint, &session, rho, method, &out, json, strict),
         Command::Tradeoff {
             checkpoint,
             session,
             points,
             out,
             json,
-        } => app::tradeoff::run(&checkpoint, &session, points, &out, json),
+            strict,
+        } => app::tradeoff::run(&checkpoint, &session, points, &out, json, strict),
+        Command::Rates {
+            checkpoint,
+            age_days,
+            efc,
+            celsius,
+            soc,
+            out,
+            json,
+        } => app::rates::run(
+            &checkpoint,
+            &app::rates::RatesQuery {
+                age_days,
+                efc,
+                celsius,
+                soc,
+            },
+            &out,
+            json,
+        ),
         Command::Export { checkpoint, out } => app::export::run(&checkpoint, &out),
         Command::Fleet {
             checkpoint,

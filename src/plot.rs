@@ -305,7 +305,7 @@ pub fn energy(
 /// One labelled point of a trade-off figure.
 pub struct TradeoffPoint {
     pub label: String,
-    pub degradation_cost_eur: f64,
+    pub schedule_wear_eur: f64,
     pub v2g_cost_eur: f64,
 }
 
@@ -318,36 +318,75 @@ pub fn tradeoff(
 ) -> Result<()> {
     png(path, |root| {
         let all = || curve.iter().chain(references);
-        let (x0, x1) = padded_range(all().map(|p| p.degradation_cost_eur));
+        let (x0, x1) = padded_range(all().map(|p| p.schedule_wear_eur));
         let (y0, y1) = padded_range(all().map(|p| p.v2g_cost_eur));
         let mut chart = drawing(builder(root, title).build_cartesian_2d(x0..x1, y0..y1))?;
         drawing(
             chart
                 .configure_mesh()
-                .x_desc("degradation cost θ2 (€)")
+                .x_desc("schedule wear: θ2 − idle calendar ageing (€)")
                 .y_desc("V2G cost θ1 (€, negative = revenue)")
                 .draw(),
         )?;
         let points: Vec<(f64, f64)> = curve
             .iter()
-            .map(|p| (p.degradation_cost_eur, p.v2g_cost_eur))
+            .map(|p| (p.schedule_wear_eur, p.v2g_cost_eur))
             .collect();
         drawing(chart.draw_series(LineSeries::new(points.clone(), BLUE.stroke_width(2))))?
             .label("optimal schedules, ρ from 0 to 1")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
         drawing(chart.draw_series(curve.iter().map(|p| {
-            EmptyElement::at((p.degradation_cost_eur, p.v2g_cost_eur))
+            EmptyElement::at((p.schedule_wear_eur, p.v2g_cost_eur))
                 + Circle::new((0, 0), 4, BLUE.filled())
                 + Text::new(p.label.clone(), (6, -14), ("sans-serif", 13))
         })))?;
         drawing(chart.draw_series(references.iter().map(|p| {
-            EmptyElement::at((p.degradation_cost_eur, p.v2g_cost_eur))
+            EmptyElement::at((p.schedule_wear_eur, p.v2g_cost_eur))
                 + TriangleMarker::new((0, 0), 7, RED.filled())
                 + Text::new(p.label.clone(), (8, 4), ("sans-serif", 14))
         })))?
         .label("references")
         .legend(|(x, y)| TriangleMarker::new((x + 10, y), 6, RED.filled()));
         legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+        Ok(())
+    })
+}
+
+/// One curve of the rates figure: r (fraction of Q₀ per hour) over C-rates.
+pub struct RateCurve {
+    pub label: String,
+    pub c_rate: Vec<f64>,
+    pub rate_per_h: Vec<f64>,
+}
+
+/// The fade rate against the C-rate, one curve per cell state.
+pub fn rates(path: &Path, title: &str, curves: &[RateCurve]) -> Result<()> {
+    png(path, |root| {
+        let (x0, x1) = padded_range(curves.iter().flat_map(|c| c.c_rate.iter().copied()));
+        let (_, y1) = padded_range(curves.iter().flat_map(|c| c.rate_per_h.iter().copied()));
+        let mut chart = drawing(builder(root, title).build_cartesian_2d(x0..x1, 0.0..y1))?;
+        drawing(
+            chart
+                .configure_mesh()
+                .x_desc("C-rate (1/h, + = charging)")
+                .y_desc("fade rate r (fraction of Q0 per hour)")
+                .y_label_formatter(&|v| format!("{v:.1e}"))
+                .draw(),
+        )?;
+        let colors = [BLUE, RED, GREEN, MAGENTA, CYAN];
+        for (curve, color) in curves.iter().zip(colors.iter().cycle()) {
+            let points: Vec<(f64, f64)> = curve
+                .c_rate
+                .iter()
+                .copied()
+                .zip(curve.rate_per_h.iter().copied())
+                .collect();
+            let style = color.stroke_width(2);
+            drawing(chart.draw_series(LineSeries::new(points, style)))?
+                .label(curve.label.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+        }
+        legend(&mut chart, SeriesLabelPosition::UpperMiddle)?;
         Ok(())
     })
 }

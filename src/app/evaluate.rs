@@ -35,7 +35,7 @@ pub fn score_table(evaluation: &Evaluation) -> String {
         .collect();
     let c = &evaluation.convexity;
     format!(
-        "{}\nmean R²: PICNN {:.4}, MLP {:.4}, constant rate {:.4}\nconvexity: min W(z) = {:.3e} (must be ≥ 0), min second difference in C-rate over {} grid points = {:.3e} (must be ≥ -1e-9): {}",
+        "{}\nmean R²: PICNN {:.4}, MLP {:.4}, constant rate {:.4}\nstructure: min W(z) = {:.3e} (must be ≥ 0); over {} grid points min second difference (r_cyc in C-rate, r_cal in soc) = {:.3e} (must be ≥ -1e-9), min r_cyc = {:.3e} /h (must be ≥ -1e-12): {}",
         report::table(
             &[
                 "cell",
@@ -57,7 +57,8 @@ pub fn score_table(evaluation: &Evaluation) -> String {
         c.min_convex_weight,
         c.points,
         c.min_second_difference,
-        if c.holds() { "convex" } else { "NOT CONVEX" }
+        c.min_cycling_per_h,
+        if c.holds() { "convex, cycling wear ≥ 0" } else { "VIOLATED" }
     )
 }
 

@@ -23,6 +23,8 @@ pub struct Totals {
     pub failed: usize,
     pub v2g_cost_eur: f64,
     pub degradation_cost_eur: f64,
+    pub idle_degradation_eur: f64,
+    pub schedule_wear_eur: f64,
     pub objective_eur: f64,
     pub seconds: f64,
     pub sessions_per_second: f64,
@@ -36,6 +38,8 @@ fn totals(results: &[FleetResult], seconds: f64) -> Totals {
         failed: results.len() - done.len(),
         v2g_cost_eur: done.iter().map(|s| s.v2g_cost_eur).sum(),
         degradation_cost_eur: done.iter().map(|s| s.degradation_cost_eur).sum(),
+        idle_degradation_eur: done.iter().map(|s| s.idle_degradation_eur).sum(),
+        schedule_wear_eur: done.iter().map(|s| s.schedule_wear_eur).sum(),
         objective_eur: done.iter().map(|s| s.objective_eur).sum(),
         seconds,
         sessions_per_second: results.len() as f64 / seconds.max(1e-9),
@@ -51,6 +55,14 @@ fn results_table(results: &[FleetResult], totals: &Totals) -> PolarsResult<DataF
     let mut reason: Vec<String> = results.iter().map(|r| r.reason.clone()).collect();
     let mut v2g = pick(&|s| s.v2g_cost_eur);
     let mut degradation = pick(&|s| s.degradation_cost_eur);
+    let mut idle = pick(&|s| s.idle_degradation_eur);
+    let mut wear = pick(&|s| s.schedule_wear_eur);
+    let wear_per_kwh = pick(&|s| s.wear_eur_per_kwh);
+    let warnings: Vec<String> = results
+        .iter()
+        .map(|r| r.schedule.as_ref().map(|s| s.warnings.join("; ")).unwrap_or_default())
+        .chain(std::iter::once(String::new()))
+        .collect();
     let mut objective = pick(&|s| s.objective_eur);
     let final_energy = pick(&|s| s.energy_pu.last().copied().unwrap_or(f64::NAN));
     let iterations = pick(&|s| s.iterations as f64);
@@ -63,6 +75,8 @@ fn results_table(results: &[FleetResult], totals: &Totals) -> PolarsResult<DataF
     reason.push(String::new());
     v2g.push(Some(totals.v2g_cost_eur));
     degradation.push(Some(totals.degradation_cost_eur));
+    idle.push(Some(totals.idle_degradation_eur));
+    wear.push(Some(totals.schedule_wear_eur));
     objective.push(Some(totals.objective_eur));
     let pad = |mut v: Vec<Option<f64>>| {
         v.push(None);
@@ -74,10 +88,14 @@ fn results_table(results: &[FleetResult], totals: &Totals) -> PolarsResult<DataF
         "reason" => reason,
         "v2g_cost_eur" => v2g,
         "degradation_cost_eur" => degradation,
+        "idle_degradation_eur" => idle,
+        "schedule_wear_eur" => wear,
+        "wear_eur_per_kwh" => pad(wear_per_kwh),
         "objective_eur" => objective,
         "final_energy_pu" => pad(final_energy),
         "iterations" => pad(iterations),
         "solve_ms" => pad(solve_ms),
+        "warnings" => warnings,
     )
 }
 
@@ -155,7 +173,11 @@ pub fn run(
             result: &'a FleetResult,
             v2g_cost_eur: Option<f64>,
             degradation_cost_eur: Option<f64>,
+            idle_degradation_eur: Option<f64>,
+            schedule_wear_eur: Option<f64>,
+            wear_eur_per_kwh: Option<f64>,
             objective_eur: Option<f64>,
+            warnings: Vec<String>,
         }
         let rows = results
             .iter()
@@ -163,7 +185,15 @@ pub fn run(
                 result: r,
                 v2g_cost_eur: r.schedule.as_ref().map(|s| s.v2g_cost_eur),
                 degradation_cost_eur: r.schedule.as_ref().map(|s| s.degradation_cost_eur),
+                idle_degradation_eur: r.schedule.as_ref().map(|s| s.idle_degradation_eur),
+                schedule_wear_eur: r.schedule.as_ref().map(|s| s.schedule_wear_eur),
+                wear_eur_per_kwh: r.schedule.as_ref().map(|s| s.wear_eur_per_kwh),
                 objective_eur: r.schedule.as_ref().map(|s| s.objective_eur),
+                warnings: r
+                    .schedule
+                    .as_ref()
+                    .map(|s| s.warnings.clone())
+                    .unwrap_or_default(),
             })
             .collect();
         println!("{}", serde_json::to_string(&Report { totals, rows })?);
@@ -172,13 +202,15 @@ pub fn run(
             eprintln!("{} (row {}): {}: {}", r.id, r.row, r.status, r.reason);
         }
         println!(
-            "{} of {} sessions scheduled in {:.2} s ({:.0} sessions/s); totals: V2G cost {:.2} €, degradation cost {:.2} €, objective {:.2} €",
+            "{} of {} sessions scheduled in {:.2} s ({:.0} sessions/s); totals: V2G cost {:.2} €, degradation cost {:.2} € (idle {:.2} € + schedule wear {:.2} €), objective {:.2} €",
             totals.scheduled,
             totals.sessions,
             seconds,
             totals.sessions_per_second,
             totals.v2g_cost_eur,
             totals.degradation_cost_eur,
+            totals.idle_degradation_eur,
+            totals.schedule_wear_eur,
             totals.objective_eur
         );
         println!("{} and {}", out.display(), profiles_path(out).display());

@@ -8,14 +8,14 @@ use polars::prelude::*;
 
 use crate::checkpoint::Checkpoint;
 use crate::data::tables::write_csv;
-use crate::model::{FadeModel, Picnn};
+use crate::model::{FadeModel, FadeNet};
 use crate::schedule::conic;
 use crate::schedule::session::Session;
 use crate::schedule::{Schedule, Scheduler, describe};
 use crate::{device, plot};
 
-/// The checkpoint's PICNN with constant weights on the autodiff device (∇ w.r.t. inputs only).
-pub fn load_model(checkpoint: &Path) -> Result<(FadeModel<Picnn>, burn::tensor::Device)> {
+/// The checkpoint's model with constant weights on the autodiff device (∇ w.r.t. inputs only).
+pub fn load_model(checkpoint: &Path) -> Result<(FadeModel<FadeNet>, burn::tensor::Device)> {
     let device = device::cpu_autodiff(0);
     let checkpoint = Checkpoint::load(checkpoint, &device)?;
     let model = FadeModel {
@@ -75,13 +75,38 @@ pub fn write_outputs(out: &Path, session: &Session, s: &Schedule) -> Result<()> 
     )
 }
 
+/// θ2 split into the calendar ageing of the idle session and the schedule's own wear.
+pub fn wear_line(s: &Schedule) -> String {
+    let per_kwh = if s.wear_eur_per_kwh.is_finite() {
+        format!("{:.4} €/kWh over {:.1} kWh", s.wear_eur_per_kwh, s.throughput_kwh)
+    } else {
+        "no energy throughput".to_string()
+    };
+    format!(
+        "degradation {:.4} € = idle (calendar ageing at zero power) {:.4} € + schedule wear {:.4} € ({per_kwh})",
+        s.degradation_cost_eur, s.idle_degradation_eur, s.schedule_wear_eur
+    )
+}
+
+/// Prints each warning on stderr, or with `strict` fails on the first.
+pub fn warn(warnings: &[String], strict: bool) -> Result<()> {
+    if strict && let Some(first) = warnings.first() {
+        return Err(crate::schedule::range::OutOfRange(first.clone()).into());
+    }
+    for w in warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(())
+}
+
 pub fn summary(s: &Schedule) -> String {
     format!(
-        "ρ = {:.3}: V2G cost {:.4} €, degradation cost {:.4} €, objective {:.4} €\nfinal energy {:.4} pu; {} iterations, converged: {}, gradient-mapping norm {:.2e}, {:.1} ms (gradients {:.1} ms in {}, values {:.1} ms in {}, projections {:.1} ms in {}){}{}",
+        "ρ = {:.3}: V2G cost {:.4} €, degradation cost {:.4} €, objective {:.4} €\n{}\nfinal energy {:.4} pu; {} iterations, converged: {}, gradient-mapping norm {:.2e}, {:.1} ms (gradients {:.1} ms in {}, values {:.1} ms in {}, projections {:.1} ms in {}){}{}",
         s.rho,
         s.v2g_cost_eur,
         s.degradation_cost_eur,
         s.objective_eur,
+        wear_line(s),
         s.energy_pu.last().copied().unwrap_or(f64::NAN),
         s.iterations,
         s.converged,
@@ -137,9 +162,14 @@ pub struct Report {
     pub pgd_vs_conic_rel: Option<f64>,
 }
 
-/// Solves `session` with `method`.
-pub fn solve(scheduler: &Scheduler, session: &Session, method: Method) -> Result<Report> {
-    let mut prepared = scheduler.prepare(session)?;
+/// Solves `session` (named `path` in errors) with `method`.
+pub fn solve(
+    scheduler: &Scheduler,
+    session: &Session,
+    path: &str,
+    method: Method,
+) -> Result<Report> {
+    let mut prepared = scheduler.prepare(session, path)?;
     let pgd = match method {
         Method::Conic => None,
         Method::Pgd | Method::Both => Some(scheduler.solve(&mut prepared, None)?),
@@ -158,7 +188,7 @@ pub fn solve(scheduler: &Scheduler, session: &Session, method: Method) -> Result
         return Ok(report);
     }
     let certified = conic::solve(scheduler.model, session)?;
-    let mut exact = describe(&prepared, certified.power_kw.clone());
+    let mut exact = describe(&prepared, certified.power_kw.clone())?;
     exact.iterations = certified.iterations as usize;
     exact.converged = certified.status == "Solved";
     exact.solve_ms = certified.solve_ms;
@@ -185,11 +215,14 @@ pub fn run(
     method: Method,
     out: &Path,
     json: bool,
+    strict: bool,
 ) -> Result<()> {
     let (model, device) = load_model(checkpoint)?;
+    let path = session.display().to_string();
     let session = load_session(session, rho)?;
     let scheduler = Scheduler::new(&model, device);
-    let report = solve(&scheduler, &session, method)?;
+    let report = solve(&scheduler, &session, &path, method)?;
+    warn(&report.schedule.warnings, strict)?;
     write_outputs(out, &session, &report.schedule)?;
     if json {
         println!("{}", serde_json::to_string(&report)?);

@@ -2,12 +2,13 @@
 
 use std::path::Path;
 
-use anyhow::{Result, bail};
+use anyhow::Result;
 use indicatif::{ProgressBar, ProgressStyle};
 use polars::prelude::*;
 use serde::Serialize;
 
-use super::schedule::{load_model, load_session};
+use super::schedule::{load_model, load_session, warn};
+use crate::config::ConfigError;
 use crate::data::tables::write_csv;
 use crate::plot::{self, TradeoffPoint};
 use crate::schedule::session::Session;
@@ -21,6 +22,10 @@ pub struct TradeoffRow {
     pub rho: f64,
     pub v2g_cost_eur: f64,
     pub degradation_cost_eur: f64,
+    pub idle_degradation_eur: f64,
+    pub schedule_wear_eur: f64,
+    pub wear_eur_per_kwh: f64,
+    /// J at the row's ρ (curve) or at the session's ρ (references).
     pub objective_eur: f64,
     pub iterations: usize,
     pub converged: bool,
@@ -34,6 +39,9 @@ impl TradeoffRow {
             rho: s.rho,
             v2g_cost_eur: s.v2g_cost_eur,
             degradation_cost_eur: s.degradation_cost_eur,
+            idle_degradation_eur: s.idle_degradation_eur,
+            schedule_wear_eur: s.schedule_wear_eur,
+            wear_eur_per_kwh: s.wear_eur_per_kwh,
             objective_eur: s.objective_eur,
             iterations: s.iterations,
             converged: s.converged,
@@ -47,17 +55,26 @@ impl TradeoffRow {
 pub struct Tradeoff {
     pub curve: Vec<TradeoffRow>,
     pub references: Vec<TradeoffRow>,
+    /// Session conditions outside the model's training range.
+    pub warnings: Vec<String>,
 }
 
 /// Solves `session` for `points` values of ρ from 0 to 1, each warm-started from the last.
 pub fn tradeoff(
     scheduler: &Scheduler,
     session: &Session,
+    path: &str,
     points: usize,
     progress: bool,
 ) -> Result<Tradeoff> {
     if points < 2 {
-        bail!("--points {points}: at least 2 points (ρ = 0 and ρ = 1) are needed");
+        return Err(ConfigError::Invalid {
+            path: "--points".into(),
+            key: "points".to_string(),
+            value: points.to_string(),
+            fix: "at least 2 points (ρ = 0 and ρ = 1) are needed".to_string(),
+        }
+        .into());
     }
     let bar = if progress {
         ProgressBar::new(points as u64)
@@ -73,7 +90,7 @@ pub fn tradeoff(
     let mut last: Option<Schedule> = None;
     for i in 0..points {
         let rho = i as f64 / (points - 1) as f64;
-        let mut prepared = scheduler.prepare(&session.with_rho(rho)?)?;
+        let mut prepared = scheduler.prepare(&session.with_rho(rho)?, path)?;
         let schedule = scheduler.solve(&mut prepared, warm.as_deref())?;
         bar.set_message(format!("ρ = {rho:.2}: {} iterations", schedule.iterations));
         bar.inc(1);
@@ -82,13 +99,20 @@ pub fn tradeoff(
         last = Some(schedule);
     }
     bar.finish_and_clear();
-    let prepared = scheduler.prepare(&session.with_rho(1.0)?)?;
-    let uncontrolled = describe(&prepared, prepared.bounds.uncontrolled(session.file.e_des));
+    let prepared = scheduler.prepare(session, path)?;
+    let uncontrolled = describe(&prepared, prepared.bounds.uncontrolled(session.file.e_des))?;
     let mut references = vec![TradeoffRow::of("uncontrolled".to_string(), &uncontrolled)];
     if let Some(price_only) = last {
-        references.push(TradeoffRow::of("price-only".to_string(), &price_only));
+        let mut row = TradeoffRow::of("price-only".to_string(), &price_only);
+        row.rho = session.file.rho;
+        row.objective_eur = prepared.objective.value(&price_only.power_kw)?;
+        references.push(row);
     }
-    Ok(Tradeoff { curve, references })
+    Ok(Tradeoff {
+        curve,
+        references,
+        warnings: prepared.warnings.clone(),
+    })
 }
 
 fn table(rows: &[&TradeoffRow]) -> PolarsResult<DataFrame> {
@@ -97,6 +121,9 @@ fn table(rows: &[&TradeoffRow]) -> PolarsResult<DataFrame> {
         "rho" => rows.iter().map(|r| r.rho).collect::<Vec<_>>(),
         "v2g_cost_eur" => rows.iter().map(|r| r.v2g_cost_eur).collect::<Vec<_>>(),
         "degradation_cost_eur" => rows.iter().map(|r| r.degradation_cost_eur).collect::<Vec<_>>(),
+        "idle_degradation_eur" => rows.iter().map(|r| r.idle_degradation_eur).collect::<Vec<_>>(),
+        "schedule_wear_eur" => rows.iter().map(|r| r.schedule_wear_eur).collect::<Vec<_>>(),
+        "wear_eur_per_kwh" => rows.iter().map(|r| r.wear_eur_per_kwh).collect::<Vec<_>>(),
         "objective_eur" => rows.iter().map(|r| r.objective_eur).collect::<Vec<_>>(),
         "iterations" => rows.iter().map(|r| r.iterations as u32).collect::<Vec<_>>(),
         "converged" => rows.iter().map(|r| r.converged).collect::<Vec<_>>(),
@@ -107,16 +134,25 @@ fn table(rows: &[&TradeoffRow]) -> PolarsResult<DataFrame> {
 fn point(r: &TradeoffRow, label: String) -> TradeoffPoint {
     TradeoffPoint {
         label,
-        degradation_cost_eur: r.degradation_cost_eur,
+        schedule_wear_eur: r.schedule_wear_eur,
         v2g_cost_eur: r.v2g_cost_eur,
     }
 }
 
-pub fn run(checkpoint: &Path, session: &Path, points: usize, out: &Path, json: bool) -> Result<()> {
+pub fn run(
+    checkpoint: &Path,
+    session: &Path,
+    points: usize,
+    out: &Path,
+    json: bool,
+    strict: bool,
+) -> Result<()> {
     let (model, device) = load_model(checkpoint)?;
+    let path = session.display().to_string();
     let session = load_session(session, None)?;
     let scheduler = Scheduler::new(&model, device);
-    let result = tradeoff(&scheduler, &session, points, !json)?;
+    let result = tradeoff(&scheduler, &session, &path, points, !json)?;
+    warn(&result.warnings, strict)?;
     std::fs::create_dir_all(out)?;
     let rows: Vec<&TradeoffRow> = result.curve.iter().chain(&result.references).collect();
     write_csv(&out.join("tradeoff.csv"), &mut table(&rows)?)?;
@@ -132,7 +168,7 @@ pub fn run(checkpoint: &Path, session: &Path, points: usize, out: &Path, json: b
         .collect();
     plot::tradeoff(
         &out.join("tradeoff.png"),
-        "Trade-off: V2G cost vs battery degradation cost",
+        "Trade-off: V2G cost vs schedule wear (θ2 minus idle calendar ageing)",
         &curve,
         &references,
     )?;
@@ -146,6 +182,12 @@ pub fn run(checkpoint: &Path, session: &Path, points: usize, out: &Path, json: b
                     r.label.clone(),
                     format!("{:.4}", r.v2g_cost_eur),
                     format!("{:.4}", r.degradation_cost_eur),
+                    format!("{:.4}", r.schedule_wear_eur),
+                    if r.wear_eur_per_kwh.is_finite() {
+                        format!("{:.4}", r.wear_eur_per_kwh)
+                    } else {
+                        "-".to_string()
+                    },
                     format!("{:.4}", r.objective_eur),
                     r.iterations.to_string(),
                     r.converged.to_string(),
@@ -160,6 +202,8 @@ pub fn run(checkpoint: &Path, session: &Path, points: usize, out: &Path, json: b
                     "schedule",
                     "θ1 V2G €",
                     "θ2 degradation €",
+                    "schedule wear €",
+                    "wear €/kWh",
                     "J €",
                     "iterations",
                     "converged",
@@ -168,6 +212,12 @@ pub fn run(checkpoint: &Path, session: &Path, points: usize, out: &Path, json: b
                 &body
             )
         );
+        if let Some(first) = result.curve.first() {
+            println!(
+                "idle degradation (calendar ageing at zero power, every row): {:.4} €; reference rows show J at the session's ρ = {:.2}",
+                first.idle_degradation_eur, session.file.rho
+            );
+        }
         println!("tradeoff.csv, tradeoff.png in {}", out.display());
     }
     Ok(())

@@ -7,7 +7,7 @@ use burn::module::Module;
 use polars::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::checkpoint::{self, Baselines, CheckpointContents, picnn_config};
+use crate::checkpoint::{self, Baselines, CheckpointContents, fade_net_config, mlp_inputs};
 use crate::config::TrainConfig;
 use crate::data::{PreparedCell, prepare};
 use crate::model::FadeModel;
@@ -61,16 +61,17 @@ pub fn train_from_config(config: &TrainConfig, progress: bool) -> Result<TrainMe
         epochs: t.epochs,
         learning_rate: t.learning_rate,
         lr_decay: t.lr_decay,
+        inputs: config.model.optional_inputs(),
         progress,
     };
     let picnn = train(
-        |d| picnn_config(&config.model).init(d),
+        |d, n_x| fade_net_config(&config.model, n_x).init(d),
         &train_set,
         &validate_set,
         &settings,
     )?;
     let baseline = train(
-        |d| mlp(&config.model.hidden, d),
+        |d, n_x| mlp(mlp_inputs(n_x), &config.model.hidden, d),
         &train_set,
         &validate_set,
         &settings,

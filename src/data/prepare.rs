@@ -20,7 +20,7 @@ use super::usage::{Binning, UsageTable, pieces};
 use crate::fsio;
 
 /// Version of the table layout; bump when the derived tables change meaning.
-const TABLE_FORMAT: u32 = 2;
+const TABLE_FORMAT: u32 = 3;
 
 /// What identifies the source a cell's tables were derived from (not its path, so that the
 /// same file named relatively or absolutely shares its tables).

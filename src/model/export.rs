@@ -1,31 +1,42 @@
-//! The exchange form of a trained PICNN (`v2g export`): every weight with its shape, the
-//! activations, the normalisation and the units, as one JSON document.
+//! The exchange form of a trained model (`v2g export`): every weight of both PICNNs with
+//! its shape, the activations, the normalisation and the units, as one JSON document.
 //!
-//! Schema (`format` = `v2g-picnn/1`), with `Dense = {d_in, d_out, weight, bias}` computing
+//! Schema (`format` = `v2g-picnn/2`), with `Dense = {d_in, d_out, weight, bias}` computing
 //! `out = in · W + b`, `W` row-major `[d_in][d_out]`, `bias` absent (null) for W⁽ᶻ⁾ and W⁽ʸ⁾:
 //!
 //! ```text
-//! inputs.x        ["age_days", "temperature_c"]  normalised (v − mean)/std
-//! inputs.y        ["c_rate"]                     normalised (v − mean)/std
-//! normalization   {age_days, temperature_c, c_rate: {mean, std, min, max}, rate_scale_per_h}
-//! x_path[i]       Dense W̃ᵢ, b̃ᵢ, followed by tanh            (i = 0 … k−2)
-//! layers[i]       {gate: Dense W⁽ᶻᵘ⁾ᵢ,b⁽ᶻ⁾ᵢ | null, z: Dense W⁽ᶻ⁾ᵢ | null,
+//! inputs.x        ["age_days", "temperature_c"(, "efc")]  normalised (v − mean)/std
+//! inputs.y        {calendar: "soc" | null, cycling: "c_rate"}
+//! normalization   {age_days, temperature_c, efc?, soc?, c_rate: {mean, std, min, max},
+//!                  rate_scale_per_h}
+//! calendar, cycling   one PICNN each:
+//!   x_path[i]     Dense W̃ᵢ, b̃ᵢ, followed by tanh            (i = 0 … k−2)
+//!   layers[i]     {gate: Dense W⁽ᶻᵘ⁾ᵢ,b⁽ᶻ⁾ᵢ | null, z: Dense W⁽ᶻ⁾ᵢ | null,
 //!                  y_gate: Dense W⁽ʸᵘ⁾ᵢ,b⁽ʸ⁾ᵢ, y: Dense W⁽ʸ⁾ᵢ, u: Dense W⁽ᵘ⁾ᵢ,bᵢ}
-//! output          rate = rate_scale_per_h · z_k, fraction of Q₀ per hour
+//! output          rate = rate_scale_per_h · (g(x, y_soc) + f(x, y) − f(x, y₀) − (y − y₀)·f'(x, y₀))
+//!                 g = calendar, f = cycling, y₀ = (0 − c_rate.mean)/c_rate.std,
+//!                 y_soc = 0 when soc is not an input; fraction of Q₀ per hour
 //! ```
 
 use serde::{Deserialize, Serialize};
 
 use super::normalization::Normalization;
-use super::weights::PicnnWeights;
+use super::weights::FadeWeights;
 
-pub const FORMAT: &str = "v2g-picnn/1";
+pub const FORMAT: &str = "v2g-picnn/2";
+
+/// The convex input of each network.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ConvexInputs {
+    pub calendar: Option<String>,
+    pub cycling: String,
+}
 
 /// Names and units of the model's inputs and output.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Interface {
     pub x: Vec<String>,
-    pub y: Vec<String>,
+    pub y: ConvexInputs,
     pub units: Vec<(String, String)>,
     pub output: String,
 }
@@ -39,29 +50,48 @@ pub struct ExportedModel {
     pub inputs: Interface,
     pub normalization: Normalization,
     #[serde(flatten)]
-    pub weights: PicnnWeights,
+    pub weights: FadeWeights,
 }
 
 impl ExportedModel {
-    pub fn new(weights: PicnnWeights, normalization: Normalization) -> Self {
+    pub fn new(weights: FadeWeights, normalization: Normalization) -> Self {
         let pair = |a: &str, b: &str| (a.to_string(), b.to_string());
+        let mut x = vec!["age_days".to_string(), "temperature_c".to_string()];
+        let mut units = vec![
+            pair("age_days", "days since the cell's first reference discharge"),
+            pair("temperature_c", "°C"),
+        ];
+        if normalization.efc.is_some() {
+            x.push("efc".to_string());
+            units.push(pair(
+                "efc",
+                "equivalent full cycles since the first reference, ∫|I| dt / (2·Q0)",
+            ));
+        }
+        if normalization.soc.is_some() {
+            units.push(pair("soc", "state of charge, per unit"));
+        }
+        units.push(pair(
+            "c_rate",
+            "1/h, charging power / capacity (positive = charging)",
+        ));
         Self {
             format: FORMAT.to_string(),
             formula: vec![
-                "u_0 = x_normalised; u_{i+1} = tanh(u_i · x_path[i].W + x_path[i].b)".to_string(),
+                "per network: u_0 = x_normalised; u_{i+1} = tanh(u_i · x_path[i].W + x_path[i].b)".to_string(),
                 "z_1 = softplus(layers[0].y(y ⊙ layers[0].y_gate(u_0)) + layers[0].u(u_0))".to_string(),
-                "z_{i+1} = softplus(layers[i].z(z_i ⊙ relu(layers[i].gate(u_i))) + layers[i].y(y ⊙ layers[i].y_gate(u_i)) + layers[i].u(u_i))".to_string(),
-                "rate_per_h = normalization.rate_scale_per_h · z_k".to_string(),
+                "z_{i+1} = softplus(layers[i].z(z_i ⊙ relu(layers[i].gate(u_i))) + layers[i].y(y ⊙ layers[i].y_gate(u_i)) + layers[i].u(u_i)); net(x, y) = z_k".to_string(),
+                "y0 = (0 - normalization.c_rate.mean) / normalization.c_rate.std; f' = d cycling(x, y)/dy at y0".to_string(),
+                "rate_per_h = normalization.rate_scale_per_h · (calendar(x, y_soc) + cycling(x, y) - cycling(x, y0) - (y - y0) · f')".to_string(),
             ],
             activations: vec![pair("x_path", "tanh"), pair("z", "softplus(a) = ln(1 + e^a)"), pair("gate", "relu")],
             inputs: Interface {
-                x: vec!["age_days".to_string(), "temperature_c".to_string()],
-                y: vec!["c_rate".to_string()],
-                units: vec![
-                    pair("age_days", "days since the cell's first reference discharge"),
-                    pair("temperature_c", "°C"),
-                    pair("c_rate", "1/h, charging power / capacity (positive = charging)"),
-                ],
+                x,
+                y: ConvexInputs {
+                    calendar: normalization.soc.is_some().then(|| "soc".to_string()),
+                    cycling: "c_rate".to_string(),
+                },
+                units,
                 output: "relative capacity-fade rate, fraction of Q0 per hour".to_string(),
             },
             normalization,

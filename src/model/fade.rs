@@ -1,27 +1,50 @@
 //! A fade-rate model in raw units: a network plus its normalisation.
 //!
-//! r(age, T, c) = rate_scale · net(norm(age, T), norm(c)), in fraction of Q₀ per hour.
+//! r(age, T, efc, soc, c) = rate_scale · net(norm(x), norm(soc), norm(c)), in fraction of Q₀
+//! per hour.
 
 use burn::module::Module;
 use burn::tensor::{Device, Tensor, TensorData};
 
+use super::fade_net::{FadeNet, NetInput};
 use super::mlp::Mlp;
 use super::normalization::Normalization;
-use super::picnn::Picnn;
 
-/// A network mapping normalised (x, y) to a non-negative rate.
+/// A tensor could not be read back as numbers.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("cannot read a tensor's values: {0}")]
+pub struct TensorReadError(pub String);
+
+/// The values of a tensor as f64 (the one conversion every reader uses).
+pub fn values<const D: usize>(t: Tensor<D>) -> Result<Vec<f64>, TensorReadError> {
+    t.into_data()
+        .convert::<f64>()
+        .try_into_vec::<f64>()
+        .map_err(|e| TensorReadError(format!("{e:?}")))
+}
+
+/// The single value of a one-element tensor.
+pub fn scalar<const D: usize>(t: Tensor<D>) -> Result<f64, TensorReadError> {
+    values(t)?
+        .first()
+        .copied()
+        .ok_or_else(|| TensorReadError("empty tensor".to_string()))
+}
+
+/// A network mapping normalised inputs to a non-negative rate.
 pub trait RateNet: Module + Clone + Send + 'static {
-    /// x: `[batch, 2]`, y: `[batch, 1]` → `[batch, 1]`.
-    fn rate(&self, x: Tensor<2>, y: Tensor<2>) -> Tensor<2>;
+    /// `[batch, 1]`.
+    fn rate(&self, input: &NetInput) -> Tensor<2>;
     /// Restores the network's constraints after an optimiser step.
     fn project(self) -> Self {
         self
     }
 }
 
-impl RateNet for Picnn {
-    fn rate(&self, x: Tensor<2>, y: Tensor<2>) -> Tensor<2> {
-        self.forward(x, y)
+impl RateNet for FadeNet {
+    fn rate(&self, input: &NetInput) -> Tensor<2> {
+        let (calendar, cycling) = self.parts(input);
+        calendar + cycling
     }
     fn project(self) -> Self {
         self.clamp_convex_weights()
@@ -29,8 +52,11 @@ impl RateNet for Picnn {
 }
 
 impl RateNet for Mlp {
-    fn rate(&self, x: Tensor<2>, y: Tensor<2>) -> Tensor<2> {
-        self.forward(x, y)
+    fn rate(&self, input: &NetInput) -> Tensor<2> {
+        self.forward(Tensor::cat(
+            vec![input.x.clone(), input.soc.clone(), input.c.clone()],
+            1,
+        ))
     }
 }
 
@@ -39,6 +65,10 @@ impl RateNet for Mlp {
 pub struct Conditions {
     pub age_days: Vec<f64>,
     pub temperature_c: Vec<f64>,
+    /// Equivalent full cycles since the first reference.
+    pub efc: Vec<f64>,
+    /// State of charge, per unit.
+    pub soc: Vec<f64>,
     pub c_rate: Vec<f64>,
 }
 
@@ -49,6 +79,15 @@ impl Conditions {
 
     pub fn is_empty(&self) -> bool {
         self.c_rate.is_empty()
+    }
+
+    /// Appends `other`'s rows.
+    pub fn extend(&mut self, other: &Conditions) {
+        self.age_days.extend_from_slice(&other.age_days);
+        self.temperature_c.extend_from_slice(&other.temperature_c);
+        self.efc.extend_from_slice(&other.efc);
+        self.soc.extend_from_slice(&other.soc);
+        self.c_rate.extend_from_slice(&other.c_rate);
     }
 }
 
@@ -66,45 +105,68 @@ pub(crate) fn column(values: impl Iterator<Item = f64>, device: &Device) -> Tens
 }
 
 impl Normalization {
-    /// Normalised x `[batch, 2]` of raw ages and temperatures (a graph leaf: reusable across
-    /// backward passes).
+    /// Normalised x `[batch, n_x]` of raw conditions (a graph leaf: reusable across backward
+    /// passes).
     pub fn x(&self, conditions: &Conditions, device: &Device) -> Tensor<2> {
-        let data: Vec<f32> = conditions
-            .age_days
-            .iter()
-            .zip(&conditions.temperature_c)
-            .flat_map(|(&a, &t)| {
-                [
-                    self.age_days.apply(a) as f32,
-                    self.temperature_c.apply(t) as f32,
-                ]
+        let n = conditions.len();
+        let efc = |i: usize| conditions.efc.get(i).copied().unwrap_or(0.0);
+        let data: Vec<f32> = (0..n)
+            .flat_map(|i| {
+                self.x_row(conditions.age_days[i], conditions.temperature_c[i], efc(i))
             })
+            .map(|v| v as f32)
             .collect();
-        Tensor::from_data(TensorData::new(data, [conditions.len(), 2]), device)
+        Tensor::from_data(TensorData::new(data, [n, self.n_x()]), device)
+    }
+
+    /// The calendar part's convex input `[batch, 1]` from a raw state-of-charge tensor
+    /// (zeros when soc is not an input).
+    pub fn soc_tensor(&self, soc: Tensor<2>) -> Tensor<2> {
+        match &self.soc {
+            Some(a) => (soc - a.mean as f32) / a.std as f32,
+            None => soc.zeros_like(),
+        }
+    }
+
+    /// Normalised inputs from x (normalised) and raw state-of-charge and C-rate tensors
+    /// `[batch, 1]`; differentiable in both.
+    pub fn input(&self, x: Tensor<2>, soc: Tensor<2>, c: Tensor<2>) -> NetInput {
+        let affine = self.c_rate;
+        NetInput {
+            x,
+            soc: self.soc_tensor(soc),
+            c: (c - affine.mean as f32) / affine.std as f32,
+            c_zero: self.c_zero() as f32,
+            soc_zero: self.soc_input(0.0) as f32,
+        }
+    }
+
+    /// Normalised inputs of raw conditions.
+    pub fn input_of(&self, conditions: &Conditions, device: &Device) -> NetInput {
+        let soc = (0..conditions.len()).map(|i| conditions.soc.get(i).copied().unwrap_or(0.0));
+        self.input(
+            self.x(conditions, device),
+            column(soc, device),
+            column(conditions.c_rate.iter().copied(), device),
+        )
     }
 }
 
 impl<N: RateNet> FadeModel<N> {
-    /// Fade rate `[batch, 1]` (fraction of Q₀ per hour) for normalised x and a raw C-rate
-    /// tensor `c` `[batch, 1]`; differentiable in `c`.
-    pub fn rate_of(&self, x: Tensor<2>, c: Tensor<2>) -> Tensor<2> {
-        let affine = self.norm.c_rate;
-        let y = (c - affine.mean as f32) / affine.std as f32;
-        self.net.rate(x, y) * self.norm.rate_scale_per_h as f32
+    /// Fade rate `[batch, 1]` (fraction of Q₀ per hour).
+    pub fn rate_of(&self, input: &NetInput) -> Tensor<2> {
+        self.net.rate(input) * self.norm.rate_scale_per_h as f32
     }
 
     /// Fade rates of raw conditions (fraction of Q₀ per hour).
-    pub fn rates(&self, conditions: &Conditions, device: &Device) -> Vec<f64> {
+    pub fn rates(
+        &self,
+        conditions: &Conditions,
+        device: &Device,
+    ) -> Result<Vec<f64>, TensorReadError> {
         if conditions.is_empty() {
-            return Vec::new();
+            return Ok(Vec::new());
         }
-        let c = column(conditions.c_rate.iter().copied(), device);
-        let rate = self.rate_of(self.norm.x(conditions, device), c);
-        rate.into_data()
-            .try_to_vec::<f32>()
-            .unwrap_or_default()
-            .into_iter()
-            .map(f64::from)
-            .collect()
+        values(self.rate_of(&self.norm.input_of(conditions, device)))
     }
 }

@@ -5,17 +5,16 @@ use burn::nn::{Linear, LinearConfig};
 use burn::tensor::activation::{softplus, tanh};
 use burn::tensor::{Device, Tensor};
 
-use super::picnn::{N_X, N_Y};
-
 /// tanh hidden layers over (x, y) and a softplus output (a fade rate is never negative).
 #[derive(Module, Debug)]
 pub struct Mlp {
     layers: Vec<Linear>,
 }
 
-/// Builds an [`Mlp`] with the given layer widths (the last is the output width).
-pub fn mlp(hidden: &[usize], device: &Device) -> Mlp {
-    let mut width = N_X + N_Y;
+/// Builds an [`Mlp`] over `n_in` inputs with the given layer widths (the last is the output
+/// width).
+pub fn mlp(n_in: usize, hidden: &[usize], device: &Device) -> Mlp {
+    let mut width = n_in;
     let layers = hidden
         .iter()
         .map(|&next| {
@@ -28,10 +27,10 @@ pub fn mlp(hidden: &[usize], device: &Device) -> Mlp {
 }
 
 impl Mlp {
-    /// - x: `[batch, 2]`, y: `[batch, 1]` (normalised as for the PICNN)
+    /// - input: `[batch, n_in]` (every input, normalised as for the PICNN)
     /// - output: `[batch, width of the last layer]`, ≥ 0
-    pub fn forward(&self, x: Tensor<2>, y: Tensor<2>) -> Tensor<2> {
-        let mut h = Tensor::cat(vec![x, y], 1);
+    pub fn forward(&self, input: Tensor<2>) -> Tensor<2> {
+        let mut h = input;
         let last = self.layers.len() - 1;
         for (i, layer) in self.layers.iter().enumerate() {
             h = layer.forward(h);

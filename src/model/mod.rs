@@ -1,13 +1,17 @@
 //! The capacity-fade-rate models: the PICNN, its baselines and their normalisation.
 
+pub mod evaluator;
 pub mod export;
 pub mod fade;
+pub mod fade_net;
 pub mod ids;
 pub mod mlp;
 pub mod normalization;
 pub mod picnn;
+pub mod scale;
 pub mod weights;
 
 pub use fade::{Conditions, FadeModel, RateNet};
-pub use normalization::Normalization;
+pub use fade_net::{FadeNet, FadeNetConfig, NetInput};
+pub use normalization::{Normalization, OptionalInputs};
 pub use picnn::{Picnn, PicnnConfig};

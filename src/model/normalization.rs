@@ -1,7 +1,7 @@
 //! Input normalisation and output scale, fitted on the training cells only.
 //!
 //! Each input is mapped affinely, v ↦ (v − mean)/std, so convexity in the normalised C-rate
-//! is convexity in the raw C-rate. The network's output is multiplied by `rate_scale_per_h`
+//! (or state of charge) is convexity in the raw one. The network's output is multiplied by `rate_scale_per_h`
 //! (the training cells' mean fade rate) so that it is of order one.
 
 use serde::{Deserialize, Serialize};
@@ -44,6 +44,15 @@ impl Affine {
     }
 }
 
+/// Which optional inputs a model takes besides age, temperature and C-rate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct OptionalInputs {
+    /// Equivalent full cycles since the first reference (non-convex input).
+    pub efc: bool,
+    /// State of charge (convex input of the calendar part).
+    pub soc: bool,
+}
+
 /// Everything that maps raw units to the network's and back.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Normalization {
@@ -51,6 +60,12 @@ pub struct Normalization {
     pub age_days: Affine,
     /// Cell temperature, °C.
     pub temperature_c: Affine,
+    /// Equivalent full cycles ∫|I| dt / (2·Q₀) since the first reference (absent: not an input).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub efc: Option<Affine>,
+    /// State of charge, per unit (absent: not an input).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub soc: Option<Affine>,
     /// Charging C-rate, 1/h (positive when charging).
     pub c_rate: Affine,
     /// Fade rate (fraction of Q₀ per hour) for a network output of 1.
@@ -60,18 +75,54 @@ pub struct Normalization {
 impl Normalization {
     /// Fits the statistics on the usage of the training cells, weighting rows by duration;
     /// `total_fade` is the summed measured fade of those cells.
-    pub fn fit(usage: &[&UsageTable], total_fade: f64) -> Self {
+    pub fn fit(usage: &[&UsageTable], total_fade: f64, inputs: OptionalInputs) -> Self {
         let rows = || {
             usage
                 .iter()
                 .flat_map(|u| (0..u.len()).map(move |i| (*u, i)))
         };
+        let fit = |column: fn(&UsageTable) -> &[f64]| {
+            Affine::fit(rows().map(|(u, i)| (column(u)[i], u.hours[i])))
+        };
         let hours: f64 = rows().map(|(u, i)| u.hours[i]).sum();
         Self {
-            age_days: Affine::fit(rows().map(|(u, i)| (u.age_days[i], u.hours[i]))),
-            temperature_c: Affine::fit(rows().map(|(u, i)| (u.temperature_c[i], u.hours[i]))),
-            c_rate: Affine::fit(rows().map(|(u, i)| (u.c_rate[i], u.hours[i]))),
+            age_days: fit(|u| &u.age_days),
+            temperature_c: fit(|u| &u.temperature_c),
+            efc: inputs.efc.then(|| fit(|u| &u.efc)),
+            soc: inputs.soc.then(|| fit(|u| &u.soc)),
+            c_rate: fit(|u| &u.c_rate),
             rate_scale_per_h: (total_fade / hours).abs().max(1e-12),
         }
+    }
+
+    pub fn inputs(&self) -> OptionalInputs {
+        OptionalInputs {
+            efc: self.efc.is_some(),
+            soc: self.soc.is_some(),
+        }
+    }
+
+    /// Number of non-convex inputs: age, temperature and, if used, throughput.
+    pub fn n_x(&self) -> usize {
+        2 + usize::from(self.efc.is_some())
+    }
+
+    /// The normalised non-convex inputs of one row.
+    pub fn x_row(&self, age_days: f64, temperature_c: f64, efc: f64) -> Vec<f64> {
+        let mut x = vec![self.age_days.apply(age_days), self.temperature_c.apply(temperature_c)];
+        if let Some(a) = &self.efc {
+            x.push(a.apply(efc));
+        }
+        x
+    }
+
+    /// The calendar part's convex input for a state of charge (0 when soc is not an input).
+    pub fn soc_input(&self, soc: f64) -> f64 {
+        self.soc.map_or(0.0, |a| a.apply(soc))
+    }
+
+    /// The normalised C-rate of 0 (where the cycling part and its slope vanish).
+    pub fn c_zero(&self) -> f64 {
+        self.c_rate.apply(0.0)
     }
 }

@@ -1,6 +1,7 @@
 //! The partially input-convex neural network (PICNN, Amos et al. 2017; the paper's Algorithm 2).
 //!
-//! With x = (age, temperature) and y = C-rate, layer i computes
+//! With x the non-convex inputs (the cell's state: age, temperature, throughput) and y one
+//! convex input (the C-rate, or the state of charge), layer i computes
 //!
 //! ```text
 //! u_{i+1} = tanh(W̃ᵢ uᵢ + b̃ᵢ),                                  u₀ = x
@@ -15,19 +16,19 @@
 
 use burn::module::Module;
 use burn::nn::{Linear, LinearConfig};
-use burn::tensor::activation::{relu, softplus, tanh};
+use burn::tensor::activation::{relu, sigmoid, softplus, tanh};
 use burn::tensor::{Device, Tensor};
 
 use super::weights::{Dense, LayerWeights, PicnnWeights};
 
-/// Number of non-convex inputs x: age and temperature.
-pub const N_X: usize = 2;
-/// Number of convex inputs y: the C-rate.
+/// Number of convex inputs y of one PICNN.
 pub const N_Y: usize = 1;
 
 /// Architecture of a [`Picnn`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct PicnnConfig {
+    /// Number of non-convex inputs x.
+    pub n_x: usize,
     /// Width of each z layer; the last is the output width (1).
     pub hidden: Vec<usize>,
 }
@@ -59,7 +60,7 @@ impl PicnnConfig {
     pub fn init(&self, device: &Device) -> Picnn {
         let k = self.hidden.len();
         // Width of uᵢ: u₀ = x, then the z widths (the x path mirrors the convex path).
-        let u_width = |i: usize| if i == 0 { N_X } else { self.hidden[i - 1] };
+        let u_width = |i: usize| if i == 0 { self.n_x } else { self.hidden[i - 1] };
         let x_path = (0..k - 1)
             .map(|i| LinearConfig::new(u_width(i), self.hidden[i]).init(device))
             .collect();
@@ -105,24 +106,43 @@ fn nonnegative(mut linear: Linear) -> Linear {
 }
 
 impl Picnn {
-    /// - x: `[batch, 2]` normalised (age, temperature)
-    /// - y: `[batch, 1]` normalised C-rate
+    /// - x: `[batch, n_x]` normalised non-convex inputs
+    /// - y: `[batch, 1]` normalised convex input
     /// - output: `[batch, width of the last layer]`, ≥ 0 and convex in y
     pub fn forward(&self, x: Tensor<2>, y: Tensor<2>) -> Tensor<2> {
+        self.pass(x, y, false).0
+    }
+
+    /// The output and its derivative in y, `[batch, width]` each (forward-mode through the
+    /// convex path: ∂pre/∂y = W⁽ʸ⁾(W⁽ʸᵘ⁾u + b⁽ʸ⁾) + W⁽ᶻ⁾(∂z/∂y ⊙ gate), ∂z/∂y = σ(pre)·∂pre/∂y).
+    /// Built from tensor operations, so it is itself differentiable by autodiff.
+    pub fn forward_with_slope(&self, x: Tensor<2>, y: Tensor<2>) -> (Tensor<2>, Tensor<2>) {
+        let (z, slope) = self.pass(x, y, true);
+        (z, slope.expect("requested"))
+    }
+
+    fn pass(&self, x: Tensor<2>, y: Tensor<2>, slope: bool) -> (Tensor<2>, Option<Tensor<2>>) {
         let mut u = x;
         let mut z: Option<Tensor<2>> = None;
+        let mut dz: Option<Tensor<2>> = None;
         for (i, layer) in self.layers.iter().enumerate() {
-            let mut pre = layer.y.forward(y.clone() * layer.y_gate.forward(u.clone()))
-                + layer.u.forward(u.clone());
+            let y_gate = layer.y_gate.forward(u.clone());
+            let mut pre = layer.y.forward(y.clone() * y_gate.clone()) + layer.u.forward(u.clone());
+            let mut dpre = slope.then(|| layer.y.forward(y_gate));
             if let (Some(z_prev), Some(gate), Some(wz)) = (z, &layer.gate, &layer.z) {
-                pre = pre + wz.forward(z_prev * relu(gate.forward(u.clone())));
+                let gate = relu(gate.forward(u.clone()));
+                pre = pre + wz.forward(z_prev * gate.clone());
+                if let (Some(d), Some(dz_prev)) = (dpre.take(), dz.take()) {
+                    dpre = Some(d + wz.forward(dz_prev * gate));
+                }
             }
+            dz = dpre.map(|d| sigmoid(pre.clone()) * d);
             z = Some(softplus(pre, 1.0));
             if let Some(step) = self.x_path.get(i) {
                 u = tanh(step.forward(u));
             }
         }
-        z.expect("a PICNN has at least one layer")
+        (z.expect("a PICNN has at least one layer"), dz)
     }
 
     /// Projects every W⁽ᶻ⁾ onto the non-negative orthant (after each optimiser step).
@@ -160,7 +180,7 @@ fn values(t: Tensor<1>) -> Vec<f64> {
         .unwrap_or_default()
 }
 
-fn dense(linear: &Linear) -> Dense {
+pub(crate) fn dense(linear: &Linear) -> Dense {
     let [d_in, d_out] = linear.weight.val().dims();
     Dense {
         d_in,

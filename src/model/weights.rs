@@ -6,6 +6,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::scale::ScaleWeights;
+
 /// An affine map `out = in · W + b`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Dense {
@@ -59,12 +61,18 @@ pub fn softplus(a: f64) -> f64 {
 }
 
 impl PicnnWeights {
-    /// The network output for one normalised input (x: age, temperature; y: C-rate).
-    pub fn forward(&self, x: [f64; 2], y: f64) -> f64 {
+    /// The network output for one normalised input (x: the non-convex inputs; y: the convex one).
+    pub fn forward(&self, x: &[f64], y: f64) -> f64 {
+        self.forward_with_slope(x, y).0
+    }
+
+    /// The output and its derivative in y (forward mode, as [`super::picnn::Picnn::forward_with_slope`]).
+    pub fn forward_with_slope(&self, x: &[f64], y: f64) -> (f64, f64) {
         let mut u = x.to_vec();
-        let mut z: Option<Vec<f64>> = None;
+        let mut z: Option<(Vec<f64>, Vec<f64>)> = None;
         for (i, layer) in self.layers.iter().enumerate() {
-            let scaled_y: Vec<f64> = layer.y_gate.apply(&u).iter().map(|g| g * y).collect();
+            let y_gate = layer.y_gate.apply(&u);
+            let scaled_y: Vec<f64> = y_gate.iter().map(|g| g * y).collect();
             let mut pre: Vec<f64> = layer
                 .y
                 .apply(&scaled_y)
@@ -72,22 +80,26 @@ impl PicnnWeights {
                 .zip(layer.u.apply(&u))
                 .map(|(a, b)| a + b)
                 .collect();
-            if let (Some(z_prev), Some(gate), Some(wz)) = (&z, &layer.gate, &layer.z) {
-                let gated: Vec<f64> = z_prev
-                    .iter()
-                    .zip(gate.apply(&u))
-                    .map(|(z, g)| z * g.max(0.0))
-                    .collect();
+            let mut dpre = layer.y.apply(&y_gate);
+            if let (Some((z_prev, dz_prev)), Some(gate), Some(wz)) = (&z, &layer.gate, &layer.z) {
+                let gate: Vec<f64> = gate.apply(&u).into_iter().map(|g| g.max(0.0)).collect();
+                let gated: Vec<f64> = z_prev.iter().zip(&gate).map(|(z, g)| z * g).collect();
+                let dgated: Vec<f64> = dz_prev.iter().zip(&gate).map(|(d, g)| d * g).collect();
                 for (p, v) in pre.iter_mut().zip(wz.apply(&gated)) {
                     *p += v;
                 }
+                for (d, v) in dpre.iter_mut().zip(wz.apply(&dgated)) {
+                    *d += v;
+                }
             }
-            z = Some(pre.into_iter().map(softplus).collect());
+            let dz = pre.iter().zip(&dpre).map(|(&a, d)| sigmoid(a) * d).collect();
+            z = Some((pre.into_iter().map(softplus).collect(), dz));
             if let Some(step) = self.x_path.get(i) {
                 u = step.apply(&u).into_iter().map(f64::tanh).collect();
             }
         }
-        z.and_then(|z| z.first().copied()).unwrap_or(f64::NAN)
+        z.and_then(|(z, dz)| Some((*z.first()?, *dz.first()?)))
+            .unwrap_or((f64::NAN, f64::NAN))
     }
 
     /// The smallest entry of every W⁽ᶻ⁾ (convexity needs it ≥ 0); +∞ for a one-layer net.
@@ -97,5 +109,70 @@ impl PicnnWeights {
             .filter_map(|l| l.z.as_ref())
             .flat_map(|z| z.weight.iter().copied())
             .fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// σ(a) = 1/(1 + e⁻ᵃ), the derivative of softplus.
+pub fn sigmoid(a: f64) -> f64 {
+    if a >= 0.0 {
+        1.0 / (1.0 + (-a).exp())
+    } else {
+        let e = a.exp();
+        e / (1.0 + e)
+    }
+}
+
+fn y_corrected(g: &PicnnWeights, y: f64, y0: f64) -> f64 {
+    let slope = g.forward_with_slope(&[1.0], y0).1.min(0.0);
+    g.forward(&[1.0], y) - (y - y0) * slope
+}
+
+/// The four parts of a [`super::fade_net::FadeNet`] as plain numbers.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FadeWeights {
+    /// log A(x).
+    pub calendar_scale: ScaleWeights,
+    /// g(s): a PICNN with the constant non-convex input 1.
+    pub calendar: PicnnWeights,
+    /// log B(x).
+    pub cycling_scale: ScaleWeights,
+    /// f(c): a PICNN with the constant non-convex input 1.
+    pub cycling: PicnnWeights,
+}
+
+impl FadeWeights {
+    /// The calendar part (before the rate scale): A(x)·[g(y) − (y − y₀)·min(g'(y₀), 0)],
+    /// y₀ the normalised state of charge 0.
+    pub fn calendar(&self, x: &[f64], y_soc: f64, y0: f64) -> f64 {
+        self.calendar_scale.log_scale(x).exp() * self.calendar_shape(y_soc, y0)
+    }
+
+    /// g(y) − (y − y₀)·min(g'(y₀), 0).
+    pub fn calendar_shape(&self, y: f64, y0: f64) -> f64 {
+        y_corrected(&self.calendar, y, y0)
+    }
+
+    /// min(g'(y₀), 0): the slope removed from the calendar shape.
+    pub fn calendar_slope_removed(&self, y0: f64) -> f64 {
+        self.calendar.forward_with_slope(&[1.0], y0).1.min(0.0)
+    }
+
+    /// The cycling part (before the rate scale): B(x)·[f(y) − f(y₀) − (y − y₀)·f'(y₀)].
+    pub fn cycling(&self, x: &[f64], y: f64, y0: f64) -> f64 {
+        self.cycling_scale.log_scale(x).exp() * self.cycling_shape(y, y0)
+    }
+
+    /// f(y) − f(y₀) − (y − y₀)·f'(y₀).
+    pub fn cycling_shape(&self, y: f64, y0: f64) -> f64 {
+        let f = self.cycling.forward(&[1.0], y);
+        let (f0, slope) = self.cycling.forward_with_slope(&[1.0], y0);
+        f - f0 - (y - y0) * slope
+    }
+
+    /// The smallest W⁽ᶻ⁾ entry of both convex networks.
+    pub fn min_convex_weight(&self) -> f64 {
+        self.calendar
+            .min_convex_weight()
+            .min(self.cycling.min_convex_weight())
     }
 }

@@ -1,6 +1,9 @@
 //! The schedule problem solved exactly as an exponential-cone program (clarabel).
 //!
-//! For a fixed x per interval the PICNN is a composition in y of softplus units whose
+//! For a fixed x per interval the model is A(x)·g(sₜ) + B(x)·[f(cₜ) − tangent] with constant
+//! positive factors A, B and input-convex networks g (in the state of charge
+//! sₜ = (eₜ₋₁ + eₜ)/2) and f (in the C-rate Pₜ/capacity), each a composition in its y of
+//! softplus units whose
 //! z-inputs enter with non-negative weights W⁽ᶻ⁾ times non-negative gates relu(·), so
 //! with epigraph variables sⱼ ≥ softplus(preⱼ) per unit and interval, J becomes linear and
 //! the problem convex:
@@ -12,9 +15,14 @@
 //!
 //! with K_exp = {(x, y, z) : y·e^{x/y} ≤ z}. preⱼ = Σₘ W⁽ᶻ⁾ₘⱼ·gateₘ·s_{prev,m} + aⱼ·Pₜ + bⱼ
 //! is affine in the variables (the x path, the gates and the y scaling are constants of the
-//! interval). Minimising ρ·Σαₜ·Pₜ·dt + (1−ρ)·γ·capacity·dt·scale·Σₜ s_out,t pushes every s onto
-//! its softplus, since the output is non-decreasing in every s. clarabel returns the primal
-//! objective and a dual bound: their gap certifies global optimality.
+//! interval, and y is affine in P or e). The cycling part subtracts f's tangent at c = 0,
+//! B·[f(y₀) + (y − y₀)·f'(y₀)]: a constant and a term linear in Pₜ,
+//! computed in f64 from the weights, so the program stays exact. Minimising
+//! ρ·Σαₜ·Pₜ·dt + (1−ρ)·γ·capacity·dt·scale·Σₜ (Aₜ·s_cal,t + Bₜ·s_cyc,t − tangentₜ) pushes every s onto
+//! its softplus, since each output is non-decreasing in every s. clarabel returns the primal
+//! objective and a dual bound (both shifted by J's constant part): their gap certifies
+//! global optimality. A network with a negative W⁽ᶻ⁾ is refused: the program would bound a
+//! different, relaxed problem.
 
 #![allow(non_snake_case)] // P, q, A, b: the names of clarabel's problem data
 
@@ -29,14 +37,19 @@ use serde::Serialize;
 use super::feasible::Bounds;
 use super::omega::Rows;
 use super::session::Session;
-use crate::model::weights::{Dense, PicnnWeights};
-use crate::model::{FadeModel, Picnn};
+use crate::model::evaluator::{CellState, RateEvaluator};
+use crate::model::weights::PicnnWeights;
+use crate::model::{FadeModel, FadeNet};
 
-/// The cone program did not end `Solved` (or `AlmostSolved`): clarabel's status as data.
+/// Why the cone program gave no certificate; clarabel's status is kept as data.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("the exponential-cone program ended with clarabel status {status}")]
-pub struct ConicFailed {
-    pub status: String,
+pub enum ConicError {
+    #[error(transparent)]
+    NotConvex(#[from] NotConvex),
+    #[error("clarabel rejected the cone program: {0}")]
+    Setup(String),
+    #[error("the exponential-cone program ended with clarabel status {status:?}")]
+    Failed { status: SolverStatus },
 }
 
 /// The conic solve: a schedule, its certificate and clarabel's account of it.
@@ -57,7 +70,8 @@ pub struct ConicResult {
     pub exponential_cones: usize,
 }
 
-/// A unit's pre-activation: Σ coefficient·variable + constant.
+/// An affine expression Σ coefficient·variable + constant.
+#[derive(Debug, Clone, Default)]
 struct Affine {
     terms: Vec<(usize, f64)>,
     constant: f64,
@@ -67,46 +81,32 @@ fn relu(v: f64) -> f64 {
     v.max(0.0)
 }
 
-fn apply(d: &Dense, input: &[f64]) -> Vec<f64> {
-    d.apply(input)
+/// The exponential-cone rows of the program under construction: one (pre, s, v₁, v₂) per
+/// softplus unit; `next` is the next free variable.
+struct Epigraphs {
+    units: Vec<(Affine, usize, usize, usize)>,
+    next: usize,
 }
 
-/// Builds and solves the cone program of `session` with `model`.
-pub fn solve(model: &FadeModel<Picnn>, session: &Session) -> Result<ConicResult, ConicFailed> {
-    let clock = Instant::now();
-    let weights: PicnnWeights = model.net.weights();
-    let norm = &model.norm;
-    let s = &session.file;
-    let bounds = Bounds::of(session);
-    let steps = session.steps;
-    let (c_mean, c_std) = (norm.c_rate.mean, norm.c_rate.std);
-    // y = (P/capacity − mean)/std = P·dy + y0
-    let (dy, y0) = (1.0 / (s.capacity_kwh * c_std), -c_mean / c_std);
-
-    // Variables: u (T), e (T), then (s, v1, v2) per unit and interval.
-    let (u, e) = (|t: usize| t, |t: usize| steps + t);
-    let mut next = 2 * steps;
-    let mut exp_rows: Vec<(Affine, usize, usize, usize)> = Vec::new(); // (pre, s, v1, v2)
-    let mut outputs = Vec::with_capacity(steps);
-    for t in 0..steps {
-        let x = [
-            norm.age_days.apply(s.age_days),
-            norm.temperature_c.apply(session.temperature_c[t]),
-        ];
+impl Epigraphs {
+    /// Adds the epigraph of one PICNN at the fixed normalised `x`, with its convex input the
+    /// affine expression `y`; returns the variable that bounds the network's output.
+    fn network(&mut self, weights: &PicnnWeights, x: &[f64], y: &Affine) -> usize {
         let mut u_path = x.to_vec();
         let mut previous: Vec<usize> = Vec::new();
         for (i, layer) in weights.layers.iter().enumerate() {
-            let y_gate = apply(&layer.y_gate, &u_path)[0];
-            let u_term = apply(&layer.u, &u_path);
+            let y_gate = layer.y_gate.apply(&u_path)[0];
+            let u_term = layer.u.apply(&u_path);
             let gate: Vec<f64> = layer
                 .gate
                 .as_ref()
-                .map(|g| apply(g, &u_path).into_iter().map(relu).collect())
+                .map(|g| g.apply(&u_path).into_iter().map(relu).collect())
                 .unwrap_or_default();
             let mut units = Vec::with_capacity(layer.u.d_out);
             for (j, &u_j) in u_term.iter().enumerate() {
                 let a = layer.y.weight[j] * y_gate; // W⁽ʸ⁾ is [1][d_out]
-                let mut terms = vec![(u(t), a * dy)];
+                let mut terms: Vec<(usize, f64)> =
+                    y.terms.iter().map(|&(v, c)| (v, a * c)).collect();
                 if let Some(wz) = &layer.z {
                     for (m, &s_prev) in previous.iter().enumerate() {
                         let c = wz.weight[m * wz.d_out + j] * gate[m];
@@ -117,27 +117,123 @@ pub fn solve(model: &FadeModel<Picnn>, session: &Session) -> Result<ConicResult,
                 }
                 let pre = Affine {
                     terms,
-                    constant: u_j + a * y0,
+                    constant: u_j + a * y.constant,
                 };
-                let (sv, v1, v2) = (next, next + 1, next + 2);
-                next += 3;
-                exp_rows.push((pre, sv, v1, v2));
+                let (sv, v1, v2) = (self.next, self.next + 1, self.next + 2);
+                self.next += 3;
+                self.units.push((pre, sv, v1, v2));
                 units.push(sv);
             }
             previous = units;
             if let Some(step) = weights.x_path.get(i) {
-                u_path = apply(step, &u_path).into_iter().map(f64::tanh).collect();
+                u_path = step.apply(&u_path).into_iter().map(f64::tanh).collect();
             }
         }
-        outputs.push(previous[0]);
+        previous[0]
     }
-    let n = next;
+}
+
+/// The program refuses a network that is not convex in its y input.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "the checkpoint's network has a negative W(z) entry ({min_weight:e}): it is not convex, so no cone program can certify it; train it again"
+)]
+pub struct NotConvex {
+    pub min_weight: f64,
+}
+
+/// Builds and solves the cone program of `session` with `model`.
+pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResult, ConicError> {
+    let clock = Instant::now();
+    let evaluator = RateEvaluator::new(model);
+    let min_weight = evaluator.weights.min_convex_weight();
+    if min_weight < 0.0 {
+        return Err(NotConvex { min_weight }.into());
+    }
+    let weights = &evaluator.weights;
+    let norm = &model.norm;
+    let s = &session.file;
+    let bounds = Bounds::of(session);
+    let steps = session.steps;
+    let (c_mean, c_std) = (norm.c_rate.mean, norm.c_rate.std);
+    // y = (P/capacity − mean)/std = P·dy + y₀, y₀ = y(c = 0)
+    let (dy, y0) = (1.0 / (s.capacity_kwh * c_std), -c_mean / c_std);
+    // € per unit of network output in one interval.
+    let price = (1.0 - s.rho) * s.gamma_eur_per_kwh * s.capacity_kwh * s.dt_h * norm.rate_scale_per_h;
+
+    // Variables: u (T), e (T), then (s, v1, v2) per unit and interval.
+    let (u, e) = (|t: usize| t, |t: usize| steps + t);
+    let mut epigraphs = Epigraphs {
+        units: Vec::new(),
+        next: 2 * steps,
+    };
+    let mut outputs = Vec::with_capacity(2 * steps);
+    // q's coefficients on u from the cycling tangent, and J's constant part.
+    let mut tangent_q = vec![0.0; steps];
+    let mut constant = 0.0;
+    let (f0, slope) = weights.cycling.forward_with_slope(&[1.0], y0);
+    let soc_zero = norm.soc_input(0.0);
+    let removed = if norm.soc.is_some() {
+        weights.calendar_slope_removed(soc_zero)
+    } else {
+        0.0
+    };
+    // Further linear terms of J on the energy variables: (variable, coefficient).
+    let mut linear_q: Vec<(usize, f64)> = Vec::new();
+    for t in 0..steps {
+        let x = evaluator.x(&CellState {
+            age_days: s.age_days,
+            temperature_c: session.temperature_c[t],
+            efc: s.efc.unwrap_or(0.0),
+        });
+        // Calendar part: A(x)·[g(y) − (y − y₀)·m], y = (sₜ − mean)/std,
+        // sₜ = (eₜ₋₁ + eₜ)/2, e₋₁ = e₀, m = min(g'(y₀), 0) (−A·m·y is linear in e).
+        let soc_y = match &norm.soc {
+            Some(a) => {
+                let half = 0.5 / a.std;
+                let mut y = Affine {
+                    terms: vec![(e(t), half)],
+                    constant: -a.mean / a.std,
+                };
+                if t == 0 {
+                    y.constant += half * s.e0;
+                } else {
+                    y.terms.push((e(t - 1), half));
+                }
+                y
+            }
+            None => Affine::default(),
+        };
+        let a = weights.calendar_scale.log_scale(&x).exp();
+        for &(var, coef) in &soc_y.terms {
+            linear_q.push((var, -price * a * removed * coef));
+        }
+        constant -= price * a * removed * (soc_y.constant - soc_zero);
+        outputs.push((epigraphs.network(&weights.calendar, &[1.0], &soc_y), price * a));
+        // Cycling part: B(x)·[f(y) − f(y₀) − (y − y₀)·f'(y₀)], y − y₀ = dy·P.
+        let b = weights.cycling_scale.log_scale(&x).exp();
+        let c_y = Affine {
+            terms: vec![(u(t), dy)],
+            constant: y0,
+        };
+        outputs.push((epigraphs.network(&weights.cycling, &[1.0], &c_y), price * b));
+        tangent_q[t] = -price * b * slope * dy;
+        constant -= price * b * f0;
+    }
+    let Epigraphs {
+        units: exp_rows,
+        next: n,
+    } = epigraphs;
 
     let mut q = vec![0.0; n];
     for t in 0..steps {
-        q[u(t)] = s.rho * session.tariff_eur_per_kwh[t] * s.dt_h;
-        q[outputs[t]] =
-            (1.0 - s.rho) * s.gamma_eur_per_kwh * s.capacity_kwh * s.dt_h * norm.rate_scale_per_h;
+        q[u(t)] = s.rho * session.tariff_eur_per_kwh[t] * s.dt_h + tangent_q[t];
+    }
+    for &(output, cost) in &outputs {
+        q[output] = cost;
+    }
+    for &(var, coef) in &linear_q {
+        q[var] += coef;
     }
 
     let mut rows = Rows::default();
@@ -176,16 +272,15 @@ pub fn solve(model: &FadeModel<Picnn>, session: &Session) -> Result<ConicResult,
         .tol_gap_rel(1e-9)
         .build()
         .expect("valid clarabel settings");
-    let failed = |status: String| ConicFailed { status };
     let mut solver = DefaultSolver::new(&P, &q, &A, &rows.b, &cones, settings)
-        .map_err(|e| failed(format!("setup error: {e}")))?;
+        .map_err(|e| ConicError::Setup(e.to_string()))?;
     solver.solve();
     let status = solver.solution.status;
     if !matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
-        return Err(failed(format!("{status:?}")));
+        return Err(ConicError::Failed { status });
     }
     let info = &solver.info;
-    let (primal, dual) = (info.cost_primal, info.cost_dual);
+    let (primal, dual) = (info.cost_primal + constant, info.cost_dual + constant);
     Ok(ConicResult {
         power_kw: solver.solution.x[..steps].to_vec(),
         objective_eur: primal,

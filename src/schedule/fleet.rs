@@ -3,7 +3,7 @@
 //!
 //! `sessions.csv` has one row per EV with the column `id` and any of `start` (RFC 3339; or
 //! `arrival` with `departure`, which also sets the horizon), `horizon_h`, `e0`, `e_des`,
-//! `capacity_kwh`, `p_max_kw`, `rho`, `age_days`. Missing columns and empty cells take the
+//! `capacity_kwh`, `p_max_kw`, `rho`, `age_days`, `efc`, `eta`. Missing columns and empty cells take the
 //! base session's values; `start` moves the tariff and temperature windows when those come
 //! from files.
 
@@ -18,9 +18,9 @@ use serde::Serialize;
 use super::series::{SeriesCache, parse_timestamp};
 use super::session::{Session, SessionFile};
 use super::{Schedule, Scheduler};
-use crate::model::{FadeModel, Picnn};
+use crate::model::{FadeModel, FadeNet};
 
-pub const COLUMNS: [&str; 12] = [
+pub const COLUMNS: [&str; 13] = [
     "id",
     "start",
     "arrival",
@@ -32,6 +32,7 @@ pub const COLUMNS: [&str; 12] = [
     "p_max_kw",
     "rho",
     "age_days",
+    "efc",
     "eta",
 ];
 
@@ -191,6 +192,9 @@ impl FleetRow {
                 *slot = v;
             }
         }
+        if let Some(v) = self.number("efc")? {
+            file.efc = Some(v);
+        }
         Ok(file)
     }
 }
@@ -209,7 +213,7 @@ pub struct FleetResult {
 
 /// Schedules every row, in parallel over the cores; each worker has its own model copy.
 pub fn schedule_fleet(
-    model: &FadeModel<Picnn>,
+    model: &FadeModel<FadeNet>,
     device: &burn::tensor::Device,
     settings: super::pgd::PgdSettings,
     base: &SessionFile,
@@ -243,9 +247,11 @@ pub fn schedule_fleet(
                             .map_err(|e| ("invalid", format!("{e:#}")))
                     })
                     .and_then(|session| {
-                        scheduler.schedule(&session).map_err(|e| {
+                        scheduler.schedule(&session, &label.display().to_string()).map_err(|e| {
                             let kind = if e.is::<super::feasible::Infeasible>() {
                                 "infeasible"
+                            } else if e.is::<super::range::MissingEfc>() {
+                                "invalid"
                             } else {
                                 "error"
                             };

@@ -8,6 +8,7 @@ pub mod objective;
 pub mod omega;
 pub mod pgd;
 pub mod projection;
+pub mod range;
 pub mod series;
 pub mod session;
 
@@ -17,7 +18,7 @@ use anyhow::Result;
 use burn::tensor::Device;
 use serde::Serialize;
 
-use crate::model::{FadeModel, Picnn};
+use crate::model::{FadeModel, FadeNet};
 use feasible::Bounds;
 use objective::{Costs, Objective};
 use pgd::{PgdSettings, Timings};
@@ -38,6 +39,14 @@ pub struct Schedule {
     pub temperature_c: Vec<f64>,
     pub v2g_cost_eur: f64,
     pub degradation_cost_eur: f64,
+    /// θ2 of the same session at zero power: calendar ageing only, €.
+    pub idle_degradation_eur: f64,
+    /// θ2 minus the idle part: the wear this schedule adds, €.
+    pub schedule_wear_eur: f64,
+    /// Schedule wear per kWh of energy throughput Σ|Pₜ|·dt (NaN/null when nothing flows).
+    pub wear_eur_per_kwh: f64,
+    /// Σ|Pₜ|·dt, kWh at the charger.
+    pub throughput_kwh: f64,
     pub objective_eur: f64,
     pub iterations: usize,
     pub converged: bool,
@@ -47,11 +56,13 @@ pub struct Schedule {
     pub timings: Timings,
     /// Largest constraint violation of Ω (0 inside).
     pub violation: f64,
+    /// Session conditions outside the model's training range.
+    pub warnings: Vec<String>,
 }
 
 /// Solves sessions with one model; build once, schedule many times.
 pub struct Scheduler<'a> {
-    pub model: &'a FadeModel<Picnn>,
+    pub model: &'a FadeModel<FadeNet>,
     pub device: Device,
     pub settings: PgdSettings,
 }
@@ -62,11 +73,15 @@ pub struct Prepared<'a> {
     pub bounds: Bounds,
     pub projector: Projector,
     pub objective: Objective<'a>,
+    /// θ2 at zero power.
+    pub idle_degradation_eur: f64,
+    /// Session conditions outside the model's training range.
+    pub warnings: Vec<String>,
 }
 
 impl<'a> Scheduler<'a> {
     /// A scheduler with the default PGD settings.
-    pub fn new(model: &'a FadeModel<Picnn>, device: Device) -> Self {
+    pub fn new(model: &'a FadeModel<FadeNet>, device: Device) -> Self {
         Self {
             model,
             device,
@@ -74,17 +89,26 @@ impl<'a> Scheduler<'a> {
         }
     }
 
-    /// Checks Ω and builds the projector and objective of `session`.
-    pub fn prepare(&self, session: &Session) -> Result<Prepared<'a>> {
+    /// Checks the session's inputs and Ω, and builds the projector and objective of
+    /// `session` (`path` names the session in errors).
+    pub fn prepare(&self, session: &Session, path: &str) -> Result<Prepared<'a>> {
+        range::require_inputs(&self.model.norm, session, path)?;
+        let warnings = range::warnings(&self.model.norm, session);
         let bounds = Bounds::of(session);
         bounds.check()?;
         let projector = Projector::new(&bounds)?;
         let objective = Objective::new(self.model, session, &self.device);
+        let idle_degradation_eur = objective
+            .evaluate(&vec![0.0; session.steps])?
+            .0
+            .degradation_cost_eur;
         Ok(Prepared {
             session: session.clone(),
             bounds,
             projector,
             objective,
+            idle_degradation_eur,
+            warnings,
         })
     }
 
@@ -106,7 +130,7 @@ impl<'a> Scheduler<'a> {
             &self.settings,
         )?;
         let solve_ms = clock.elapsed().as_secs_f64() * 1e3;
-        let mut schedule = describe(prepared, result.power_kw.clone());
+        let mut schedule = describe(prepared, result.power_kw.clone())?;
         schedule.iterations = result.iterations;
         schedule.converged = result.converged;
         schedule.grad_map_norm = result.grad_map_norm;
@@ -117,17 +141,19 @@ impl<'a> Scheduler<'a> {
     }
 
     /// Prepares and optimises in one call.
-    pub fn schedule(&self, session: &Session) -> Result<Schedule> {
-        let mut prepared = self.prepare(session)?;
+    pub fn schedule(&self, session: &Session, path: &str) -> Result<Schedule> {
+        let mut prepared = self.prepare(session, path)?;
         self.solve(&mut prepared, None)
     }
 }
 
 /// Costs, energy and fade of a given power profile (no optimisation).
-pub fn describe(prepared: &Prepared, power_kw: Vec<f64>) -> Schedule {
+pub fn describe(prepared: &Prepared, power_kw: Vec<f64>) -> Result<Schedule> {
     let session = &prepared.session;
-    let (costs, fade): (Costs, Vec<f64>) = prepared.objective.evaluate(&power_kw);
-    Schedule {
+    let (costs, fade): (Costs, Vec<f64>) = prepared.objective.evaluate(&power_kw)?;
+    let throughput_kwh: f64 = power_kw.iter().map(|p| p.abs() * session.file.dt_h).sum();
+    let schedule_wear_eur = costs.degradation_cost_eur - prepared.idle_degradation_eur;
+    Ok(Schedule {
         rho: session.file.rho,
         dt_h: session.file.dt_h,
         energy_pu: prepared.bounds.energy(&power_kw),
@@ -137,6 +163,14 @@ pub fn describe(prepared: &Prepared, power_kw: Vec<f64>) -> Schedule {
         temperature_c: session.temperature_c.clone(),
         v2g_cost_eur: costs.v2g_cost_eur,
         degradation_cost_eur: costs.degradation_cost_eur,
+        idle_degradation_eur: prepared.idle_degradation_eur,
+        schedule_wear_eur,
+        wear_eur_per_kwh: if throughput_kwh > 1e-9 {
+            schedule_wear_eur / throughput_kwh
+        } else {
+            f64::NAN
+        },
+        throughput_kwh,
         objective_eur: costs.objective(session.file.rho),
         power_kw,
         iterations: 0,
@@ -145,5 +179,6 @@ pub fn describe(prepared: &Prepared, power_kw: Vec<f64>) -> Schedule {
         stopped_by: None,
         solve_ms: 0.0,
         timings: Timings::default(),
-    }
+        warnings: prepared.warnings.clone(),
+    })
 }

@@ -1,18 +1,20 @@
 //! The user-centric objective J(u) = ρ·θ1(u) + (1 − ρ)·θ2(u), u = P (kW, + = charging).
 //!
 //! - θ1 = Σₜ αₜ·Pₜ·dt: net charging cost, € (negative = V2G revenue).
-//! - θ2 = γ·capacity·Σₜ r(age, Tₜ, Pₜ/capacity)·dt: the capacity lost over the session priced
-//!   at γ €/kWh, with r the PICNN's relative fade rate (per hour). This is the paper's
-//!   ζ·Σ Q_loss with ζ = γ·n_series·n_parallel and Q_loss per cell in kWh.
+//! - θ2 = γ·capacity·Σₜ r(xₜ, sₜ, Pₜ/capacity)·dt: the capacity lost over the session priced
+//!   at γ €/kWh, with r the model's relative fade rate (per hour), xₜ = (age, Tₜ, efc) and
+//!   sₜ = (eₜ₋₁ + eₜ)/2 = e₀ + k·(Σ_{j<t} Pⱼ + Pₜ/2) the interval's mean state of charge,
+//!   affine in u, so J stays convex. This is the paper's ζ·Σ Q_loss with
+//!   ζ = γ·n_series·n_parallel and Q_loss per cell in kWh.
 //!
 //! Value and gradient come from one burn autodiff pass through the loaded network.
 
-use burn::tensor::{Device, Tensor};
+use burn::tensor::{Device, Tensor, TensorData};
 use serde::{Deserialize, Serialize};
 
 use super::session::Session;
-use crate::model::fade::column;
-use crate::model::{Conditions, FadeModel, Picnn};
+use crate::model::fade::{TensorReadError, column, scalar, values};
+use crate::model::{Conditions, FadeModel, FadeNet};
 
 /// Both costs of a schedule, €.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -27,102 +29,108 @@ impl Costs {
     }
 }
 
+/// ∇J could not be formed: the autodiff graph gave no gradient for the power.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ObjectiveError {
+    #[error(transparent)]
+    Read(#[from] TensorReadError),
+    #[error("the autodiff pass produced no gradient for the power profile")]
+    NoGradient,
+}
+
 /// J of one session, ready to evaluate on the autodiff device.
 pub struct Objective<'a> {
-    model: &'a FadeModel<Picnn>,
+    model: &'a FadeModel<FadeNet>,
     device: Device,
     rho: f64,
-    /// `[T, 2]` normalised (age, temperature) per interval.
+    /// `[T, n_x]` normalised non-convex inputs per interval.
     x: Tensor<2>,
+    /// `[T, T]` sₜ − e₀ per kW: k for j < t, k/2 for j = t.
+    soc_map: Tensor<2>,
+    e0: f32,
     /// `[T, 1]` αₜ·dt.
     price_dt: Tensor<2>,
     dt_h: f64,
     /// γ·capacity: € per unit of relative fade.
     fade_price_eur: f64,
     capacity_kwh: f64,
-    steps: usize,
-}
-
-fn to_vec(t: Tensor<2>) -> Vec<f64> {
-    t.into_data()
-        .convert::<f64>()
-        .try_to_vec::<f64>()
-        .unwrap_or_default()
 }
 
 impl<'a> Objective<'a> {
     /// `model` must be in validation mode (constant weights) on the autodiff `device`.
-    pub fn new(model: &'a FadeModel<Picnn>, session: &Session, device: &Device) -> Self {
+    pub fn new(model: &'a FadeModel<FadeNet>, session: &Session, device: &Device) -> Self {
         let s = &session.file;
+        let steps = session.steps;
         let conditions = Conditions {
-            age_days: vec![s.age_days; session.steps],
+            age_days: vec![s.age_days; steps],
             temperature_c: session.temperature_c.clone(),
-            c_rate: vec![0.0; session.steps],
+            efc: vec![s.efc.unwrap_or(0.0); steps],
+            soc: vec![0.0; steps],
+            c_rate: vec![0.0; steps],
         };
         let price_dt: Vec<f64> = session
             .tariff_eur_per_kwh
             .iter()
             .map(|a| a * s.dt_h)
             .collect();
+        let k = session.energy_per_kw() as f32;
+        let mut soc_map = vec![0.0f32; steps * steps];
+        for t in 0..steps {
+            for j in 0..t {
+                soc_map[t * steps + j] = k;
+            }
+            soc_map[t * steps + t] = 0.5 * k;
+        }
         Self {
             model,
             device: device.clone(),
             rho: s.rho,
             x: model.norm.x(&conditions, device),
+            soc_map: Tensor::from_data(TensorData::new(soc_map, [steps, steps]), device),
+            e0: s.e0 as f32,
             price_dt: column(price_dt.into_iter(), device),
             dt_h: s.dt_h,
             fade_price_eur: s.gamma_eur_per_kwh * s.capacity_kwh,
             capacity_kwh: s.capacity_kwh,
-            steps: session.steps,
         }
     }
 
     /// θ1 and the fade of each interval (r·dt, `[T, 1]`) as tensors of `u` `[T, 1]`.
     fn terms(&self, u: Tensor<2>) -> (Tensor<1>, Tensor<2>) {
         let v2g = (u.clone() * self.price_dt.clone()).sum();
-        let rate = self
+        let soc = self.soc_map.clone().matmul(u.clone()) + self.e0;
+        let input = self
             .model
-            .rate_of(self.x.clone(), u / self.capacity_kwh as f32);
-        (v2g, rate * self.dt_h as f32)
+            .norm
+            .input(self.x.clone(), soc, u / self.capacity_kwh as f32);
+        (v2g, self.model.rate_of(&input) * self.dt_h as f32)
     }
 
     /// J(u) and ∇J(u) (€/kW) by reverse-mode autodiff.
-    pub fn value_and_gradient(&self, power_kw: &[f64]) -> (f64, Vec<f64>) {
+    pub fn value_and_gradient(&self, power_kw: &[f64]) -> Result<(f64, Vec<f64>), ObjectiveError> {
         let u = column(power_kw.iter().copied(), &self.device).require_grad();
         let (v2g, fade) = self.terms(u.clone());
         let j =
             v2g * self.rho as f32 + fade.sum() * ((1.0 - self.rho) * self.fade_price_eur) as f32;
-        let value = j
-            .clone()
-            .into_data()
-            .convert::<f64>()
-            .try_to_vec::<f64>()
-            .unwrap_or_default()[0];
+        let value = scalar(j.clone())?;
         let grads = j.backward();
-        let gradient = u
-            .grad(&grads)
-            .map(to_vec)
-            .unwrap_or_else(|| vec![0.0; self.steps]);
-        (value, gradient)
+        let gradient = u.grad(&grads).ok_or(ObjectiveError::NoGradient)?;
+        Ok((value, values(gradient)?))
     }
 
     /// θ1, θ2 and the fade of each interval (fraction of Q₀), without a gradient.
-    pub fn evaluate(&self, power_kw: &[f64]) -> (Costs, Vec<f64>) {
+    pub fn evaluate(&self, power_kw: &[f64]) -> Result<(Costs, Vec<f64>), TensorReadError> {
         let (v2g, fade) = self.terms(column(power_kw.iter().copied(), &self.device));
-        let fade = to_vec(fade);
+        let fade = values(fade)?;
         let costs = Costs {
-            v2g_cost_eur: v2g
-                .into_data()
-                .convert::<f64>()
-                .try_to_vec::<f64>()
-                .unwrap_or_default()[0],
+            v2g_cost_eur: scalar(v2g)?,
             degradation_cost_eur: self.fade_price_eur * fade.iter().sum::<f64>(),
         };
-        (costs, fade)
+        Ok((costs, fade))
     }
 
     /// J(u) without a gradient.
-    pub fn value(&self, power_kw: &[f64]) -> f64 {
-        self.evaluate(power_kw).0.objective(self.rho)
+    pub fn value(&self, power_kw: &[f64]) -> Result<f64, TensorReadError> {
+        Ok(self.evaluate(power_kw)?.0.objective(self.rho))
     }
 }

@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 
 use serde::{Deserialize, Serialize};
 
-use super::objective::Objective;
+use super::objective::{Objective, ObjectiveError};
 use super::projection::{ProjectionFailed, Projector};
 
 /// Iteration limits and tolerances.
@@ -71,6 +71,9 @@ pub struct PgdResult {
     pub timings: Timings,
 }
 
+/// Most doublings of the Lipschitz estimate in one step-size search (2⁶⁰ ≈ 1e18).
+const MAX_DOUBLINGS: u32 = 60;
+
 fn ms(d: Duration) -> f64 {
     d.as_secs_f64() * 1e3
 }
@@ -82,19 +85,19 @@ struct Counted<'a, 'b> {
 }
 
 impl Counted<'_, '_> {
-    fn value_and_gradient(&mut self, u: &[f64]) -> (f64, Vec<f64>) {
+    fn value_and_gradient(&mut self, u: &[f64]) -> Result<(f64, Vec<f64>), ObjectiveError> {
         let start = Instant::now();
         let out = self.objective.value_and_gradient(u);
         self.timings.gradient_ms += ms(start.elapsed());
         self.timings.gradients += 1;
         out
     }
-    fn value(&mut self, u: &[f64]) -> f64 {
+    fn value(&mut self, u: &[f64]) -> Result<f64, ObjectiveError> {
         let start = Instant::now();
         let out = self.objective.value(u);
         self.timings.value_ms += ms(start.elapsed());
         self.timings.values += 1;
-        out
+        Ok(out?)
     }
     fn project(&mut self, v: &[f64]) -> Result<Vec<f64>, ProjectionFailed> {
         let start = Instant::now();
@@ -122,21 +125,21 @@ pub fn solve(
     projector: &mut Projector,
     start: &[f64],
     settings: &PgdSettings,
-) -> Result<PgdResult, ProjectionFailed> {
+) -> anyhow::Result<PgdResult> {
     let mut run = Counted {
         objective,
         projector,
         timings: Timings::default(),
     };
     let mut x = run.project(start)?;
-    let (mut fx, gx) = run.value_and_gradient(&x);
+    let (mut fx, gx) = run.value_and_gradient(&x)?;
     let threshold = settings.tolerance * norm(&gx).max(1.0);
     // Initial L: the gradient's change over a 1 kW step against it (a secant). For a (nearly)
     // linear J that is ~0: the floor keeps the first step within `max_step_kw`, far enough
     // for the projection to land on the optimal vertex, near enough for the solver's numerics.
     let direction = norm(&gx).max(f64::MIN_POSITIVE);
     let probe: Vec<f64> = x.iter().zip(&gx).map(|(u, g)| u - g / direction).collect();
-    let (_, g_probe) = run.value_and_gradient(&probe);
+    let (_, g_probe) = run.value_and_gradient(&probe)?;
     let diff: Vec<f64> = g_probe.iter().zip(&gx).map(|(a, b)| a - b).collect();
     let mut lipschitz = norm(&diff).max(direction / settings.max_step_kw);
 
@@ -144,6 +147,7 @@ pub fn solve(
     let mut momentum = 1.0f64;
     let mut grad_map_norm = f64::INFINITY;
     for iteration in 1..=settings.max_iterations {
+        let mut doublings = 0;
         let (candidate, f_candidate, step) = loop {
             let target: Vec<f64> = y.iter().zip(&gy).map(|(u, g)| u - g / lipschitz).collect();
             let candidate = match run.project(&target) {
@@ -160,7 +164,15 @@ pub fn solve(
                 }
             };
             let step: Vec<f64> = candidate.iter().zip(&y).map(|(a, b)| a - b).collect();
-            let f_candidate = run.value(&candidate);
+            let f_candidate = run.value(&candidate)?;
+            if !f_candidate.is_finite() || doublings >= MAX_DOUBLINGS {
+                let why = if f_candidate.is_finite() {
+                    format!("step-size search failed after {MAX_DOUBLINGS} halvings")
+                } else {
+                    format!("objective not finite ({f_candidate}) at a trial point")
+                };
+                return Ok(stopped(x, fx, iteration, grad_map_norm, why, run.timings));
+            }
             let model = fy + dot(&gy, &step) + 0.5 * lipschitz * dot(&step, &step);
             // The network runs in f32: values carry ~1e-7 relative noise, so the test allows
             // a slack well above it (1e-6 relative) rather than doubling L on noise.
@@ -168,6 +180,7 @@ pub fn solve(
                 break (candidate, f_candidate, step);
             }
             lipschitz *= 2.0;
+            doublings += 1;
         };
         grad_map_norm = lipschitz * norm(&step);
         if grad_map_norm <= threshold.max(lipschitz * settings.projection_accuracy_kw) {
@@ -218,7 +231,7 @@ pub fn solve(
                 y.clone_from(&x);
             }
         }
-        let (f, g) = run.value_and_gradient(&y);
+        let (f, g) = run.value_and_gradient(&y)?;
         fy = f;
         gy = g;
     }

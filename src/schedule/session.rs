@@ -34,6 +34,9 @@ pub struct SessionFile {
     pub v_pack: f64,
     /// Battery age in days since its first capacity check (model input).
     pub age_days: f64,
+    /// Equivalent full cycles the battery has done (model input of a checkpoint trained with
+    /// throughput): kilometres × kWh per km ÷ (2 × capacity), plus any V2G cycling.
+    pub efc: Option<f64>,
     /// User preference ρ ∈ [0, 1]: 1 = revenue only, 0 = battery health only.
     pub rho: f64,
     pub tariff: TariffSource,
@@ -58,6 +61,7 @@ impl Default for SessionFile {
             n_parallel: 94,
             v_pack: 350.0,
             age_days: 0.0,
+            efc: None,
             rho: 0.5,
             tariff: TariffSource {
                 file: Some(PathBuf::from("data/prices/nl_day_ahead_hourly_utc.csv")),
@@ -247,6 +251,16 @@ impl Session {
             return Err(
                 invalid("age_days", file.age_days.to_string(), "an age ≥ 0 in days").into(),
             );
+        }
+        if let Some(efc) = file.efc
+            && !(efc.is_finite() && efc >= 0.0)
+        {
+            return Err(invalid(
+                "efc",
+                efc.to_string(),
+                "equivalent full cycles ≥ 0 (kilometres × kWh per km ÷ (2 × capacity))",
+            )
+            .into());
         }
         check_rho(file.rho).map_err(|fix| invalid("rho", file.rho.to_string(), fix))?;
         let tariff = resolve_tariff(&file.tariff, file.dt_h, steps, path, cache)?;

@@ -2,25 +2,22 @@
 //! the linear map from per-row fade rates to those cumulative fades.
 //!
 //! For cell c with usage rows n (duration hₙ, interval kₙ) the predicted cumulative fade after
-//! interval a is Σ_{n : kₙ ≤ a} r(ageₙ, Tₙ, cₙ)·hₙ; its measured value is 1 − Q_{a+1}/Q₀.
+//! interval a is Σ_{n : kₙ ≤ a} r(conditionsₙ)·hₙ; its measured value is 1 − Q_{a+1}/Q₀.
 //! Stacking all cells' intervals gives `cumulative = M · r` with M[(c,a), n] = hₙ·[kₙ ≤ a],
 //! one matrix product per evaluation.
 
 use burn::tensor::{Device, Tensor, TensorData};
 
 use crate::data::PreparedCell;
-use crate::model::fade::column;
-use crate::model::{Conditions, FadeModel, Normalization, RateNet};
+use crate::model::{Conditions, FadeModel, NetInput, Normalization, RateNet};
 
 /// The usage rows of a set of cells with the targets of their capacity curves.
 #[derive(Debug, Clone)]
 pub struct FadeTargets {
     /// Raw conditions of every usage row of every cell.
     pub conditions: Conditions,
-    /// `[rows, 2]` normalised (age, temperature).
-    x: Tensor<2>,
-    /// `[rows, 1]` raw C-rate.
-    c: Tensor<2>,
+    /// Normalised inputs of every row.
+    input: NetInput,
     /// `[intervals, rows]`: hours of each row counted in each cumulative fade.
     accumulate: Tensor<2>,
     /// `[intervals, 1]`: measured cumulative fade.
@@ -36,11 +33,7 @@ impl FadeTargets {
         let mut blocks: Vec<(usize, usize, &PreparedCell)> = Vec::new(); // (first row, first interval, cell)
         for cell in cells {
             blocks.push((conditions.len(), measured.len(), cell));
-            conditions.age_days.extend_from_slice(&cell.usage.age_days);
-            conditions
-                .temperature_c
-                .extend_from_slice(&cell.usage.temperature_c);
-            conditions.c_rate.extend_from_slice(&cell.usage.c_rate);
+            conditions.extend(&crate::training::evaluate::conditions(cell));
             measured.extend(cell.curve.relative().iter().skip(1).map(|q| 1.0 - q));
         }
         let (rows, intervals) = (conditions.len(), measured.len());
@@ -63,8 +56,7 @@ impl FadeTargets {
             .sqrt()
             .max(1e-12) as f32;
         Self {
-            x: norm.x(&conditions, device),
-            c: column(conditions.c_rate.iter().copied(), device),
+            input: norm.input_of(&conditions, device),
             conditions,
             accumulate: Tensor::from_data(TensorData::new(accumulate, [intervals, rows]), device),
             measured: Tensor::from_data(
@@ -80,7 +72,7 @@ impl FadeTargets {
 
     /// Normalised mean squared error of the cumulative fade: mean(((M·r − measured)/scale)²).
     pub fn loss<N: RateNet>(&self, model: &FadeModel<N>) -> Tensor<1> {
-        let rate = model.rate_of(self.x.clone(), self.c.clone());
+        let rate = model.rate_of(&self.input);
         let error = (self.accumulate.clone().matmul(rate) - self.measured.clone()) / self.scale;
         (error.clone() * error).mean()
     }

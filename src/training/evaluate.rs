@@ -10,14 +10,15 @@ use serde::{Deserialize, Serialize};
 use super::metrics::Fit;
 use crate::data::PreparedCell;
 use crate::model::Conditions;
-use crate::model::Normalization;
-use crate::model::weights::PicnnWeights;
+use crate::model::evaluator::{CellState, RateEvaluator};
 
 /// Raw conditions of a cell's usage rows.
 pub fn conditions(cell: &PreparedCell) -> Conditions {
     Conditions {
         age_days: cell.usage.age_days.clone(),
         temperature_c: cell.usage.temperature_c.clone(),
+        efc: cell.usage.efc.clone(),
+        soc: cell.usage.soc.clone(),
         c_rate: cell.usage.c_rate.clone(),
     }
 }
@@ -108,50 +109,76 @@ pub fn constant_rate(cells: &[&PreparedCell]) -> f64 {
     if hh > 0.0 { hf / hh } else { 0.0 }
 }
 
-/// Convexity of a PICNN checked from its weights (f64, so rounding cannot hide a violation).
+/// The model's structure checked from its weights (f64, so rounding cannot hide a violation).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ConvexityReport {
-    /// Smallest W⁽ᶻ⁾ entry (must be ≥ 0).
+    /// Smallest W⁽ᶻ⁾ entry of both networks (must be ≥ 0).
     pub min_convex_weight: f64,
-    /// Smallest second difference f(c−h) − 2f(c) + f(c+h) of the network output over the grid
-    /// (must be ≥ −1e-9).
+    /// Smallest second difference g(v−h) − 2g(v) + g(v+h) over the grid, of the network's
+    /// cycling part in the C-rate and of its calendar part in the state of charge (in units
+    /// of the rate scale; must be ≥ −1e-9).
     pub min_second_difference: f64,
-    /// Number of second differences evaluated.
+    /// Smallest cycling rate r_cyc over the grid, fraction of Q₀ per hour (must be ≥ −1e-12;
+    /// it is 0 at c = 0 by construction).
+    pub min_cycling_per_h: f64,
+    /// Number of grid points evaluated.
     pub points: usize,
 }
 
 impl ConvexityReport {
     pub fn holds(&self) -> bool {
-        self.min_convex_weight >= 0.0 && self.min_second_difference >= -1e-9
+        self.min_convex_weight >= 0.0
+            && self.min_second_difference >= -1e-9
+            && self.min_cycling_per_h >= -1e-12
     }
 
-    /// Second differences in the C-rate on a grid over the training range of age, temperature
-    /// and C-rate: 8 × 8 (age, temperature) points, 41 C-rates each.
-    pub fn check(weights: &PicnnWeights, norm: &Normalization) -> Self {
+    /// Second differences and cycling rates on a grid over the training ranges: 6 ages ×
+    /// 6 temperatures (× 4 throughputs), 41 C-rates and 21 states of charge each.
+    pub fn check(model: &RateEvaluator) -> Self {
         let grid = |min: f64, max: f64, n: usize| -> Vec<f64> {
             (0..n)
                 .map(|i| min + (max - min) * i as f64 / (n - 1) as f64)
                 .collect()
         };
+        let norm = &model.norm;
         let (a, t, c) = (&norm.age_days, &norm.temperature_c, &norm.c_rate);
-        let c_values = grid(c.apply(c.min), c.apply(c.max), 41);
-        let mut min_second = f64::INFINITY;
-        let mut points = 0;
-        for age in grid(a.apply(a.min), a.apply(a.max), 8) {
-            for temperature in grid(t.apply(t.min), t.apply(t.max), 8) {
-                let f: Vec<f64> = c_values
-                    .iter()
-                    .map(|&y| weights.forward([age, temperature], y))
-                    .collect();
-                for w in f.windows(3) {
-                    min_second = min_second.min(w[0] - 2.0 * w[1] + w[2]);
-                    points += 1;
+        let efcs = norm.efc.map_or(vec![0.0], |e| grid(e.min, e.max, 4));
+        let socs = norm.soc.map_or(vec![0.5], |s| grid(s.min, s.max, 21));
+        let c_values = grid(c.min.min(0.0), c.max.max(0.0), 41);
+        let (mut min_second, mut min_cycling, mut points) = (f64::INFINITY, f64::INFINITY, 0);
+        let scale = norm.rate_scale_per_h;
+        let mut second = |values: &[f64]| {
+            for w in values.windows(3) {
+                min_second = min_second.min((w[0] - 2.0 * w[1] + w[2]) / scale);
+            }
+        };
+        for age_days in grid(a.min, a.max, 6) {
+            for temperature_c in grid(t.min, t.max, 6) {
+                for &efc in &efcs {
+                    let state = CellState {
+                        age_days,
+                        temperature_c,
+                        efc,
+                    };
+                    let cycling: Vec<f64> = c_values
+                        .iter()
+                        .map(|&c| model.parts(&state, 0.5, c).cycling_per_h)
+                        .collect();
+                    second(&cycling);
+                    min_cycling = cycling.iter().copied().fold(min_cycling, f64::min);
+                    let calendar: Vec<f64> = socs
+                        .iter()
+                        .map(|&s| model.parts(&state, s, 0.0).calendar_per_h)
+                        .collect();
+                    second(&calendar);
+                    points += cycling.len() + calendar.len();
                 }
             }
         }
         Self {
-            min_convex_weight: weights.min_convex_weight(),
+            min_convex_weight: model.weights.min_convex_weight(),
             min_second_difference: min_second,
+            min_cycling_per_h: min_cycling,
             points,
         }
     }

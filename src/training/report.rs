@@ -6,8 +6,9 @@ use serde::{Deserialize, Serialize};
 
 use super::evaluate::{CellScore, ConvexityReport, conditions, mean_r2, score};
 use crate::data::PreparedCell;
+use crate::model::evaluator::RateEvaluator;
 use crate::model::mlp::Mlp;
-use crate::model::{FadeModel, Picnn, RateNet};
+use crate::model::{FadeModel, FadeNet, RateNet};
 
 /// One model's scores on a list of cells; `r2_mean` is the mean R² over those cells.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -34,11 +35,11 @@ pub struct Evaluation {
 
 fn report(
     cells: &[&PreparedCell],
-    rates: impl Fn(&PreparedCell) -> Vec<f64>,
+    rates: impl Fn(&PreparedCell) -> Result<Vec<f64>>,
 ) -> Result<ModelReport> {
     let cells = cells
         .iter()
-        .map(|c| score(c, &rates(c)))
+        .map(|c| score(c, &rates(c)?))
         .collect::<Result<Vec<_>>>()?;
     Ok(ModelReport {
         r2_mean: mean_r2(&cells),
@@ -49,14 +50,14 @@ fn report(
 fn network<N: RateNet>(
     model: &FadeModel<N>,
     device: &Device,
-) -> impl Fn(&PreparedCell) -> Vec<f64> {
-    move |cell| model.rates(&conditions(cell), device)
+) -> impl Fn(&PreparedCell) -> Result<Vec<f64>> {
+    move |cell| Ok(model.rates(&conditions(cell), device)?)
 }
 
 /// Scores the PICNN and both baselines on `cells`; the models must live on `device`.
 pub fn evaluate(
     cells: &[&PreparedCell],
-    picnn: &FadeModel<Picnn>,
+    picnn: &FadeModel<FadeNet>,
     mlp: &FadeModel<Mlp>,
     constant_rate: f64,
     device: &Device,
@@ -65,8 +66,8 @@ pub fn evaluate(
         picnn: report(cells, network(picnn, device))?,
         baselines: BaselineReports {
             mlp: report(cells, network(mlp, device))?,
-            constant: report(cells, |c| vec![constant_rate; c.usage.len()])?,
+            constant: report(cells, |c| Ok(vec![constant_rate; c.usage.len()]))?,
         },
-        convexity: ConvexityReport::check(&picnn.net.weights(), &picnn.norm),
+        convexity: ConvexityReport::check(&RateEvaluator::new(picnn)),
     })
 }

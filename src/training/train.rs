@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 
 use super::dataset::FadeTargets;
 use crate::data::PreparedCell;
-use crate::model::{FadeModel, Normalization, RateNet};
+use crate::model::{FadeModel, Normalization, OptionalInputs, RateNet};
 
 /// Settings of one training run.
 #[derive(Debug, Clone, PartialEq)]
@@ -26,6 +26,8 @@ pub struct TrainSettings {
     pub epochs: usize,
     pub learning_rate: f64,
     pub lr_decay: f64,
+    /// The optional inputs of the model.
+    pub inputs: OptionalInputs,
     /// Draw a progress bar on stderr (when it is a terminal).
     pub progress: bool,
 }
@@ -55,9 +57,10 @@ pub fn total_fade(cells: &[&PreparedCell]) -> f64 {
         .sum()
 }
 
-/// Trains the network built by `init` on `train`, reporting the loss on `validation`.
+/// Trains the network built by `init` (given the device and the number of non-convex inputs)
+/// on `train`, reporting the loss on `validation`.
 pub fn train<N: RateNet>(
-    init: impl FnOnce(&Device) -> N,
+    init: impl FnOnce(&Device, usize) -> N,
     train: &[&PreparedCell],
     validation: &[&PreparedCell],
     settings: &TrainSettings,
@@ -67,13 +70,14 @@ pub fn train<N: RateNet>(
     let norm = Normalization::fit(
         &train.iter().map(|c| &c.usage).collect::<Vec<_>>(),
         total_fade(train),
+        settings.inputs,
     );
     let train_targets = FadeTargets::new(train, &norm, &device);
     let inference = device.clone().without_autodiff();
     let validation_targets = FadeTargets::new(validation, &norm, &inference);
 
     let mut model = FadeModel {
-        net: crate::model::ids::with_sequential_ids(init(&device)).project(),
+        net: crate::model::ids::with_sequential_ids(init(&device, norm.n_x())).project(),
         norm,
     };
     let mut optimizer = AdamConfig::new().init();
@@ -101,7 +105,7 @@ pub fn train<N: RateNet>(
     for epoch in 0..settings.epochs {
         let lr = schedule.step();
         let loss = train_targets.loss(&model);
-        let train_loss = scalar(loss.clone());
+        let train_loss = scalar(loss.clone())?;
         if !train_loss.is_finite() {
             return Err(anyhow!(
                 "training diverged at epoch {epoch} (loss {train_loss}); lower training.learning_rate"
@@ -116,7 +120,7 @@ pub fn train<N: RateNet>(
                 net: model.net.valid(),
                 norm: model.norm.clone(),
             };
-            scalar(validation_targets.loss(&frozen))
+            scalar(validation_targets.loss(&frozen))?
         };
         history.push(EpochLoss {
             epoch,
@@ -138,10 +142,6 @@ pub fn train<N: RateNet>(
     })
 }
 
-fn scalar(t: burn::tensor::Tensor<1>) -> f64 {
-    t.into_data()
-        .try_to_vec::<f32>()
-        .ok()
-        .and_then(|v| v.first().copied())
-        .map_or(f64::NAN, f64::from)
+fn scalar(t: burn::tensor::Tensor<1>) -> Result<f64> {
+    Ok(crate::model::fade::scalar(t)?)
 }

@@ -1,0 +1,178 @@
+//! `v2g rates`: what a checkpoint believes: r, r_cal and r_cyc over C-rates from −1.5 to 1.5
+//! at one cell state, and a plot of r at three ages.
+
+use std::path::Path;
+
+use anyhow::Result;
+use serde::Serialize;
+
+use crate::checkpoint::Checkpoint;
+use crate::config::ConfigError;
+use crate::model::evaluator::{CellState, RateEvaluator, RateParts};
+use crate::plot::{self, RateCurve};
+use crate::{device, report};
+
+/// The state the rates are shown at, as given on the command line.
+pub struct RatesQuery {
+    pub age_days: f64,
+    pub efc: Option<f64>,
+    pub celsius: f64,
+    pub soc: Option<f64>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+struct Row {
+    c_rate: f64,
+    #[serde(flatten)]
+    parts: RateParts,
+    rate_per_h: f64,
+}
+
+/// C-rates −1.5, −1.4, …, 1.5.
+fn c_grid() -> Vec<f64> {
+    (-15..=15).map(|i| i as f64 / 10.0).collect()
+}
+
+fn flag(key: &str, value: String, fix: &str) -> ConfigError {
+    ConfigError::Invalid {
+        path: format!("--{key}").into(),
+        key: key.to_string(),
+        value,
+        fix: fix.to_string(),
+    }
+}
+
+pub fn run(checkpoint: &Path, query: &RatesQuery, out: &Path, json: bool) -> Result<()> {
+    let checkpoint = Checkpoint::load(checkpoint, &device::cpu())?;
+    let model = RateEvaluator::new(&checkpoint.model);
+    let norm = &model.norm;
+    let efc = match (norm.efc.is_some(), query.efc) {
+        (true, Some(efc)) if efc.is_finite() && efc >= 0.0 => efc,
+        (true, Some(efc)) => return Err(flag("efc", efc.to_string(), "equivalent full cycles ≥ 0").into()),
+        (true, None) => {
+            return Err(flag(
+                "efc",
+                "nothing".into(),
+                "this checkpoint uses throughput: give the equivalent full cycles, e.g. kilometres × kWh per km ÷ (2 × capacity)",
+            )
+            .into());
+        }
+        (false, Some(efc)) => {
+            return Err(flag("efc", efc.to_string(), "this checkpoint has no throughput input; leave it out").into());
+        }
+        (false, None) => 0.0,
+    };
+    let soc = match (norm.soc.is_some(), query.soc) {
+        (true, Some(s)) if (0.0..=1.0).contains(&s) => s,
+        (true, Some(s)) => return Err(flag("soc", s.to_string(), "a state of charge in [0, 1]").into()),
+        (true, None) => 0.5,
+        (false, Some(s)) => {
+            return Err(flag("soc", s.to_string(), "this checkpoint has no state-of-charge input; leave it out").into());
+        }
+        (false, None) => 0.5,
+    };
+    for (key, v, ok) in [
+        ("age-days", query.age_days, query.age_days.is_finite() && query.age_days >= 0.0),
+        ("celsius", query.celsius, query.celsius.is_finite()),
+    ] {
+        if !ok {
+            return Err(flag(key, v.to_string(), "a finite number (age ≥ 0)").into());
+        }
+    }
+    let state = CellState {
+        age_days: query.age_days,
+        temperature_c: query.celsius,
+        efc,
+    };
+    let rows: Vec<Row> = c_grid()
+        .into_iter()
+        .map(|c| {
+            let parts = model.parts(&state, soc, c);
+            Row {
+                c_rate: c,
+                parts,
+                rate_per_h: parts.total_per_h(),
+            }
+        })
+        .collect();
+
+    // Three ages: the training range's ends and the requested one, with the throughput
+    // scaled in proportion to age (the same use per day).
+    let mut ages = vec![norm.age_days.min.max(0.0), query.age_days, norm.age_days.max];
+    ages.sort_by(f64::total_cmp);
+    ages.dedup_by(|a, b| (*a - *b).abs() < 0.5);
+    let curves: Vec<RateCurve> = ages
+        .iter()
+        .map(|&age| {
+            let scaled_efc = if query.age_days > 0.0 {
+                efc * age / query.age_days
+            } else {
+                efc
+            };
+            let s = CellState {
+                age_days: age,
+                efc: scaled_efc,
+                ..state
+            };
+            let label = if norm.efc.is_some() {
+                format!("age {age:.0} d, {scaled_efc:.0} EFC")
+            } else {
+                format!("age {age:.0} d")
+            };
+            RateCurve {
+                label,
+                c_rate: c_grid(),
+                rate_per_h: c_grid()
+                    .iter()
+                    .map(|&c| model.parts(&s, soc, c).total_per_h())
+                    .collect(),
+            }
+        })
+        .collect();
+    std::fs::create_dir_all(out)?;
+    let png = out.join("rates.png");
+    plot::rates(
+        &png,
+        &format!("Fade rate at {:.1} °C, soc {soc:.2} ({})", query.celsius, checkpoint.dir.display()),
+        &curves,
+    )?;
+    let warnings: Vec<String> = crate::schedule::range::state_warnings(norm, &state);
+    if json {
+        #[derive(Serialize)]
+        struct Report<'a> {
+            age_days: f64,
+            efc: Option<f64>,
+            celsius: f64,
+            soc: Option<f64>,
+            rows: &'a [Row],
+            warnings: &'a [String],
+        }
+        let report = Report {
+            age_days: query.age_days,
+            efc: norm.efc.is_some().then_some(efc),
+            celsius: query.celsius,
+            soc: norm.soc.is_some().then_some(soc),
+            rows: &rows,
+            warnings: &warnings,
+        };
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        for w in &warnings {
+            eprintln!("warning: {w}");
+        }
+        let body: Vec<Vec<String>> = rows
+            .iter()
+            .map(|r| {
+                vec![
+                    format!("{:+.1}", r.c_rate),
+                    format!("{:.4e}", r.rate_per_h),
+                    format!("{:.4e}", r.parts.calendar_per_h),
+                    format!("{:.4e}", r.parts.cycling_per_h),
+                ]
+            })
+            .collect();
+        println!("{}", report::table(&["C-rate /h", "r /h", "r_cal /h", "r_cyc /h"], &body));
+        println!("{} written", png.display());
+    }
+    Ok(())
+}

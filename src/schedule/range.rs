@@ -1,0 +1,92 @@
+//! Session conditions against the model's training range, and the inputs a model requires.
+//!
+//! A learned fade rate is only known where the training cells have been: outside their
+//! ages, temperatures, throughputs, states of charge and C-rates the network extrapolates.
+//! Each such condition gives one warning (the CLI prints it and lists it in `warnings`;
+//! `--strict` turns it into an error).
+
+use super::session::Session;
+use crate::model::Normalization;
+use crate::model::normalization::Affine;
+
+/// The session lacks an input the model needs.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "{path}: `efc` is missing: this checkpoint uses the battery's throughput; give the equivalent full cycles done so far, e.g. efc = kilometres driven × kWh per km ÷ (2 × capacity_kwh) (50 000 km at 0.18 kWh/km on 60 kWh: 75)"
+)]
+pub struct MissingEfc {
+    pub path: String,
+}
+
+/// A session condition outside the training range, turned into an error by `--strict`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0} (--strict)")]
+pub struct OutOfRange(pub String);
+
+/// Checks that `session` gives every input the model takes.
+pub fn require_inputs(norm: &Normalization, session: &Session, path: &str) -> Result<(), MissingEfc> {
+    if norm.efc.is_some() && session.file.efc.is_none() {
+        return Err(MissingEfc {
+            path: path.to_string(),
+        });
+    }
+    Ok(())
+}
+
+fn outside(name: &str, unit: &str, lo: f64, hi: f64, range: &Affine) -> Option<String> {
+    let tolerance = 1e-9 * (range.max - range.min).abs().max(1.0);
+    (lo < range.min - tolerance || hi > range.max + tolerance).then(|| {
+        let shown = if (hi - lo).abs() < 1e-12 {
+            format!("{lo:.3}")
+        } else {
+            format!("{lo:.3} … {hi:.3}")
+        };
+        format!(
+            "{name} = {shown}{unit} is outside the training range {:.3} … {:.3}{unit}: the fade rate there is extrapolated",
+            range.min, range.max
+        )
+    })
+}
+
+/// Warnings for a cell state outside the training range.
+pub fn state_warnings(norm: &Normalization, state: &crate::model::evaluator::CellState) -> Vec<String> {
+    let mut out: Vec<String> = [
+        outside("age_days", " d", state.age_days, state.age_days, &norm.age_days),
+        outside("temperature", " °C", state.temperature_c, state.temperature_c, &norm.temperature_c),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    if let Some(range) = &norm.efc {
+        out.extend(outside("efc", "", state.efc, state.efc, range));
+    }
+    out
+}
+
+/// One warning per session condition outside the model's training range. The C-rate and
+/// state of charge are checked over what the session allows (±p_max/capacity, [e_min, e_max]).
+pub fn warnings(norm: &Normalization, session: &Session) -> Vec<String> {
+    let s = &session.file;
+    let (t_lo, t_hi) = session
+        .temperature_c
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &t| {
+            (lo.min(t), hi.max(t))
+        });
+    let c_max = s.p_max_kw / s.capacity_kwh;
+    let mut out: Vec<String> = [
+        outside("age_days", " d", s.age_days, s.age_days, &norm.age_days),
+        outside("temperature", " °C", t_lo, t_hi, &norm.temperature_c),
+        outside("C-rate", " /h", -c_max, c_max, &norm.c_rate),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    if let (Some(range), Some(efc)) = (&norm.efc, s.efc) {
+        out.extend(outside("efc", "", efc, efc, range));
+    }
+    if let Some(range) = &norm.soc {
+        out.extend(outside("state of charge", " pu", s.e_min, s.e_max, range));
+    }
+    out
+}

@@ -1,0 +1,174 @@
+"""Compare the wear v2g prices with the cell model that generated the simulated cells.
+
+The shipped simulated cells come from NREL's BLAST-Lite model of the Panasonic 18650B
+NCA-graphite cell (`Nca_Gr_Panasonic3Ah_Battery`, degradation_scalar = 1 for the EV-usage
+cells). For each case this script
+
+1. ages a BLAST-Lite cell day by day with an EV-like use (morning and evening drives,
+   V2G on workdays, home charging to 0.8-0.9, rest; ambient = base + 8 K seasonal +
+   3 K daily), one state update per day, counting its equivalent full cycles;
+2. runs `v2g schedule --json` at rho = 0 and rho = 1 for a session at that age and
+   throughput, at the case's session temperature;
+3. replays each schedule's energy_pu (the state of charge) at the session temperature on a
+   copy of the aged cell and compares the true capacity fade with v2g's summed `fade`:
+   the fade priced at rho = 0, and the extra wear of rho = 1 over rho = 0.
+
+Usage (outside CI; needs a release build and a trained checkpoint):
+
+    python3 -m venv .venv && .venv/bin/pip install -r validation/requirements.txt
+    .venv/bin/python validation/blast_check.py --checkpoint checkpoints/picnn
+
+Prints one row per case and exits 1 if any ratio lies outside 1 +- tolerance.
+"""
+
+import argparse
+import copy
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+from blast.models import Nca_Gr_Panasonic3Ah_Battery
+
+DAY = 86400.0
+
+
+def ev_day(day, base_c, v2g_hours, rng, soc_start):
+    """One day of EV use: times (s from midnight), soc, temperature (°C)."""
+    season = 8.0 * math.sin(2 * math.pi * (day - 110) / 365.0)
+    workday = day % 7 < 5
+    t, soc = [0.0], [soc_start]
+
+    def hold(until):
+        t.append(until)
+        soc.append(soc[-1])
+
+    def ramp(until, c_rate, lo=0.0, hi=1.0):
+        dt_h = (until - t[-1]) / 3600.0
+        t.append(until)
+        soc.append(min(hi, max(lo, soc[-1] + c_rate * dt_h)))
+
+    hold(7.5 * 3600)
+    ramp(7.5 * 3600 + rng.uniform(20, 60) * 60, -rng.uniform(0.2, 0.5))
+    if workday:
+        hold(8.5 * 3600)
+        steps = int(v2g_hours * 4)
+        start = 8.5 * 3600
+        for k in range(34):  # 15-min slots 08:30-17:00
+            end = start + 900
+            if k < steps:
+                c = rng.choice([0.1, 0.2, 0.3, 0.44]) * rng.choice([-1, 1])
+                if soc[-1] + c * 0.25 < 0.35 or soc[-1] + c * 0.25 > 0.85:
+                    c = -c
+                ramp(end, c, 0.35, 0.85)
+            else:
+                hold(end)
+            start = end
+        ramp(17 * 3600 + rng.uniform(20, 60) * 60, -rng.uniform(0.2, 0.5))
+    hold(18.5 * 3600)
+    target = rng.uniform(0.8, 0.9)
+    if soc[-1] < target:
+        ramp(18.5 * 3600 + (target - soc[-1]) / 0.22 * 3600, 0.22, hi=target)
+    hold(DAY)
+    times = np.array(t)
+    daily = 3.0 * np.sin(2 * math.pi * (times / DAY - 0.375))
+    return times, np.array(soc), base_c + season + daily
+
+
+def aged_cell(days, base_c, v2g_hours, seed):
+    cell = Nca_Gr_Panasonic3Ah_Battery(degradation_scalar=1)
+    rng = np.random.default_rng(seed)
+    soc, efc = 0.85, 0.0
+    for day in range(days):
+        t, s, temp = ev_day(day, base_c, v2g_hours, rng, soc)
+        cell.update_battery_state(day * DAY + t, s, temp)
+        efc += np.sum(np.abs(np.diff(s))) / 2
+        soc = s[-1]
+    return cell, efc
+
+
+def true_fade(cell, start_s, energy_pu, dt_h, temperature_c):
+    replay = copy.deepcopy(cell)
+    q0 = replay.outputs["q"][-1]
+    t = start_s + np.arange(len(energy_pu)) * dt_h * 3600
+    temp = np.interp(np.arange(len(energy_pu)), np.arange(len(temperature_c)) + 0.5, temperature_c)
+    replay.update_battery_state(t, np.array(energy_pu), temp)
+    return q0 - replay.outputs["q"][-1]
+
+
+def v2g_fade(binary, checkpoint, session_text, rho):
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "session.toml")
+        with open(path, "w") as f:
+            f.write(session_text)
+        out = subprocess.run(
+            [binary, "schedule", "--checkpoint", checkpoint, "--session", path,
+             "--rho", str(rho), "--json", "--out", tmp],
+            capture_output=True, text=True, check=True)
+        report = json.loads(out.stdout)
+    return report
+
+
+CASES = [
+    # (label, age days, base ambient °C, V2G h per workday, session °C, start)
+    ("young-mild", 120, 12.0, 1.0, 18.0, "2024-03-12T07:00:00Z"),
+    ("1y-warm-v2g", 365, 20.0, 3.0, 25.0, "2024-06-14T08:00:00Z"),
+    ("1.5y-cool", 540, 10.0, 0.0, 12.0, "2024-01-17T07:00:00Z"),
+    ("2y-hot-v2g", 700, 24.0, 5.0, 32.0, "2024-08-02T08:00:00Z"),
+    ("8m-temperate", 240, 16.0, 2.0, 20.0, "2024-10-09T07:00:00Z"),
+]
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--checkpoint", default="checkpoints/picnn")
+    parser.add_argument("--binary", default="target/release/v2g")
+    parser.add_argument("--tolerance", type=float, default=0.30)
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args()
+    repo = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    prices = os.path.join(repo, "data/prices/nl_day_ahead_hourly_utc.csv")
+    rows, ok = [], True
+    for i, (label, days, base_c, v2g_h, session_c, start) in enumerate(CASES):
+        cell, efc = aged_cell(days, base_c, v2g_h, seed=100 + i)
+        session = (
+            f"age_days = {days}\nefc = {efc:.3f}\ne0 = 0.5\ne_des = 0.7\n"
+            f"[tariff]\nfile = \"{prices}\"\nstart = \"{start}\"\n"
+            f"[temperature]\ncelsius = {session_c}\n"
+        )
+        start_s = days * DAY + 8 * 3600
+        result = {}
+        for rho in (0.0, 1.0):
+            report = v2g_fade(args.binary, args.checkpoint, session, rho)
+            energy = report["energy_pu"]
+            temps = report["temperature_c"]
+            result[rho] = (sum(report["fade"]), true_fade(cell, start_s, energy, report["dt_h"], temps))
+        level = result[0.0][0] / result[0.0][1]
+        margin_model = result[1.0][0] - result[0.0][0]
+        margin_true = result[1.0][1] - result[0.0][1]
+        margin = margin_model / margin_true if margin_true > 0 else float("nan")
+        passed = abs(level - 1) <= args.tolerance and abs(margin - 1) <= args.tolerance
+        ok &= passed
+        rows.append(dict(case=label, age_days=days, efc=round(efc, 1), base_c=base_c,
+                         v2g_h=v2g_h, session_c=session_c,
+                         fade_rho0_model=result[0.0][0], fade_rho0_true=result[0.0][1],
+                         extra_rho1_model=margin_model, extra_rho1_true=margin_true,
+                         level_ratio=level, margin_ratio=margin, passed=passed))
+    if args.json:
+        print(json.dumps(rows))
+    else:
+        print(f"{'case':14} {'age':>5} {'efc':>6} {'T':>5}  {'fade0 v2g':>10} {'fade0 true':>10} {'ratio':>6}  "
+              f"{'extra v2g':>10} {'extra true':>10} {'ratio':>6}")
+        for r in rows:
+            print(f"{r['case']:14} {r['age_days']:5d} {r['efc']:6.1f} {r['session_c']:5.1f}  "
+                  f"{r['fade_rho0_model']:10.3e} {r['fade_rho0_true']:10.3e} {r['level_ratio']:6.2f}  "
+                  f"{r['extra_rho1_model']:10.3e} {r['extra_rho1_true']:10.3e} {r['margin_ratio']:6.2f}"
+                  f"{'' if r['passed'] else '  OUTSIDE'}")
+    sys.exit(0 if ok else 1)
+
+
+if __name__ == "__main__":
+    main()
