@@ -64,18 +64,30 @@ pub fn train_from_config(config: &TrainConfig, progress: bool) -> Result<TrainMe
         inputs: config.model.optional_inputs(),
         progress,
     };
-    let picnn = train(
-        |d, n_x| fade_net_config(&config.model, n_x).init(d),
-        &train_set,
-        &validate_set,
-        &settings,
-    )?;
-    let baseline = train(
-        |d, n_x| mlp(mlp_inputs(n_x), &config.model.hidden, d),
-        &train_set,
-        &validate_set,
-        &settings,
-    )?;
+    // The model and its MLP baseline train side by side, one core each.
+    let quiet = TrainSettings {
+        progress: false,
+        ..settings.clone()
+    };
+    let (picnn, baseline) = rayon::join(
+        || {
+            train(
+                |d, n_x| fade_net_config(&config.model, n_x).init(d),
+                &train_set,
+                &validate_set,
+                &settings,
+            )
+        },
+        || {
+            train(
+                |d, n_x| mlp(mlp_inputs(n_x), &config.model.hidden, d),
+                &train_set,
+                &validate_set,
+                &quiet,
+            )
+        },
+    );
+    let (picnn, baseline) = (picnn?, baseline?);
     let constant = constant_rate(&train_set);
 
     let cpu = device::cpu();

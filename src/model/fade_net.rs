@@ -33,13 +33,13 @@
 //! by a forward-mode pass made of tensor operations, so training differentiates through it.
 //!
 //! When the state of charge is not an input, g sees s = 0: r_cal is then A(x)·g(0).
-//! The scales take the columns of x = (age, temperature, efc) listed by [`scale_columns`].
+//! The scales' terms, and which of them are monotone, are listed by [`scale_terms`].
 
 use burn::module::Module;
 use burn::tensor::{Device, Tensor};
 
 use super::picnn::{Picnn, PicnnConfig};
-use super::scale::{AdditiveScale, additive_scale};
+use super::scale::{AdditiveScale, TermSpec, Trend, additive_scale};
 use super::weights::FadeWeights;
 
 /// Architecture of a [`FadeNet`].
@@ -53,9 +53,23 @@ pub struct FadeNetConfig {
     pub scale_width: usize,
 }
 
-/// The columns of x = (age, temperature, efc) read by the calendar and the cycling scale.
-pub fn scale_columns(n_x: usize) -> ([usize; 2], [usize; 2]) {
-    if n_x > 2 { ([0, 1], [1, 2]) } else { ([0, 1], [0, 1]) }
+/// The terms of the calendar and the cycling scale over x = (age, temperature, efc).
+///
+/// Calendar ageing decelerates with age as a power law (fade ∝ tᵖ, p ≤ 1: SEI growth slows
+/// as the layer thickens) and speeds up with temperature (Arrhenius) in lithium-ion cells;
+/// cycle fade grows as a power law of throughput (∝ efcᵖ). Age and throughput enter as
+/// ln(1 + v), so those terms are linear with a slope ≤ 0 (the rate's exponent p − 1), and
+/// the calendar's temperature term is non-decreasing. The cycling temperature term is free
+/// (cycling wear can rise at low and at high temperature).
+pub fn scale_terms(n_x: usize) -> ([TermSpec; 2], [TermSpec; 2]) {
+    let term = |column, trend| TermSpec { column, trend };
+    let calendar = [term(0, Trend::PowerLaw), term(1, Trend::Increasing)];
+    let cycling = if n_x > 2 {
+        [term(1, Trend::Free), term(2, Trend::PowerLaw)]
+    } else {
+        [term(0, Trend::Free), term(1, Trend::Free)]
+    };
+    (calendar, cycling)
 }
 
 /// The four parts of the model.
@@ -88,11 +102,11 @@ impl FadeNetConfig {
             n_x: 1,
             hidden: self.hidden.clone(),
         };
-        let (calendar_columns, cycling_columns) = scale_columns(self.n_x);
+        let (calendar_terms, cycling_terms) = scale_terms(self.n_x);
         FadeNet {
-            calendar_scale: additive_scale(&calendar_columns, self.scale_width, device),
+            calendar_scale: additive_scale(&calendar_terms, self.scale_width, device),
             calendar: convex.init(device),
-            cycling_scale: additive_scale(&cycling_columns, self.scale_width, device),
+            cycling_scale: additive_scale(&cycling_terms, self.scale_width, device),
             cycling: convex.init(device),
         }
     }
@@ -101,17 +115,17 @@ impl FadeNetConfig {
 impl FadeNet {
     /// Calendar and cycling parts, `[batch, 1]` each, both ≥ 0 (before the rate scale).
     pub fn parts(&self, input: &NetInput) -> (Tensor<2>, Tensor<2>) {
-        let [batch, _] = input.x.dims();
+        // The convex nets' non-convex input is the constant 1: their x path, gates and
+        // y-gates are computed once ([1, ·]) and broadcast over the batch.
         let device = input.x.device();
-        let ones = Tensor::<2>::ones([batch, 1], &device);
         let one = Tensor::<2>::ones([1, 1], &device);
         let (_, g_slope) = self
             .calendar
             .forward_with_slope(one.clone(), one.clone() * input.soc_zero);
-        let g = self.calendar.forward(ones.clone(), input.soc.clone())
+        let g = self.calendar.forward(one.clone(), input.soc.clone())
             - (input.soc.clone() - input.soc_zero) * g_slope.clamp_max(0.0);
         let calendar = self.calendar_scale.log_scale(input.x.clone()).exp() * g;
-        let f = self.cycling.forward(ones, input.c.clone());
+        let f = self.cycling.forward(one.clone(), input.c.clone());
         let (f0, slope) = self.cycling.forward_with_slope(one.clone(), one * input.c_zero);
         let shape = f - f0 - (input.c.clone() - input.c_zero) * slope;
         let cycling = self.cycling_scale.log_scale(input.x.clone()).exp() * shape;

@@ -1,33 +1,40 @@
 //! Input normalisation and output scale, fitted on the training cells only.
 //!
 //! Each input is mapped affinely, v ↦ (v − mean)/std, so convexity in the normalised C-rate
-//! (or state of charge) is convexity in the raw one. The network's output is multiplied by `rate_scale_per_h`
+//! (or state of charge) is convexity in the raw one. Age and throughput, non-convex inputs,
+//! enter as ln(1 + v): a term linear in them is a power law, the form of calendar and cycle
+//! fade in time and throughput. The network's output is multiplied by `rate_scale_per_h`
 //! (the training cells' mean fade rate) so that it is of order one.
 
 use serde::{Deserialize, Serialize};
 
 use crate::data::usage::UsageTable;
 
-/// An affine map v ↦ (v − mean)/std, with the range of the values it was fitted on.
+/// An affine map v ↦ (v − mean)/std, or with `log1p` v ↦ (ln(1 + v) − mean)/std, with the
+/// raw range of the values it was fitted on.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Affine {
     pub mean: f64,
     pub std: f64,
     pub min: f64,
     pub max: f64,
+    /// The input enters as ln(1 + v) (age and throughput: their effects are power laws).
+    #[serde(default)]
+    pub log1p: bool,
 }
 
 impl Affine {
     /// Duration-weighted mean and standard deviation (std floored so that it never divides by 0).
-    fn fit(values: impl Iterator<Item = (f64, f64)>) -> Self {
+    fn fit(values: impl Iterator<Item = (f64, f64)>, log1p: bool) -> Self {
         let (mut w, mut s, mut s2) = (0.0, 0.0, 0.0);
         let (mut min, mut max) = (f64::INFINITY, f64::NEG_INFINITY);
         for (v, weight) in values {
+            min = min.min(v);
+            max = max.max(v);
+            let v = if log1p { v.max(0.0).ln_1p() } else { v };
             w += weight;
             s += weight * v;
             s2 += weight * v * v;
-            min = min.min(v);
-            max = max.max(v);
         }
         let mean = s / w;
         let std = (s2 / w - mean * mean).max(0.0).sqrt().max(1e-6);
@@ -36,10 +43,12 @@ impl Affine {
             std,
             min,
             max,
+            log1p,
         }
     }
 
     pub fn apply(&self, v: f64) -> f64 {
+        let v = if self.log1p { v.max(0.0).ln_1p() } else { v };
         (v - self.mean) / self.std
     }
 }
@@ -81,16 +90,16 @@ impl Normalization {
                 .iter()
                 .flat_map(|u| (0..u.len()).map(move |i| (*u, i)))
         };
-        let fit = |column: fn(&UsageTable) -> &[f64]| {
-            Affine::fit(rows().map(|(u, i)| (column(u)[i], u.hours[i])))
+        let fit = |column: fn(&UsageTable) -> &[f64], log1p: bool| {
+            Affine::fit(rows().map(|(u, i)| (column(u)[i], u.hours[i])), log1p)
         };
         let hours: f64 = rows().map(|(u, i)| u.hours[i]).sum();
         Self {
-            age_days: fit(|u| &u.age_days),
-            temperature_c: fit(|u| &u.temperature_c),
-            efc: inputs.efc.then(|| fit(|u| &u.efc)),
-            soc: inputs.soc.then(|| fit(|u| &u.soc)),
-            c_rate: fit(|u| &u.c_rate),
+            age_days: fit(|u| &u.age_days, true),
+            temperature_c: fit(|u| &u.temperature_c, false),
+            efc: inputs.efc.then(|| fit(|u| &u.efc, true)),
+            soc: inputs.soc.then(|| fit(|u| &u.soc, false)),
+            c_rate: fit(|u| &u.c_rate, false),
             rate_scale_per_h: (total_fade / hours).abs().max(1e-12),
         }
     }

@@ -106,7 +106,7 @@ fn nonnegative(mut linear: Linear) -> Linear {
 }
 
 impl Picnn {
-    /// - x: `[batch, n_x]` normalised non-convex inputs
+    /// - x: `[batch, n_x]` normalised non-convex inputs (or `[1, n_x]`, broadcast over y's batch)
     /// - y: `[batch, 1]` normalised convex input
     /// - output: `[batch, width of the last layer]`, ≥ 0 and convex in y
     pub fn forward(&self, x: Tensor<2>, y: Tensor<2>) -> Tensor<2> {

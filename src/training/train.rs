@@ -19,6 +19,8 @@ use super::dataset::FadeTargets;
 use crate::data::PreparedCell;
 use crate::model::{FadeModel, Normalization, OptionalInputs, RateNet};
 
+static INIT: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 /// Settings of one training run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrainSettings {
@@ -66,18 +68,26 @@ pub fn train<N: RateNet>(
     settings: &TrainSettings,
 ) -> Result<Trained<N>> {
     let start = Instant::now();
-    let device = crate::device::cpu_autodiff(settings.seed);
     let norm = Normalization::fit(
         &train.iter().map(|c| &c.usage).collect::<Vec<_>>(),
         total_fade(train),
         settings.inputs,
     );
+    // The backend's random generator is shared: seeding and drawing the initial weights
+    // happen under one lock, so that runs in parallel threads stay reproducible.
+    let (device, net) = {
+        let _guard = INIT.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        let device = crate::device::cpu_autodiff(settings.seed);
+        // Parameters are drawn lazily; renumbering them materialises every one here.
+        let net = crate::model::ids::with_sequential_ids(init(&device, norm.n_x())).project();
+        (device, net)
+    };
     let train_targets = FadeTargets::new(train, &norm, &device);
     let inference = device.clone().without_autodiff();
     let validation_targets = FadeTargets::new(validation, &norm, &inference);
 
     let mut model = FadeModel {
-        net: crate::model::ids::with_sequential_ids(init(&device, norm.n_x())).project(),
+        net,
         norm,
     };
     let mut optimizer = AdamConfig::new().init();
