@@ -182,6 +182,20 @@ pub struct TrainingConfig {
     /// Ratio of the final to the initial learning rate (paper: decay 0.1).
     #[serde(default = "default_lr_decay")]
     pub lr_decay: f64,
+    /// Initial weights raced for `restart_epochs` epochs (seeds seed, seed + 1, …); the best
+    /// continues (1: one run).
+    #[serde(default = "default_restarts")]
+    pub restarts: usize,
+    #[serde(default = "default_restart_epochs")]
+    pub restart_epochs: usize,
+}
+
+fn default_restarts() -> usize {
+    1
+}
+
+fn default_restart_epochs() -> usize {
+    20
 }
 
 fn default_epochs() -> usize {
@@ -291,6 +305,20 @@ impl TrainConfig {
                 "training.epochs",
                 "0".into(),
                 "train for at least one epoch",
+            ));
+        }
+        if self.training.restarts == 0 {
+            return Err(invalid(
+                "training.restarts",
+                "0".into(),
+                "race at least one start (1 = a single run)",
+            ));
+        }
+        if self.training.restarts > 1 && self.training.restart_epochs == 0 {
+            return Err(invalid(
+                "training.restart_epochs",
+                "0".into(),
+                "each start must run at least one epoch before the best is chosen, e.g. 20",
             ));
         }
         let lr = self.training.learning_rate;

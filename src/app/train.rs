@@ -21,6 +21,8 @@ use crate::{device, plot};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrainMetrics {
     pub seed: u64,
+    /// The seed whose start won the race of `training.restarts` starts.
+    pub winning_seed: u64,
     pub epochs: usize,
     /// Wall-clock seconds of the PICNN's training.
     pub seconds: f64,
@@ -62,6 +64,8 @@ pub fn train_from_config(config: &TrainConfig, progress: bool) -> Result<TrainMe
         learning_rate: t.learning_rate,
         lr_decay: t.lr_decay,
         inputs: config.model.optional_inputs(),
+        restarts: t.restarts,
+        restart_epochs: t.restart_epochs,
         progress,
     };
     // The model and its MLP baseline train side by side, one core each.
@@ -104,6 +108,7 @@ pub fn train_from_config(config: &TrainConfig, progress: bool) -> Result<TrainMe
     let last = picnn.history.last().copied();
     let metrics = TrainMetrics {
         seed: t.seed,
+        winning_seed: picnn.seed,
         epochs: t.epochs,
         seconds: picnn.seconds,
         mlp_seconds: baseline.seconds,
@@ -138,8 +143,9 @@ pub fn run(config_path: &Path, quiet: bool) -> Result<()> {
     let config = TrainConfig::load(config_path)?;
     let metrics = train_from_config(&config, !quiet)?;
     println!(
-        "trained {} epochs in {:.1} s (MLP baseline {:.1} s); lr {:.3} → {:.4}; final loss train {:.3e}, validation {:.3e}",
+        "trained {} epochs (start seed {}) in {:.1} s (MLP baseline {:.1} s); lr {:.3} → {:.4}; final loss train {:.3e}, validation {:.3e}",
         metrics.epochs,
+        metrics.winning_seed,
         metrics.seconds,
         metrics.mlp_seconds,
         metrics.learning_rate_initial,

@@ -58,13 +58,11 @@ impl RateEvaluator {
         let x = self.x(state);
         let scale = self.norm.rate_scale_per_h;
         RateParts {
-            calendar_per_h: scale
-                * self
-                    .weights
-                    .calendar(&x, self.norm.soc_input(soc), self.norm.soc_input(0.0)),
+            calendar_per_h: scale * self.weights.calendar(&x, self.norm.soc_input(soc)),
             cycling_per_h: scale
                 * self.weights.cycling(
                     &x,
+                    c_rate,
                     self.norm.c_rate.apply(c_rate),
                     self.norm.c_zero(),
                 ),

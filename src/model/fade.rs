@@ -135,9 +135,9 @@ impl Normalization {
         NetInput {
             x,
             soc: self.soc_tensor(soc),
-            c: (c - affine.mean as f32) / affine.std as f32,
+            c: (c.clone() - affine.mean as f32) / affine.std as f32,
+            c_raw: c,
             c_zero: self.c_zero() as f32,
-            soc_zero: self.soc_input(0.0) as f32,
         }
     }
 

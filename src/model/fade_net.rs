@@ -1,27 +1,24 @@
-//! The degradation model's structure: calendar ageing plus cycling wear, each a positive
-//! function of the cell's state times a convex function of what the schedule controls.
+//! The degradation model's structure: calendar ageing plus cycling wear.
 //!
 //! ```text
 //! r(x, s, c) = scale · ( r_cal(x, s) + r_cyc(x, c) )
-//! r_cal(x, s) = A(age, T) · [ g(s) − (s − s₀) · min(g'(s₀), 0) ] ≥ 0, convex, non-decreasing in s
-//! r_cyc(x, c) = B(T, efc) · [ f(c) − f(0) − c · f'(0) ]       ≥ 0, convex in c, r_cyc(x, 0) = 0
+//! r_cal(x, s) = A(age, T) · exp(κ·s)                         > 0, convex and non-decreasing in s (κ ≥ 0)
+//! r_cyc(x, c) = B(T, efc) · [ a·(√(c² + δ²) − δ) + f(c) − f(0) − c · f'(0) ]
+//!                                                             ≥ 0, convex in c, r_cyc(x, 0) = 0
 //! ```
 //!
 //! x is the cell's state (age, temperature and, if used, throughput in equivalent full
-//! cycles), s the state of charge (s₀ = its value at 0), c the C-rate. A and B are positive
-//! and log-additive in their inputs ([`super::scale`]): age carries calendar ageing and
-//! throughput carries use (without a throughput input, B reads age and temperature). g and f
-//! are input-convex networks: PICNNs ([`super::picnn`]) whose non-convex input is the
-//! constant 1, so each is convex in its y, and g ≥ 0 (softplus). A positive factor keeps
+//! cycles), s the state of charge, c the C-rate. A and B are positive and log-additive in their
+//! inputs ([`super::scale`]): age carries calendar ageing and throughput carries use (without a
+//! throughput input, B reads age and temperature). f is the paper's PICNN ([`super::picnn`])
+//! with the constant 1 as its non-convex input: convex in c. A positive factor keeps
 //! convexity, so r is convex in (s, c), which are affine in the schedule.
 //!
-//! Why the calendar correction: capacity data confound the state of charge with use (cells
-//! that cycle more also sit lower), and a free g learns that resting empty ages a cell
-//! faster. Calendar ageing does not fall with the state of charge in lithium-ion cells
-//! (SEI growth speeds up as the anode potential drops), so the part of g's slope at s₀ that
-//! is negative is removed: g(s) − (s − s₀)·min(g'(s₀), 0) is convex (g minus an affine
-//! term), has slope g'(s) − min(g'(s₀), 0) ≥ 0 for s ≥ s₀ (g' is non-decreasing), and is
-//! ≥ g(s₀) > 0 there.
+//! Why exp(κ·s): calendar ageing grows with the state of charge in lithium-ion cells (SEI
+//! growth speeds up as the anode potential drops; Arrhenius/Tafel-like), and capacity data
+//! alone pin the shape of that growth only weakly: a free convex shape confounds it with use
+//! (cells that cycle more also sit lower) and lands on a different steepness from every start.
+//! One exponent, κ = softplus(θ) ≥ 0 in the normalised state of charge, is identified.
 //!
 //! Why the tangent: between two reference discharges a cell ends where it began, so the net
 //! charge ∫c dt of every interval is the same (zero) and a term a(x)·c in the rate cannot be
@@ -32,10 +29,20 @@
 //! input y = (c − mean)/std the same holds at y₀ = y(c = 0); the slope f'(y₀) is computed
 //! by a forward-mode pass made of tensor operations, so training differentiates through it.
 //!
-//! When the state of charge is not an input, g sees s = 0: r_cal is then A(x)·g(0).
+//! Why the throughput term a·(√(c² + δ²) − δ), a ≥ 0, δ = [`THROUGHPUT_SMOOTHING`]: cycle fade
+//! grows with charge throughput ∫|c| dt whatever the rate, so wear per kWh must not vanish at
+//! low C-rates. The tangent-corrected PICNN alone is flat at c = 0 (zero slope) and makes slow
+//! cycling look free; |c|, smoothed over δ so that the gradient stays continuous, restores
+//! the throughput law. It is symmetric, so it is no free linear term, and convex.
+//!
 //! The scales' terms, and which of them are monotone, are listed by [`scale_terms`].
 
-use burn::module::Module;
+/// δ of the smoothed throughput term, 1/h: below it, |c| is rounded off quadratically.
+pub const THROUGHPUT_SMOOTHING: f64 = 0.02;
+
+use burn::module::{Module, Param};
+use burn::nn::Initializer;
+use burn::tensor::activation::softplus;
 use burn::tensor::{Device, Tensor};
 
 use super::picnn::{Picnn, PicnnConfig};
@@ -51,6 +58,8 @@ pub struct FadeNetConfig {
     pub hidden: Vec<usize>,
     /// Hidden units of each input's term in the scales A and B.
     pub scale_width: usize,
+    /// Whether the state of charge is an input (the calendar exponent κ).
+    pub soc: bool,
 }
 
 /// The terms of the calendar and the cycling scale over x = (age, temperature, efc).
@@ -72,12 +81,15 @@ pub fn scale_terms(n_x: usize) -> ([TermSpec; 2], [TermSpec; 2]) {
     (calendar, cycling)
 }
 
-/// The four parts of the model.
+/// The parts of the model.
 #[derive(Module, Debug)]
 pub struct FadeNet {
     calendar_scale: AdditiveScale,
-    calendar: Picnn,
+    /// θ of κ = softplus(θ), present when the state of charge is an input.
+    soc_exponent: Option<Param<Tensor<1>>>,
     cycling_scale: AdditiveScale,
+    /// θ of a = softplus(θ), the wear per unit of |c|.
+    throughput: Param<Tensor<1>>,
     cycling: Picnn,
 }
 
@@ -88,12 +100,12 @@ pub struct NetInput {
     pub x: Tensor<2>,
     /// `[batch, 1]` state of charge (zeros when it is not an input).
     pub soc: Tensor<2>,
-    /// `[batch, 1]` C-rate.
+    /// `[batch, 1]` C-rate, normalised.
     pub c: Tensor<2>,
+    /// `[batch, 1]` C-rate in 1/h.
+    pub c_raw: Tensor<2>,
     /// The normalised C-rate of 0.
     pub c_zero: f32,
-    /// The normalised state of charge of 0 (0 when soc is not an input).
-    pub soc_zero: f32,
 }
 
 impl FadeNetConfig {
@@ -105,8 +117,11 @@ impl FadeNetConfig {
         let (calendar_terms, cycling_terms) = scale_terms(self.n_x);
         FadeNet {
             calendar_scale: additive_scale(&calendar_terms, self.scale_width, device),
-            calendar: convex.init(device),
+            soc_exponent: self
+                .soc
+                .then(|| Initializer::Zeros.init_with([1], Some(1), Some(1), device)),
             cycling_scale: additive_scale(&cycling_terms, self.scale_width, device),
+            throughput: Initializer::Zeros.init_with([1], Some(1), Some(1), device),
             cycling: convex.init(device),
         }
     }
@@ -119,23 +134,25 @@ impl FadeNet {
         // y-gates are computed once ([1, ·]) and broadcast over the batch.
         let device = input.x.device();
         let one = Tensor::<2>::ones([1, 1], &device);
-        let (_, g_slope) = self
-            .calendar
-            .forward_with_slope(one.clone(), one.clone() * input.soc_zero);
-        let g = self.calendar.forward(one.clone(), input.soc.clone())
-            - (input.soc.clone() - input.soc_zero) * g_slope.clamp_max(0.0);
-        let calendar = self.calendar_scale.log_scale(input.x.clone()).exp() * g;
+        let mut log_calendar = self.calendar_scale.log_scale(input.x.clone());
+        if let Some(theta) = &self.soc_exponent {
+            let kappa = softplus(theta.val(), 1.0).reshape([1, 1]);
+            log_calendar = log_calendar + input.soc.clone() * kappa;
+        }
+        let calendar = log_calendar.exp();
         let f = self.cycling.forward(one.clone(), input.c.clone());
         let (f0, slope) = self.cycling.forward_with_slope(one.clone(), one * input.c_zero);
-        let shape = f - f0 - (input.c.clone() - input.c_zero) * slope;
+        let a = softplus(self.throughput.val(), 1.0).reshape([1, 1]);
+        let delta = THROUGHPUT_SMOOTHING as f32;
+        let hinge = (input.c_raw.clone().powi_scalar(2) + delta * delta).sqrt() - delta;
+        let shape = f - f0 - (input.c.clone() - input.c_zero) * slope + hinge * a;
         let cycling = self.cycling_scale.log_scale(input.x.clone()).exp() * shape;
         (calendar, cycling)
     }
 
-    /// Projects every W⁽ᶻ⁾ of both convex nets onto the non-negative orthant.
+    /// Projects every W⁽ᶻ⁾ of the cycling PICNN onto the non-negative orthant.
     pub fn clamp_convex_weights(self) -> Self {
         Self {
-            calendar: self.calendar.clamp_convex_weights(),
             cycling: self.cycling.clamp_convex_weights(),
             ..self
         }
@@ -145,8 +162,12 @@ impl FadeNet {
     pub fn weights(&self) -> FadeWeights {
         FadeWeights {
             calendar_scale: self.calendar_scale.weights(),
-            calendar: self.calendar.weights(),
+            soc_exponent: self.soc_exponent.as_ref().map(|theta| {
+                super::fade::scalar(softplus(theta.val(), 1.0)).unwrap_or(f64::NAN)
+            }),
             cycling_scale: self.cycling_scale.weights(),
+            throughput: super::fade::scalar(softplus(self.throughput.val(), 1.0))
+                .unwrap_or(f64::NAN),
             cycling: self.cycling.weights(),
         }
     }

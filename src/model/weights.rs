@@ -122,57 +122,46 @@ pub fn sigmoid(a: f64) -> f64 {
     }
 }
 
-fn y_corrected(g: &PicnnWeights, y: f64, y0: f64) -> f64 {
-    let slope = g.forward_with_slope(&[1.0], y0).1.min(0.0);
-    g.forward(&[1.0], y) - (y - y0) * slope
-}
-
-/// The four parts of a [`super::fade_net::FadeNet`] as plain numbers.
+/// The parts of a [`super::fade_net::FadeNet`] as plain numbers.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FadeWeights {
     /// log A(x).
     pub calendar_scale: ScaleWeights,
-    /// g(s): a PICNN with the constant non-convex input 1.
-    pub calendar: PicnnWeights,
+    /// κ ≥ 0: r_cal = A(x)·exp(κ·y_soc) (absent: no state-of-charge input).
+    pub soc_exponent: Option<f64>,
     /// log B(x).
     pub cycling_scale: ScaleWeights,
+    /// a ≥ 0: the wear per unit of √(c² + δ²) − δ (c in 1/h).
+    pub throughput: f64,
     /// f(c): a PICNN with the constant non-convex input 1.
     pub cycling: PicnnWeights,
 }
 
 impl FadeWeights {
-    /// The calendar part (before the rate scale): A(x)·[g(y) − (y − y₀)·min(g'(y₀), 0)],
-    /// y₀ the normalised state of charge 0.
-    pub fn calendar(&self, x: &[f64], y_soc: f64, y0: f64) -> f64 {
-        self.calendar_scale.log_scale(x).exp() * self.calendar_shape(y_soc, y0)
+    /// The calendar part (before the rate scale): A(x)·exp(κ·y_soc).
+    pub fn calendar(&self, x: &[f64], y_soc: f64) -> f64 {
+        (self.calendar_scale.log_scale(x) + self.soc_exponent.unwrap_or(0.0) * y_soc).exp()
     }
 
-    /// g(y) − (y − y₀)·min(g'(y₀), 0).
-    pub fn calendar_shape(&self, y: f64, y0: f64) -> f64 {
-        y_corrected(&self.calendar, y, y0)
+    /// The cycling part (before the rate scale) at C-rate `c` (1/h, normalised `y`):
+    /// B(x)·[a·(√(c² + δ²) − δ) + f(y) − f(y₀) − (y − y₀)·f'(y₀)].
+    pub fn cycling(&self, x: &[f64], c: f64, y: f64, y0: f64) -> f64 {
+        self.cycling_scale.log_scale(x).exp() * self.cycling_shape(c, y, y0)
     }
 
-    /// min(g'(y₀), 0): the slope removed from the calendar shape.
-    pub fn calendar_slope_removed(&self, y0: f64) -> f64 {
-        self.calendar.forward_with_slope(&[1.0], y0).1.min(0.0)
-    }
-
-    /// The cycling part (before the rate scale): B(x)·[f(y) − f(y₀) − (y − y₀)·f'(y₀)].
-    pub fn cycling(&self, x: &[f64], y: f64, y0: f64) -> f64 {
-        self.cycling_scale.log_scale(x).exp() * self.cycling_shape(y, y0)
-    }
-
-    /// f(y) − f(y₀) − (y − y₀)·f'(y₀).
-    pub fn cycling_shape(&self, y: f64, y0: f64) -> f64 {
+    /// a·(√(c² + δ²) − δ) + f(y) − f(y₀) − (y − y₀)·f'(y₀).
+    pub fn cycling_shape(&self, c: f64, y: f64, y0: f64) -> f64 {
+        let delta = super::fade_net::THROUGHPUT_SMOOTHING;
         let f = self.cycling.forward(&[1.0], y);
         let (f0, slope) = self.cycling.forward_with_slope(&[1.0], y0);
-        f - f0 - (y - y0) * slope
+        self.throughput * ((c * c + delta * delta).sqrt() - delta) + f - f0 - (y - y0) * slope
     }
 
-    /// The smallest W⁽ᶻ⁾ entry of both convex networks.
+    /// The smallest W⁽ᶻ⁾ entry of the cycling PICNN, and κ (both must be ≥ 0).
     pub fn min_convex_weight(&self) -> f64 {
-        self.calendar
+        self.cycling
             .min_convex_weight()
-            .min(self.cycling.min_convex_weight())
+            .min(self.soc_exponent.unwrap_or(0.0))
+            .min(self.throughput)
     }
 }

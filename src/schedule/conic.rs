@@ -1,9 +1,9 @@
 //! The schedule problem solved exactly as an exponential-cone program (clarabel).
 //!
-//! For a fixed x per interval the model is A(x)·g(sₜ) + B(x)·[f(cₜ) − tangent] with constant
-//! positive factors A, B and input-convex networks g (in the state of charge
-//! sₜ = (eₜ₋₁ + eₜ)/2) and f (in the C-rate Pₜ/capacity), each a composition in its y of
-//! softplus units whose
+//! For a fixed x per interval the model is A(x)·exp(κ·sₜ) + B(x)·[f(cₜ) − tangent] with
+//! constant positive factors A, B, the state of charge sₜ = (eₜ₋₁ + eₜ)/2 and the PICNN f of
+//! the C-rate Pₜ/capacity. The calendar part is one exponential cone per interval,
+//! (log A + κ·sₜ, 1, t) ∈ K_exp. f is a composition in its y of softplus units whose
 //! z-inputs enter with non-negative weights W⁽ᶻ⁾ times non-negative gates relu(·), so
 //! with epigraph variables sⱼ ≥ softplus(preⱼ) per unit and interval, J becomes linear and
 //! the problem convex:
@@ -172,22 +172,19 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
     let mut tangent_q = vec![0.0; steps];
     let mut constant = 0.0;
     let (f0, slope) = weights.cycling.forward_with_slope(&[1.0], y0);
-    let soc_zero = norm.soc_input(0.0);
-    let removed = if norm.soc.is_some() {
-        weights.calendar_slope_removed(soc_zero)
-    } else {
-        0.0
-    };
-    // Further linear terms of J on the energy variables: (variable, coefficient).
-    let mut linear_q: Vec<(usize, f64)> = Vec::new();
+    let kappa = weights.soc_exponent.unwrap_or(0.0);
+    // Throughput epigraphs: (w, Pₜ/capacity, δ) ∈ SOC, i.e. w ≥ √(c² + δ²), with w's cost.
+    let delta = crate::model::fade_net::THROUGHPUT_SMOOTHING;
+    let mut throughput_cones: Vec<(usize, usize, f64)> = Vec::new();
+    // Calendar epigraphs: (log A + κ·y_soc, 1, t_cal) ∈ K_exp, with t_cal's cost.
+    let mut calendar_cones: Vec<(Affine, usize, f64)> = Vec::new();
     for t in 0..steps {
         let x = evaluator.x(&CellState {
             age_days: s.age_days,
             temperature_c: session.temperature_c[t],
             efc: s.efc.unwrap_or(0.0),
         });
-        // Calendar part: A(x)·[g(y) − (y − y₀)·m], y = (sₜ − mean)/std,
-        // sₜ = (eₜ₋₁ + eₜ)/2, e₋₁ = e₀, m = min(g'(y₀), 0) (−A·m·y is linear in e).
+        // Calendar part: A(x)·exp(κ·y), y = (sₜ − mean)/std, sₜ = (eₜ₋₁ + eₜ)/2, e₋₁ = e₀.
         let soc_y = match &norm.soc {
             Some(a) => {
                 let half = 0.5 / a.std;
@@ -204,12 +201,18 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
             }
             None => Affine::default(),
         };
-        let a = weights.calendar_scale.log_scale(&x).exp();
-        for &(var, coef) in &soc_y.terms {
-            linear_q.push((var, -price * a * removed * coef));
+        let log_a = weights.calendar_scale.log_scale(&x);
+        if norm.soc.is_some() {
+            let exponent = Affine {
+                terms: soc_y.terms.iter().map(|&(v, c)| (v, kappa * c)).collect(),
+                constant: log_a + kappa * soc_y.constant,
+            };
+            let t_cal = epigraphs.next;
+            epigraphs.next += 1;
+            calendar_cones.push((exponent, t_cal, price));
+        } else {
+            constant += price * log_a.exp();
         }
-        constant -= price * a * removed * (soc_y.constant - soc_zero);
-        outputs.push((epigraphs.network(&weights.calendar, &[1.0], &soc_y), price * a));
         // Cycling part: B(x)·[f(y) − f(y₀) − (y − y₀)·f'(y₀)], y − y₀ = dy·P.
         let b = weights.cycling_scale.log_scale(&x).exp();
         let c_y = Affine {
@@ -219,6 +222,13 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
         outputs.push((epigraphs.network(&weights.cycling, &[1.0], &c_y), price * b));
         tangent_q[t] = -price * b * slope * dy;
         constant -= price * b * f0;
+        if weights.throughput > 0.0 {
+            let w = epigraphs.next;
+            epigraphs.next += 1;
+            let cost = price * b * weights.throughput;
+            throughput_cones.push((w, u(t), cost));
+            constant -= cost * delta;
+        }
     }
     let Epigraphs {
         units: exp_rows,
@@ -232,8 +242,11 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
     for &(output, cost) in &outputs {
         q[output] = cost;
     }
-    for &(var, coef) in &linear_q {
-        q[var] += coef;
+    for &(_, t_cal, cost) in &calendar_cones {
+        q[t_cal] = cost;
+    }
+    for &(w, _, cost) in &throughput_cones {
+        q[w] = cost;
     }
 
     let mut rows = Rows::default();
@@ -255,6 +268,18 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
         rows.push(&[], 1.0);
         rows.push(&[(*v2, -1.0)], 0.0);
     }
+    for (exponent, t_cal, _) in &calendar_cones {
+        let negated: Vec<(usize, f64)> =
+            exponent.terms.iter().map(|&(col, coef)| (col, -coef)).collect();
+        rows.push(&negated, exponent.constant);
+        rows.push(&[], 1.0);
+        rows.push(&[(*t_cal, -1.0)], 0.0);
+    }
+    for &(w, u_t, _) in &throughput_cones {
+        rows.push(&[(w, -1.0)], 0.0);
+        rows.push(&[(u_t, -1.0 / s.capacity_kwh)], 0.0);
+        rows.push(&[], delta);
+    }
     let A = rows.matrix(n);
     let P = CscMatrix::zeros((n, n));
     let units = exp_rows.len();
@@ -264,7 +289,11 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
     ];
     cones.extend(std::iter::repeat_n(
         SupportedConeT::ExponentialConeT(),
-        2 * units,
+        2 * units + calendar_cones.len(),
+    ));
+    cones.extend(std::iter::repeat_n(
+        SupportedConeT::SecondOrderConeT(3),
+        throughput_cones.len(),
     ));
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
@@ -290,6 +319,6 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
         iterations: info.iterations,
         solve_ms: clock.elapsed().as_secs_f64() * 1e3,
         variables: n,
-        exponential_cones: 2 * units,
+        exponential_cones: 2 * units + calendar_cones.len(),
     })
 }

@@ -30,6 +30,10 @@ pub struct TrainSettings {
     pub lr_decay: f64,
     /// The optional inputs of the model.
     pub inputs: OptionalInputs,
+    /// Number of initial weights raced (1: a single run from `seed`).
+    pub restarts: usize,
+    /// Epochs each start runs before the best one continues.
+    pub restart_epochs: usize,
     /// Draw a progress bar on stderr (when it is a terminal).
     pub progress: bool,
 }
@@ -49,6 +53,19 @@ pub struct Trained<N> {
     pub model: FadeModel<N>,
     pub history: Vec<EpochLoss>,
     pub seconds: f64,
+    /// The seed of the start that won the race.
+    pub seed: u64,
+}
+
+impl TrainSettings {
+    /// Epochs spent on the starts that lost the race.
+    fn race_epochs(&self) -> usize {
+        if self.restarts > 1 {
+            (self.restarts - 1) * self.restart_epochs.min(self.epochs)
+        } else {
+            0
+        }
+    }
 }
 
 /// The summed measured fade of `cells` (for the output scale of the normalisation).
@@ -61,8 +78,13 @@ pub fn total_fade(cells: &[&PreparedCell]) -> f64 {
 
 /// Trains the network built by `init` (given the device and the number of non-convex inputs)
 /// on `train`, reporting the loss on `validation`.
+///
+/// With `restarts` = K > 1, K networks (seeds seed, seed + 1, …) each run the first
+/// `restart_epochs` epochs; the one with the lowest training loss continues to the end. The
+/// loss surface has poor basins that some initial weights fall into; a short race between
+/// starts avoids them at a fraction of the cost of full runs.
 pub fn train<N: RateNet>(
-    init: impl FnOnce(&Device, usize) -> N,
+    init: impl Fn(&Device, usize) -> N,
     train: &[&PreparedCell],
     validation: &[&PreparedCell],
     settings: &TrainSettings,
@@ -73,35 +95,17 @@ pub fn train<N: RateNet>(
         total_fade(train),
         settings.inputs,
     );
-    // The backend's random generator is shared: seeding and drawing the initial weights
-    // happen under one lock, so that runs in parallel threads stay reproducible.
-    let (device, net) = {
-        let _guard = INIT.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-        let device = crate::device::cpu_autodiff(settings.seed);
-        // Parameters are drawn lazily; renumbering them materialises every one here.
-        let net = crate::model::ids::with_sequential_ids(init(&device, norm.n_x())).project();
-        (device, net)
-    };
+    let device = crate::device::cpu_autodiff(settings.seed);
     let train_targets = FadeTargets::new(train, &norm, &device);
     let inference = device.clone().without_autodiff();
     let validation_targets = FadeTargets::new(validation, &norm, &inference);
-
-    let mut model = FadeModel {
-        net,
-        norm,
-    };
-    let mut optimizer = AdamConfig::new().init();
     let gamma = if settings.epochs > 1 {
         settings.lr_decay.powf(1.0 / (settings.epochs - 1) as f64)
     } else {
         1.0
     };
-    let mut schedule = ExponentialLrSchedulerConfig::new(settings.learning_rate, gamma)
-        .init()
-        .map_err(|e| anyhow!("learning-rate schedule: {e}"))?;
-
     let bar = if settings.progress {
-        ProgressBar::new(settings.epochs as u64)
+        ProgressBar::new((settings.epochs + settings.race_epochs()) as u64)
     } else {
         ProgressBar::hidden()
     };
@@ -111,45 +115,93 @@ pub fn train<N: RateNet>(
         )
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let mut history = Vec::with_capacity(settings.epochs);
-    for epoch in 0..settings.epochs {
-        let lr = schedule.step();
-        let loss = train_targets.loss(&model);
-        let train_loss = scalar(loss.clone())?;
-        if !train_loss.is_finite() {
-            return Err(anyhow!(
-                "training diverged at epoch {epoch} (loss {train_loss}); lower training.learning_rate"
-            ));
-        }
-        let grads = GradientsParams::from_grads(loss.backward(), &model.net);
-        model.net = optimizer.step(lr.clone(), model.net, grads).project();
-        let validation_loss = if validation.is_empty() {
-            f64::NAN
-        } else {
-            let frozen = FadeModel {
-                net: model.net.valid(),
-                norm: model.norm.clone(),
+    let run_epochs = |run: &mut Run<N>, epochs: std::ops::Range<usize>| -> Result<()> {
+        for epoch in epochs {
+            let lr = run.schedule.step();
+            let loss = train_targets.loss(&run.model);
+            let train_loss = scalar(loss.clone())?;
+            if !train_loss.is_finite() {
+                return Err(anyhow!(
+                    "training diverged at epoch {epoch} (loss {train_loss}); lower training.learning_rate"
+                ));
+            }
+            let grads = GradientsParams::from_grads(loss.backward(), &run.model.net);
+            let net = run.model.net.clone();
+            run.model.net = run.optimizer.step(lr.clone(), net, grads).project();
+            let validation_loss = if validation.is_empty() {
+                f64::NAN
+            } else {
+                let frozen = FadeModel {
+                    net: run.model.net.valid(),
+                    norm: run.model.norm.clone(),
+                };
+                scalar(validation_targets.loss(&frozen))?
             };
-            scalar(validation_targets.loss(&frozen))?
+            run.history.push(EpochLoss {
+                epoch,
+                learning_rate: lr.base(),
+                train: train_loss,
+                validation: validation_loss,
+            });
+            bar.set_message(format!(
+                "train {train_loss:.3e} val {validation_loss:.3e} lr {:.2e}",
+                lr.base()
+            ));
+            bar.inc(1);
+        }
+        Ok(())
+    };
+    let head = settings.restart_epochs.min(settings.epochs);
+    let mut best: Option<Run<N>> = None;
+    for k in 0..settings.restarts.max(1) {
+        let seed = settings.seed + k as u64;
+        // The backend's random generator is shared: seeding and drawing the initial weights
+        // happen under one lock, so that runs in parallel threads stay reproducible.
+        let net = {
+            let _guard = INIT.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+            device.seed(seed);
+            // Parameters are drawn lazily; renumbering them materialises every one here.
+            crate::model::ids::with_sequential_ids(init(&device, norm.n_x())).project()
         };
-        history.push(EpochLoss {
-            epoch,
-            learning_rate: lr.base(),
-            train: train_loss,
-            validation: validation_loss,
-        });
-        bar.set_message(format!(
-            "train {train_loss:.3e} val {validation_loss:.3e} lr {:.2e}",
-            lr.base()
-        ));
-        bar.inc(1);
+        let mut run = Run {
+            model: FadeModel {
+                net,
+                norm: norm.clone(),
+            },
+            optimizer: AdamConfig::new().init(),
+            schedule: ExponentialLrSchedulerConfig::new(settings.learning_rate, gamma)
+                .init()
+                .map_err(|e| anyhow!("learning-rate schedule: {e}"))?,
+            history: Vec::with_capacity(settings.epochs),
+            seed,
+        };
+        let epochs = if settings.restarts > 1 { head } else { settings.epochs };
+        run_epochs(&mut run, 0..epochs)?;
+        let loss = |r: &Run<N>| r.history.last().map_or(f64::INFINITY, |e| e.train);
+        if best.as_ref().is_none_or(|b| loss(&run) < loss(b)) {
+            best = Some(run);
+        }
+    }
+    let mut run = best.ok_or_else(|| anyhow!("no training run"))?;
+    if settings.restarts > 1 {
+        run_epochs(&mut run, head..settings.epochs)?;
     }
     bar.finish_and_clear();
     Ok(Trained {
-        model,
-        history,
+        model: run.model,
+        history: run.history,
         seconds: start.elapsed().as_secs_f64(),
+        seed: run.seed,
     })
+}
+
+/// One training run: the model, its optimiser and schedule, its losses so far.
+struct Run<N: RateNet> {
+    model: FadeModel<N>,
+    optimizer: burn::optim::ModuleOptimizer,
+    schedule: burn::lr_scheduler::module_lr_scheduler::ModuleLrScheduler,
+    history: Vec<EpochLoss>,
+    seed: u64,
 }
 
 fn scalar(t: burn::tensor::Tensor<1>) -> Result<f64> {
