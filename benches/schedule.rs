@@ -19,7 +19,7 @@ fn schedule(c: &mut Criterion) {
     let session =
         load_session(Path::new("configs/session.toml"), Some(0.5)).expect("configs/session.toml");
     let scheduler = Scheduler::new(&model, device);
-    let once = scheduler.schedule(&session).expect("schedule");
+    let once = scheduler.schedule(&session, "configs/session.toml").expect("schedule");
     let t = once.timings;
     println!(
         "T = {}: {} iterations, converged {}, ‖G‖ = {:.2e}; {:.2} ms = gradients {:.2} ms ({}) + values {:.2} ms ({}) + projections {:.2} ms ({})",
@@ -36,9 +36,9 @@ fn schedule(c: &mut Criterion) {
         t.projections
     );
     c.bench_function("schedule T=48 (prepare + PGD)", |b| {
-        b.iter(|| scheduler.schedule(&session).expect("schedule"))
+        b.iter(|| scheduler.schedule(&session, "configs/session.toml").expect("schedule"))
     });
-    let mut prepared = scheduler.prepare(&session).expect("prepare");
+    let mut prepared = scheduler.prepare(&session, "configs/session.toml").expect("prepare");
     c.bench_function("schedule T=48 (PGD only)", |b| {
         b.iter(|| scheduler.solve(&mut prepared, None).expect("solve"))
     });

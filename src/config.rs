@@ -154,7 +154,7 @@ impl Default for ModelConfig {
     fn default() -> Self {
         Self {
             hidden: vec![32, 8, 1],
-            scale_width: 8,
+            scale_width: 4,
             inputs: INPUTS.iter().map(|s| s.to_string()).collect(),
         }
     }

@@ -45,12 +45,25 @@ fn schedule_json_and_outputs() {
     for key in [
         "v2g_cost_eur",
         "degradation_cost_eur",
+        "idle_degradation_eur",
+        "schedule_wear_eur",
+        "wear_eur_per_kwh",
         "objective_eur",
         "grad_map_norm",
         "solve_ms",
     ] {
         assert!(s[key].is_number(), "{key}");
     }
+    // θ2 splits exactly into the idle session's calendar ageing and the schedule's wear.
+    let f = |k: &str| s[k].as_f64().unwrap();
+    assert!(
+        (f("idle_degradation_eur") + f("schedule_wear_eur") - f("degradation_cost_eur")).abs()
+            < 1e-9
+    );
+    assert!(f("idle_degradation_eur") > 0.0);
+    let throughput = f("throughput_kwh");
+    assert!((f("wear_eur_per_kwh") - f("schedule_wear_eur") / throughput).abs() < 1e-12);
+    assert_eq!(s["warnings"].as_array().unwrap().len(), 0, "{}", s["warnings"]);
     assert_eq!(s["converged"], true);
     assert!(s["iterations"].as_u64().unwrap() >= 1);
     let csv = std::fs::read_to_string(dir.path().join("out/schedule.csv")).unwrap();
@@ -350,5 +363,88 @@ fn temperature_given_twice() {
         "celsius = 25",
         "celsius = 25\nvalues_c = [20.0]",
         &["`temperature`", "exactly one of"],
+    );
+}
+
+/// Conditions outside the training range: finite results, one warning line each on stderr
+/// and in the JSON; `--strict` refuses them with exit code 2.
+#[test]
+fn out_of_range_sessions_are_finite_and_warned() {
+    let cases: [(&str, &str, &str); 3] = [
+        ("age_days = 365", "age_days = 0", "age_days"),
+        ("age_days = 365", "age_days = 2900", "age_days"),
+        (
+            "celsius = 25",
+            &format!(
+                "values_c = [{}]",
+                (0..48)
+                    .map(|t| format!("{:.3}", 25.0 + 15.0 * t as f64 / 47.0))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            "temperature",
+        ),
+    ];
+    for (from, to, needle) in cases {
+        let dir = tempfile::tempdir().unwrap();
+        let session = session_with(dir.path(), from, to);
+        let out = schedule(dir.path(), &session, &["--json"]);
+        assert!(out.status.success(), "{}", common::stderr(&out));
+        let err = common::stderr(&out);
+        let s: serde_json::Value = serde_json::from_str(common::stdout(&out).trim()).unwrap();
+        let warnings = s["warnings"].as_array().unwrap();
+        assert_eq!(warnings.len(), err.lines().count(), "{err}");
+        assert!(warnings.iter().any(|w| w.as_str().unwrap().contains(needle)), "{to}: {warnings:?}");
+        assert!(err.lines().all(|l| l.starts_with("warning: ")), "{err}");
+        for key in ["objective_eur", "degradation_cost_eur", "schedule_wear_eur"] {
+            assert!(s[key].as_f64().is_some_and(f64::is_finite), "{to}: {key}");
+        }
+        assert_input_error(
+            &schedule(dir.path(), &session, &["--strict"]),
+            &[needle, "outside the training range", "--strict"],
+        );
+    }
+}
+
+#[test]
+fn missing_efc_names_the_estimate() {
+    bad_session(
+        "efc = 250",
+        "",
+        &["`efc` is missing", "kilometres driven × kWh per km ÷ (2 × capacity_kwh)"],
+    );
+}
+
+#[test]
+fn negative_efc_is_refused() {
+    bad_session("efc = 250", "efc = -3", &["`efc` = -3", "equivalent full cycles ≥ 0"]);
+}
+
+#[test]
+fn rates_show_calendar_and_cycling_parts() {
+    let dir = tempfile::tempdir().unwrap();
+    let ckpt = shared_checkpoint().to_str().unwrap();
+    let out_dir = dir.path().join("out");
+    let args = [
+        "rates", "--checkpoint", ckpt, "--age-days", "365", "--efc", "250", "--celsius", "25",
+        "--out", out_dir.to_str().unwrap(), "--json",
+    ];
+    let out = v2g(dir.path(), &args);
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let r: serde_json::Value = serde_json::from_str(common::stdout(&out).trim()).unwrap();
+    let rows = r["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 31);
+    for row in rows {
+        let f = |k: &str| row[k].as_f64().unwrap();
+        assert!((f("rate_per_h") - f("calendar_per_h") - f("cycling_per_h")).abs() < 1e-18);
+        assert!(f("cycling_per_h") >= 0.0 && f("calendar_per_h") > 0.0);
+        if f("c_rate") == 0.0 {
+            assert_eq!(f("cycling_per_h"), 0.0);
+        }
+    }
+    assert!(out_dir.join("rates.png").is_file());
+    assert_input_error(
+        &v2g(dir.path(), &["rates", "--checkpoint", ckpt, "--age-days", "365", "--celsius", "25"]),
+        &["--efc", "throughput"],
     );
 }

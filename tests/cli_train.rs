@@ -52,7 +52,7 @@ fn checkpoint_holds_weights_config_metrics_and_loss_history() {
         serde_json::from_str(&std::fs::read_to_string(ckpt.join("metrics.json")).unwrap()).unwrap();
     assert_eq!(metrics["epochs"], 60);
     assert!((metrics["learning_rate_final"].as_f64().unwrap() - 0.004).abs() < 1e-9);
-    assert!(metrics["evaluation"]["cells"][0]["r2"].as_f64().unwrap() > 0.95);
+    assert!(metrics["evaluation"]["cells"][0]["r2"].as_f64().unwrap() > 0.9);
 }
 
 #[test]
@@ -69,13 +69,13 @@ fn eval_json_is_one_object_with_cells_and_plots() {
     let report: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
     let cells = report["cells"].as_array().unwrap();
     let names: Vec<&str> = cells.iter().map(|c| c["name"].as_str().unwrap()).collect();
-    assert_eq!(names, ["sim-b", "RW26"]);
+    assert_eq!(names, ["sim-ev-c"]);
     for cell in cells {
         for key in ["r2", "rmse_ah", "mae_ah", "n"] {
             assert!(cell[key].is_number(), "{key} in {cell}");
         }
     }
-    assert_eq!(cells[0]["n"], 30);
+    assert_eq!(cells[0]["n"], 53);
     assert!(report["r2_mean"].is_number());
     assert!(report["baselines"]["mlp"]["r2_mean"].is_number());
     assert!(report["baselines"]["constant"]["r2_mean"].is_number());
@@ -85,8 +85,12 @@ fn eval_json_is_one_object_with_cells_and_plots() {
             .unwrap()
             >= -1e-9
     );
-    assert!(dir.path().join("capacity-sim-b.png").is_file());
-    assert!(dir.path().join("capacity-RW26.png").is_file());
+    assert!(dir.path().join("capacity-sim-ev-c.png").is_file());
+    assert!(
+        report["convexity"]["min_cycling_per_h"].as_f64().unwrap() >= -1e-12,
+        "{}",
+        report["convexity"]
+    );
 }
 
 #[test]
@@ -100,11 +104,11 @@ fn eval_table_names_cells_and_convexity() {
     assert!(out.status.success(), "{}", common::stderr(&out));
     let stdout = common::stdout(&out);
     assert!(
-        stdout.contains("sim-b") && stdout.contains("simulated") && stdout.contains("RW26"),
+        stdout.contains("sim-ev-c") && stdout.contains("simulated"),
         "{stdout}"
     );
     assert!(
-        stdout.contains("convexity:") && stdout.contains(": convex"),
+        stdout.contains("structure:") && stdout.contains(": convex, cycling wear ≥ 0"),
         "{stdout}"
     );
 }

@@ -13,7 +13,7 @@ fn conic_certifies_pgd_on_the_default_session_for_every_rho() {
     let scheduler = Scheduler::new(&model, device);
     for rho in [0.0, 0.25, 0.5, 0.75, 1.0] {
         let session = load_session(&session_path, Some(rho)).unwrap();
-        let report = solve(&scheduler, &session, Method::Both).unwrap();
+        let report = solve(&scheduler, &session, "session.toml", Method::Both).unwrap();
         let gap = report.gap_rel.unwrap();
         let diff = report.pgd_vs_conic_rel.unwrap();
         assert!(gap <= 1e-6, "ρ = {rho}: relative gap {gap}");
@@ -34,7 +34,7 @@ fn conic_schedule_is_feasible_and_matches_its_own_objective() {
     let session = load_session(&common::session_with(dir.path(), "", ""), None).unwrap();
     let (model, device) = load_model(common::shared_checkpoint()).unwrap();
     let scheduler = Scheduler::new(&model, device);
-    let report = solve(&scheduler, &session, Method::Conic).unwrap();
+    let report = solve(&scheduler, &session, "session.toml", Method::Conic).unwrap();
     assert!(
         report.schedule.violation <= 1e-6,
         "violation {}",

@@ -161,6 +161,7 @@ fn aggregation_preserves_integrals_on_sim_a() {
         Binning {
             c_rate: 0.5,
             temperature_c: 5.0,
+            soc: 0.25,
         },
     );
 }
@@ -241,7 +242,7 @@ mod aggregation_property {
         ) {
             let cell = cell(&usage, references);
             let curve = CapacityCurve::measure(&cell).unwrap();
-            let table = v2g::data::usage::UsageTable::build(&cell, &curve, Binning { c_rate: c_width, temperature_c: t_width }).unwrap();
+            let table = v2g::data::usage::UsageTable::build(&cell, &curve, Binning { c_rate: c_width, temperature_c: t_width, soc: 0.1 }).unwrap();
             let pieces = v2g::data::usage::pieces(&cell, &curve);
             let origin = curve.origin_s();
             let raw = pieces.iter().fold([0.0; 4], |mut s, p| {
@@ -264,5 +265,54 @@ mod aggregation_property {
                 prop_assert!((grouped[k] - raw[k]).abs() <= 1e-9 * raw[k].abs().max(1.0), "integral {}: {} vs {}", k, grouped[k], raw[k]);
             }
         }
+    }
+}
+
+#[test]
+fn ev_cells_reference_counts_and_end_points() {
+    for (file, first, last) in [
+        ("data/cells/sim-ev-a.mat", 2.7361, 2.5622),
+        ("data/cells/sim-ev-b.mat", 2.7167, 2.5261),
+        ("data/cells/sim-ev-c.mat", 2.7156, 2.4761),
+        ("data/cells/sim-ev-d.mat", 2.7228, 2.4628),
+    ] {
+        let cell = load_cell(&common::repo().join(file)).unwrap();
+        let curve = CapacityCurve::measure(&cell).unwrap();
+        assert_eq!(curve.references.len(), 53, "{file}: references");
+        let q = |k: usize| curve.references[k].capacity_ah;
+        assert!((q(0) - first).abs() < 1e-3 * first, "{file}: Q0 {}", q(0));
+        assert!((q(52) - last).abs() < 1e-3 * last, "{file}: last {}", q(52));
+    }
+}
+
+/// Throughput and state of charge of the usage table: the grouped ∫efc dt equals the raw sum
+/// over the pieces, efc ends at ∫|I| dt / (2·Q₀) over the whole span, and the state of
+/// charge stays in [0, 1], full (1) where each interval starts.
+#[test]
+fn usage_throughput_and_state_of_charge() {
+    use v2g::data::usage::pieces;
+    let cell = load_cell(&common::repo().join("data/cells/sim-ev-b.mat")).unwrap();
+    let curve = CapacityCurve::measure(&cell).unwrap();
+    let table = UsageTable::build(&cell, &curve, Binning::default()).unwrap();
+    let raw = pieces(&cell, &curve);
+    let hours = |p: &v2g::data::usage::Piece| (p.end_s - p.start_s) / 3600.0;
+    let raw_efc: f64 = raw.iter().map(|p| hours(p) * p.efc).sum();
+    let raw_soc: f64 = raw.iter().map(|p| hours(p) * p.soc).sum();
+    let grouped_efc: f64 = (0..table.len()).map(|i| table.hours[i] * table.efc[i]).sum();
+    let grouped_soc: f64 = (0..table.len()).map(|i| table.hours[i] * table.soc[i]).sum();
+    assert!((grouped_efc - raw_efc).abs() <= 1e-9 * raw_efc, "∫efc dt {grouped_efc} vs {raw_efc}");
+    assert!((grouped_soc - raw_soc).abs() <= 1e-9 * raw_soc, "∫soc dt {grouped_soc} vs {raw_soc}");
+    let q0 = curve.initial_ah();
+    let throughput: f64 = raw.iter().map(|p| (p.c_rate * q0 * hours(p)).abs()).sum::<f64>() / (2.0 * q0);
+    let last = raw.last().unwrap();
+    let end_efc = last.efc + 0.5 * (last.c_rate * q0 * hours(last)).abs() / (2.0 * q0);
+    assert!((end_efc - throughput).abs() < 1e-9 * throughput, "{end_efc} vs {throughput}");
+    // Two years of EV use with V2G on workdays: hundreds of cycles, none decreasing.
+    assert!((500.0..800.0).contains(&throughput), "efc {throughput}");
+    assert!(raw.windows(2).all(|w| w[1].efc >= w[0].efc));
+    assert!(raw.iter().all(|p| (0.0..=1.0).contains(&p.soc)));
+    for b in curve.boundaries_s().iter().take(52) {
+        let first = raw.iter().find(|p| p.start_s >= *b).unwrap();
+        assert!(first.soc > 0.99, "soc {} at the start of a reference discharge", first.soc);
     }
 }

@@ -38,40 +38,86 @@ fn softplus(a: f64) -> f64 {
     if a > 30.0 { a } else { a.exp().ln_1p() }
 }
 
-/// The documented formula, read off the JSON alone.
-fn rate(model: &Value, age: f64, temperature: f64, c_rate: f64) -> f64 {
-    let n = &model["normalization"];
-    let norm = |key: &str, v: f64| {
-        (v - n[key]["mean"].as_f64().unwrap()) / n[key]["std"].as_f64().unwrap()
-    };
-    let mut u = vec![norm("age_days", age), norm("temperature_c", temperature)];
-    let y = norm("c_rate", c_rate);
-    let mut z: Option<Vec<f64>> = None;
-    let x_path = model["x_path"].as_array().unwrap();
-    for (i, layer) in model["layers"].as_array().unwrap().iter().enumerate() {
+fn sigmoid(a: f64) -> f64 {
+    1.0 / (1.0 + (-a).exp())
+}
+
+fn numbers(v: &Value) -> Vec<f64> {
+    v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+}
+
+/// log A(x) of a JSON scale.
+fn log_scale(scale: &Value, x: &[f64]) -> f64 {
+    let mut sum = scale["out_bias"].as_f64().unwrap();
+    let power_columns = numbers(&scale["power_columns"]);
+    for (c, p) in power_columns.iter().zip(numbers(&scale["power"])) {
+        sum += p * x[*c as usize];
+    }
+    for (i, c) in numbers(&scale["columns"]).iter().enumerate() {
+        let (w, b, o) = (
+            numbers(&scale["weight"][i]),
+            numbers(&scale["bias"][i]),
+            numbers(&scale["out"][i]),
+        );
+        for k in 0..w.len() {
+            sum += o[k] * (x[*c as usize] * w[k] + b[k]).tanh();
+        }
+    }
+    sum
+}
+
+/// A JSON PICNN with the constant non-convex input 1 at y, and its slope in y.
+fn picnn(net: &Value, y: f64) -> (f64, f64) {
+    let mut u = vec![1.0];
+    let mut z: Option<(Vec<f64>, Vec<f64>)> = None;
+    let x_path = net["x_path"].as_array().unwrap();
+    for (i, layer) in net["layers"].as_array().unwrap().iter().enumerate() {
         let y_gate = dense(&layer["y_gate"], &u);
         let mut pre: Vec<f64> = dense(&layer["y"], &[y * y_gate[0]])
             .iter()
             .zip(dense(&layer["u"], &u))
             .map(|(a, b)| a + b)
             .collect();
-        if let Some(z_prev) = &z {
-            let gate = dense(&layer["gate"], &u);
-            let gated: Vec<f64> = z_prev
-                .iter()
-                .zip(gate)
-                .map(|(z, g)| z * g.max(0.0))
-                .collect();
-            for (p, v) in pre.iter_mut().zip(dense(&layer["z"], &gated)) {
+        let mut dpre = dense(&layer["y"], &y_gate);
+        if let Some((z_prev, dz_prev)) = &z {
+            let gate: Vec<f64> = dense(&layer["gate"], &u).into_iter().map(|g| g.max(0.0)).collect();
+            let gz: Vec<f64> = z_prev.iter().zip(&gate).map(|(z, g)| z * g).collect();
+            let gd: Vec<f64> = dz_prev.iter().zip(&gate).map(|(d, g)| d * g).collect();
+            for (p, v) in pre.iter_mut().zip(dense(&layer["z"], &gz)) {
+                *p += v;
+            }
+            for (p, v) in dpre.iter_mut().zip(dense(&layer["z"], &gd)) {
                 *p += v;
             }
         }
-        z = Some(pre.into_iter().map(softplus).collect());
+        let dz = pre.iter().zip(&dpre).map(|(a, d)| sigmoid(*a) * d).collect();
+        z = Some((pre.into_iter().map(softplus).collect(), dz));
         if let Some(step) = x_path.get(i) {
             u = dense(step, &u).into_iter().map(f64::tanh).collect();
         }
     }
-    z.unwrap()[0] * n["rate_scale_per_h"].as_f64().unwrap()
+    let (z, dz) = z.unwrap();
+    (z[0], dz[0])
+}
+
+/// The documented formula, read off the JSON alone.
+fn rate(model: &Value, age: f64, temperature: f64, efc: f64, soc: f64, c_rate: f64) -> f64 {
+    let n = &model["normalization"];
+    let norm = |key: &str, v: f64| {
+        let v = if n[key]["log1p"].as_bool().unwrap_or(false) { v.max(0.0).ln_1p() } else { v };
+        (v - n[key]["mean"].as_f64().unwrap()) / n[key]["std"].as_f64().unwrap()
+    };
+    let x = [norm("age_days", age), norm("temperature_c", temperature), norm("efc", efc)];
+    let kappa = model["soc_exponent"].as_f64().unwrap();
+    let calendar = (log_scale(&model["calendar_scale"], &x) + kappa * norm("soc", soc)).exp();
+    let (y, y0) = (norm("c_rate", c_rate), norm("c_rate", 0.0));
+    let (f, _) = picnn(&model["cycling"], y);
+    let (f0, slope) = picnn(&model["cycling"], y0);
+    let delta = 0.02;
+    let a = model["throughput"].as_f64().unwrap();
+    let shape = a * ((c_rate * c_rate + delta * delta).sqrt() - delta) + f - f0 - (y - y0) * slope;
+    let cycling = log_scale(&model["cycling_scale"], &x).exp() * shape;
+    (calendar + cycling) * n["rate_scale_per_h"].as_f64().unwrap()
 }
 
 #[test]
@@ -90,8 +136,9 @@ fn exported_json_reproduces_burn_to_1e6() {
     );
     assert!(out.status.success(), "{}", common::stderr(&out));
     let model: Value = serde_json::from_str(&std::fs::read_to_string(&out_path).unwrap()).unwrap();
-    assert_eq!(model["format"], "v2g-picnn/1");
-    assert_eq!(model["inputs"]["x"][0], "age_days");
+    assert_eq!(model["format"], "v2g-picnn/2");
+    assert_eq!(model["inputs"]["x"], serde_json::json!(["age_days", "temperature_c", "efc"]));
+    assert_eq!(model["inputs"]["y"]["calendar"], "soc");
 
     let cpu = device::cpu();
     let checkpoint = Checkpoint::load(common::shared_checkpoint(), &cpu).unwrap();
@@ -99,15 +146,19 @@ fn exported_json_reproduces_burn_to_1e6() {
     for i in 0..60 {
         conditions.age_days.push(i as f64 * 2.5);
         conditions.temperature_c.push(20.0 + (i % 7) as f64 * 4.0);
+        conditions.efc.push(i as f64 * 7.0);
+        conditions.soc.push(0.1 + (i % 9) as f64 * 0.1);
         conditions.c_rate.push(-1.6 + (i % 11) as f64 * 0.32);
     }
-    let burn = checkpoint.model.rates(&conditions, &cpu);
+    let burn = checkpoint.model.rates(&conditions, &cpu).unwrap();
     let scale = model["normalization"]["rate_scale_per_h"].as_f64().unwrap();
     for (i, &from_burn) in burn.iter().enumerate() {
         let json = rate(
             &model,
             conditions.age_days[i],
             conditions.temperature_c[i],
+            conditions.efc[i],
+            conditions.soc[i],
             conditions.c_rate[i],
         );
         // Compared in the network's own units (rate / scale, of order one).

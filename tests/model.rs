@@ -1,4 +1,5 @@
-//! The PICNN: convexity by construction, the clipping step, checkpoints, accuracy floor.
+//! The PICNN and the fade model: convexity by construction, the clipping step, the cycling
+//! part's shape (≥ 0, zero at c = 0), checkpoints, accuracy floor.
 
 mod common;
 
@@ -15,6 +16,7 @@ use v2g::model::{Picnn, PicnnConfig};
 fn random_picnn(seed: u64) -> Picnn {
     let device = device::cpu_autodiff(seed);
     PicnnConfig {
+        n_x: 2,
         hidden: vec![32, 8, 1],
     }
     .init(&device)
@@ -30,7 +32,7 @@ proptest! {
                                       y in -4.0f64..4.0, h in 0.01f64..2.0) {
         let weights = random_picnn(seed).weights();
         prop_assert!(weights.min_convex_weight() >= 0.0);
-        let f = |y: f64| weights.forward([age, temp], y);
+        let f = |y: f64| weights.forward(&[age, temp], y);
         let second = f(y - h) - 2.0 * f(y) + f(y + h);
         prop_assert!(second >= -1e-12, "second difference {second} at y={y}, h={h}");
         // Midpoint convexity too: f((a+b)/2) ≤ (f(a)+f(b))/2.
@@ -52,7 +54,7 @@ fn f64_reference_matches_burn_forward() {
     let y = Tensor::<2>::from_data(TensorData::new(ys.clone(), [20, 1]), &cpu);
     let burn_out = net.forward(x, y).into_data().try_to_vec::<f32>().unwrap();
     for i in 0..20 {
-        let reference = weights.forward([xs[2 * i] as f64, xs[2 * i + 1] as f64], ys[i] as f64);
+        let reference = weights.forward(&[xs[2 * i] as f64, xs[2 * i + 1] as f64], ys[i] as f64);
         assert!(
             (burn_out[i] as f64 - reference).abs() < 1e-5 * reference.abs().max(1.0),
             "row {i}"
@@ -64,6 +66,7 @@ fn f64_reference_matches_burn_forward() {
 fn optimiser_step_then_clip_keeps_convex_weights_nonnegative() {
     let device = device::cpu_autodiff(5);
     let mut net = PicnnConfig {
+        n_x: 2,
         hidden: vec![8, 4, 1],
     }
     .init(&device)
@@ -96,15 +99,15 @@ fn trained_checkpoint_reloads_with_identical_predictions_and_beats_the_floor() {
     let dir = tempfile::tempdir().unwrap();
     let config = TrainConfig::load(&common::test_config(dir.path())).unwrap();
     let metrics = v2g::app::train::train_from_config(&config, false).unwrap();
-    let sim_b = metrics
+    let held_out = metrics
         .evaluation
         .picnn
         .cells
         .iter()
-        .find(|c| c.name == "sim-b")
+        .find(|c| c.name == "sim-ev-c")
         .unwrap();
-    // A constant rate reaches 0.84 on sim-b; a broken or untrained network far less.
-    assert!(sim_b.r2 > 0.95, "sim-b R² {}", sim_b.r2);
+    // A constant rate reaches 0.72 on sim-ev-c; a broken or untrained model far less.
+    assert!(held_out.r2 > 0.9, "sim-ev-c R² {}", held_out.r2);
     assert!(metrics.evaluation.convexity.holds());
 
     let cpu = device::cpu();
@@ -116,10 +119,48 @@ fn trained_checkpoint_reloads_with_identical_predictions_and_beats_the_floor() {
     )
     .unwrap();
     let conditions = v2g::training::evaluate::conditions(&cells[0]);
-    let reloaded = loaded.model.rates(&conditions, &cpu);
+    let reloaded = loaded.model.rates(&conditions, &cpu).unwrap();
     let score = v2g::training::evaluate::score(&cells[0], &reloaded).unwrap();
     assert_eq!(
-        score.predicted_ah, sim_b.predicted_ah,
+        score.predicted_ah, held_out.predicted_ah,
         "reloaded model predicts differently"
     );
+}
+
+/// The trained model's structure on a grid over its training ranges: r_cyc ≥ 0 everywhere,
+/// exactly 0 at c = 0, growing away from 0 in both directions, and r_cal non-decreasing in
+/// the state of charge.
+#[test]
+fn cycling_wear_is_nonnegative_with_its_minimum_zero_at_rest() {
+    use v2g::model::evaluator::{CellState, RateEvaluator};
+    let cpu = device::cpu();
+    let checkpoint = Checkpoint::load(common::shared_checkpoint(), &cpu).unwrap();
+    let model = RateEvaluator::new(&checkpoint.model);
+    let n = &model.norm;
+    let grid = |lo: f64, hi: f64, k: usize| -> Vec<f64> {
+        (0..k).map(|i| lo + (hi - lo) * i as f64 / (k - 1) as f64).collect()
+    };
+    let efc = n.efc.expect("the test config uses throughput");
+    for age_days in grid(0.0, n.age_days.max, 5) {
+        for temperature_c in grid(n.temperature_c.min, n.temperature_c.max, 5) {
+            for efc in grid(0.0, efc.max, 4) {
+                let state = CellState { age_days, temperature_c, efc };
+                let at = |c: f64| model.parts(&state, 0.6, c).cycling_per_h;
+                assert_eq!(at(0.0), 0.0, "r_cyc(0) at {state:?}");
+                let mut previous = 0.0;
+                for k in 1..=15 {
+                    let c = 0.1 * k as f64;
+                    let (up, down) = (at(c), at(-c));
+                    assert!(up > previous * (1.0 - 1e-9) && up > 0.0, "r_cyc({c}) = {up} at {state:?}");
+                    assert!(down > 0.0, "r_cyc({}) = {down} at {state:?}", -c);
+                    previous = up;
+                }
+                let calendar: Vec<f64> = grid(0.0, 1.0, 11)
+                    .iter()
+                    .map(|&s| model.parts(&state, s, 0.0).calendar_per_h)
+                    .collect();
+                assert!(calendar.windows(2).all(|w| w[1] >= w[0]), "r_cal not monotone: {calendar:?}");
+            }
+        }
+    }
 }

@@ -26,6 +26,8 @@ fn session(edit: impl FnOnce(&mut SessionFile)) -> Session {
             celsius: Some(25.0),
             ..TemperatureSource::default()
         },
+        age_days: 365.0,
+        efc: Some(250.0),
         ..SessionFile::default()
     };
     edit(&mut file);
@@ -80,7 +82,7 @@ fn linear_prices_rho_one_gives_the_known_optimum() {
         };
     });
     let scheduler = Scheduler::new(&model, device);
-    let schedule = scheduler.schedule(&s).unwrap();
+    let schedule = scheduler.schedule(&s, "test-session").unwrap();
     let k = 0.0045;
     let expected = [22.0, 22.0, 22.0, 22.0, 0.004 / k, -0.002 / k, -22.0, -22.0];
     assert!(schedule.converged);
@@ -104,7 +106,7 @@ fn constant_price_rho_one_buys_the_least_energy() {
         };
     });
     let scheduler = Scheduler::new(&model, device);
-    let schedule = scheduler.schedule(&s).unwrap();
+    let schedule = scheduler.schedule(&s, "test-session").unwrap();
     // J* = α·(e_des − ε − e0)·capacity/η = 0.2 · 0.18 · 50 / 0.9 = 2.0 €.
     assert!(
         (schedule.objective_eur - 2.0).abs() < 1e-4,
@@ -127,14 +129,14 @@ fn pgd_beats_every_random_feasible_point() {
     };
     for rho in [0.0, 0.3, 0.7, 1.0] {
         let s = session(|f| f.rho = rho);
-        let mut prepared = scheduler.prepare(&s).unwrap();
+        let mut prepared = scheduler.prepare(&s, "test-session").unwrap();
         let best = scheduler.solve(&mut prepared, None).unwrap();
         assert!(best.converged, "ρ = {rho}: {:?}", best.stopped_by);
         assert!(best.violation <= 1e-7);
         for _ in 0..40 {
             let v: Vec<f64> = (0..48).map(|_| 44.0 * uniform() - 22.0).collect();
             let point = prepared.projector.project(&v).unwrap().point;
-            let other = describe(&prepared, point);
+            let other = describe(&prepared, point).unwrap();
             assert!(
                 best.objective_eur
                     <= other.objective_eur + 1e-6 * other.objective_eur.abs().max(1.0),
@@ -150,7 +152,7 @@ fn pgd_beats_every_random_feasible_point() {
 fn tradeoff_is_monotone_in_rho() {
     let (model, device) = load_model(common::shared_checkpoint()).unwrap();
     let scheduler = Scheduler::new(&model, device);
-    let result = tradeoff(&scheduler, &session(|_| {}), 11, false).unwrap();
+    let result = tradeoff(&scheduler, &session(|_| {}), "test-session", 11, false).unwrap();
     assert_eq!(result.curve.len(), 11);
     for w in result.curve.windows(2) {
         let tol = 1e-4;

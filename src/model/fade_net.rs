@@ -68,15 +68,21 @@ pub struct FadeNetConfig {
 /// as the layer thickens) and speeds up with temperature (Arrhenius) in lithium-ion cells;
 /// cycle fade grows as a power law of throughput (∝ efcᵖ). Age and throughput enter as
 /// ln(1 + v), so those terms are linear with a slope ≤ 0 (the rate's exponent p − 1), and
-/// the calendar's temperature term is non-decreasing. The cycling temperature term is free
+/// the calendar's temperature term is non-decreasing: a tanh term plus a linear one with a
+/// slope ≥ 0, so that the rate keeps growing with temperature beyond the training range
+/// (Arrhenius) instead of saturating. The cycling temperature term is free, tanh plus linear
 /// (cycling wear can rise at low and at high temperature).
-pub fn scale_terms(n_x: usize) -> ([TermSpec; 2], [TermSpec; 2]) {
+pub fn scale_terms(n_x: usize) -> (Vec<TermSpec>, Vec<TermSpec>) {
     let term = |column, trend| TermSpec { column, trend };
-    let calendar = [term(0, Trend::PowerLaw), term(1, Trend::Increasing)];
+    let calendar = vec![
+        term(0, Trend::PowerLaw),
+        term(1, Trend::Increasing),
+        term(1, Trend::LinearIncreasing),
+    ];
     let cycling = if n_x > 2 {
-        [term(1, Trend::Free), term(2, Trend::PowerLaw)]
+        vec![term(1, Trend::Free), term(1, Trend::Linear), term(2, Trend::PowerLaw)]
     } else {
-        [term(0, Trend::Free), term(1, Trend::Free)]
+        vec![term(0, Trend::Free), term(1, Trend::Free), term(1, Trend::Linear)]
     };
     (calendar, cycling)
 }

@@ -28,6 +28,11 @@ pub enum Trend {
     Decreasing,
     /// Linear in the (log-normalised) input with a slope ≤ 0: a decaying power law.
     PowerLaw,
+    /// Linear with a slope ≥ 0 (an Arrhenius-like exponential growth of the rate, which
+    /// keeps growing outside the training range where a tanh term saturates).
+    LinearIncreasing,
+    /// Linear with a free slope.
+    Linear,
 }
 
 /// One term of a scale: the column of x it reads and its allowed trend.
@@ -40,15 +45,18 @@ pub struct TermSpec {
 /// log A(x) as a sum of one term per input it reads, all terms in one batch of tensor
 /// operations: h = tanh(xᵢ·W[i, k] + B[i, k]), log A = Σᵢₖ V[i, k]·h[i, k] + c.
 /// A term with a trend is monotone by construction (tanh is increasing: |W| with |V| is
-/// non-decreasing, |W| with −|V| non-increasing); a power law has slope −softplus(θ) ≤ 0.
+/// non-decreasing, |W| with −|V| non-increasing); a power law has slope −softplus(θ) ≤ 0, a
+/// growing linear term softplus(θ) ≥ 0.
 #[derive(Module, Debug)]
 pub struct AdditiveScale {
     /// The columns of x it reads, one term each.
     columns: Vec<usize>,
     /// Per term: 0 free, 1 increasing, −1 decreasing.
     trends: Vec<i8>,
-    /// The columns of x that enter linearly (power laws), with θ `[n, 1]`: slope −softplus(θ).
+    /// The columns of x that enter linearly, with θ `[n, 1]` and the sign of each slope:
+    /// −1: −softplus(θ), +1: softplus(θ), 0: θ.
     power_columns: Vec<usize>,
+    power_signs: Vec<i8>,
     power: Option<Param<Tensor<2>>>,
     /// `[terms, width]` input weights and biases of the hidden units.
     weight: Param<Tensor<2>>,
@@ -60,16 +68,23 @@ pub struct AdditiveScale {
 
 /// Builds an [`AdditiveScale`] over the given terms with `width` hidden units per term.
 pub fn additive_scale(terms: &[TermSpec], width: usize, device: &Device) -> AdditiveScale {
-    let power_columns: Vec<usize> = terms
+    let linear = |t: &TermSpec| {
+        matches!(
+            t.trend,
+            Trend::PowerLaw | Trend::LinearIncreasing | Trend::Linear
+        )
+    };
+    let power_columns: Vec<usize> = terms.iter().filter(|t| linear(t)).map(|t| t.column).collect();
+    let power_signs: Vec<i8> = terms
         .iter()
-        .filter(|t| t.trend == Trend::PowerLaw)
-        .map(|t| t.column)
+        .filter(|t| linear(t))
+        .map(|t| match t.trend {
+            Trend::PowerLaw => -1,
+            Trend::LinearIncreasing => 1,
+            _ => 0,
+        })
         .collect();
-    let terms: Vec<TermSpec> = terms
-        .iter()
-        .copied()
-        .filter(|t| t.trend != Trend::PowerLaw)
-        .collect();
+    let terms: Vec<TermSpec> = terms.iter().copied().filter(|t| !linear(t)).collect();
     let n = terms.len();
     // burn's Linear default: Kaiming-uniform with gain 1/√3 over the fan-in.
     let kaiming = |shape: [usize; 2], fan_in: usize, fan_out: usize| {
@@ -86,12 +101,13 @@ pub fn additive_scale(terms: &[TermSpec], width: usize, device: &Device) -> Addi
             .map(|t| match t.trend {
                 Trend::Increasing => 1,
                 Trend::Decreasing => -1,
-                Trend::Free | Trend::PowerLaw => 0,
+                _ => 0,
             })
             .collect(),
         power: (!power_columns.is_empty())
             .then(|| Initializer::Zeros.init_with([power_columns.len(), 1], Some(1), Some(1), device)),
         power_columns,
+        power_signs,
         weight: kaiming([n, width], 1, width),
         bias: kaiming([n, width], 1, width),
         out: kaiming([n * width, 1], width, 1),
@@ -150,7 +166,18 @@ impl AdditiveScale {
         let up = self.mask(|t| t == 1, n * width, 1, &device);
         let down = self.mask(|t| t == -1, n * width, 1, &device);
         let v = v.clone() * free_v + v.clone().abs() * up - v.abs() * down;
-        let power = self.power.as_ref().map(|p| softplus(p.val(), 1.0).neg());
+        let power = self.power.as_ref().map(|p| {
+            let theta = p.val();
+            let signs: Vec<f32> = self.power_signs.iter().map(|&s| f32::from(s)).collect();
+            let free: Vec<f32> = self
+                .power_signs
+                .iter()
+                .map(|&s| if s == 0 { 1.0 } else { 0.0 })
+                .collect();
+            let n = signs.len();
+            let column = |v: Vec<f32>| Tensor::<2>::from_data(TensorData::new(v, [n, 1]), &device);
+            softplus(theta.clone(), 1.0) * column(signs) + theta * column(free)
+        });
         (w, v, power)
     }
 
