@@ -19,7 +19,9 @@ fn schedule(c: &mut Criterion) {
     let session =
         load_session(Path::new("configs/session.toml"), Some(0.5)).expect("configs/session.toml");
     let scheduler = Scheduler::new(&model, device);
-    let once = scheduler.schedule(&session, "configs/session.toml").expect("schedule");
+    let once = scheduler
+        .schedule(&session, "configs/session.toml")
+        .expect("schedule");
     let t = once.timings;
     println!(
         "T = {}: {} iterations, converged {}, ‖G‖ = {:.2e}; {:.2} ms = gradients {:.2} ms ({}) + values {:.2} ms ({}) + projections {:.2} ms ({})",
@@ -36,9 +38,15 @@ fn schedule(c: &mut Criterion) {
         t.projections
     );
     c.bench_function("schedule T=48 (prepare + PGD)", |b| {
-        b.iter(|| scheduler.schedule(&session, "configs/session.toml").expect("schedule"))
+        b.iter(|| {
+            scheduler
+                .schedule(&session, "configs/session.toml")
+                .expect("schedule")
+        })
     });
-    let mut prepared = scheduler.prepare(&session, "configs/session.toml").expect("prepare");
+    let mut prepared = scheduler
+        .prepare(&session, "configs/session.toml")
+        .expect("prepare");
     c.bench_function("schedule T=48 (PGD only)", |b| {
         b.iter(|| scheduler.solve(&mut prepared, None).expect("solve"))
     });
@@ -57,7 +65,9 @@ fn schedule(c: &mut Criterion) {
         .expect("session");
         let steps = long.steps;
         let exact = conic::solve(&model, &long).expect("conic");
-        let pgd = scheduler.schedule(&long).expect("pgd");
+        let pgd = scheduler
+            .schedule(&long, "configs/session.toml")
+            .expect("pgd");
         println!(
             "T = {steps}: conic {} iterations, gap {:.1e}, {} exponential cones; PGD {} iterations; J_pgd − J_conic = {:.2e} €",
             exact.iterations,
@@ -67,7 +77,11 @@ fn schedule(c: &mut Criterion) {
             pgd.objective_eur - exact.objective_eur
         );
         group.bench_function(format!("pgd T={steps}"), |b| {
-            b.iter(|| scheduler.schedule(&long).expect("pgd"))
+            b.iter(|| {
+                scheduler
+                    .schedule(&long, "configs/session.toml")
+                    .expect("pgd")
+            })
         });
         group.bench_function(format!("conic T={steps}"), |b| {
             b.iter(|| conic::solve(&model, &long).expect("conic"))

@@ -288,7 +288,9 @@ impl TrainConfig {
         }
         let inputs = &self.model.inputs;
         let unknown = inputs.iter().find(|i| !INPUTS.contains(&i.as_str()));
-        let missing = REQUIRED_INPUTS.iter().find(|r| !inputs.iter().any(|i| i == *r));
+        let missing = REQUIRED_INPUTS
+            .iter()
+            .find(|r| !inputs.iter().any(|i| i == *r));
         let repeated = inputs
             .iter()
             .enumerate()

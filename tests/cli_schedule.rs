@@ -63,7 +63,12 @@ fn schedule_json_and_outputs() {
     assert!(f("idle_degradation_eur") > 0.0);
     let throughput = f("throughput_kwh");
     assert!((f("wear_eur_per_kwh") - f("schedule_wear_eur") / throughput).abs() < 1e-12);
-    assert_eq!(s["warnings"].as_array().unwrap().len(), 0, "{}", s["warnings"]);
+    assert_eq!(
+        s["warnings"].as_array().unwrap().len(),
+        0,
+        "{}",
+        s["warnings"]
+    );
     assert_eq!(s["converged"], true);
     assert!(s["iterations"].as_u64().unwrap() >= 1);
     let csv = std::fs::read_to_string(dir.path().join("out/schedule.csv")).unwrap();
@@ -394,7 +399,12 @@ fn out_of_range_sessions_are_finite_and_warned() {
         let s: serde_json::Value = serde_json::from_str(common::stdout(&out).trim()).unwrap();
         let warnings = s["warnings"].as_array().unwrap();
         assert_eq!(warnings.len(), err.lines().count(), "{err}");
-        assert!(warnings.iter().any(|w| w.as_str().unwrap().contains(needle)), "{to}: {warnings:?}");
+        assert!(
+            warnings
+                .iter()
+                .any(|w| w.as_str().unwrap().contains(needle)),
+            "{to}: {warnings:?}"
+        );
         assert!(err.lines().all(|l| l.starts_with("warning: ")), "{err}");
         for key in ["objective_eur", "degradation_cost_eur", "schedule_wear_eur"] {
             assert!(s[key].as_f64().is_some_and(f64::is_finite), "{to}: {key}");
@@ -411,13 +421,20 @@ fn missing_efc_names_the_estimate() {
     bad_session(
         "efc = 250",
         "",
-        &["`efc` is missing", "kilometres driven × kWh per km ÷ (2 × capacity_kwh)"],
+        &[
+            "`efc` is missing",
+            "kilometres driven × kWh per km ÷ (2 × capacity_kwh)",
+        ],
     );
 }
 
 #[test]
 fn negative_efc_is_refused() {
-    bad_session("efc = 250", "efc = -3", &["`efc` = -3", "equivalent full cycles ≥ 0"]);
+    bad_session(
+        "efc = 250",
+        "efc = -3",
+        &["`efc` = -3", "equivalent full cycles ≥ 0"],
+    );
 }
 
 #[test]
@@ -426,8 +443,18 @@ fn rates_show_calendar_and_cycling_parts() {
     let ckpt = shared_checkpoint().to_str().unwrap();
     let out_dir = dir.path().join("out");
     let args = [
-        "rates", "--checkpoint", ckpt, "--age-days", "365", "--efc", "250", "--celsius", "25",
-        "--out", out_dir.to_str().unwrap(), "--json",
+        "rates",
+        "--checkpoint",
+        ckpt,
+        "--age-days",
+        "365",
+        "--efc",
+        "250",
+        "--celsius",
+        "25",
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--json",
     ];
     let out = v2g(dir.path(), &args);
     assert!(out.status.success(), "{}", common::stderr(&out));
@@ -444,7 +471,18 @@ fn rates_show_calendar_and_cycling_parts() {
     }
     assert!(out_dir.join("rates.png").is_file());
     assert_input_error(
-        &v2g(dir.path(), &["rates", "--checkpoint", ckpt, "--age-days", "365", "--celsius", "25"]),
+        &v2g(
+            dir.path(),
+            &[
+                "rates",
+                "--checkpoint",
+                ckpt,
+                "--age-days",
+                "365",
+                "--celsius",
+                "25",
+            ],
+        ),
         &["--efc", "throughput"],
     );
 }

@@ -298,21 +298,42 @@ fn usage_throughput_and_state_of_charge() {
     let hours = |p: &v2g::data::usage::Piece| (p.end_s - p.start_s) / 3600.0;
     let raw_efc: f64 = raw.iter().map(|p| hours(p) * p.efc).sum();
     let raw_soc: f64 = raw.iter().map(|p| hours(p) * p.soc).sum();
-    let grouped_efc: f64 = (0..table.len()).map(|i| table.hours[i] * table.efc[i]).sum();
-    let grouped_soc: f64 = (0..table.len()).map(|i| table.hours[i] * table.soc[i]).sum();
-    assert!((grouped_efc - raw_efc).abs() <= 1e-9 * raw_efc, "∫efc dt {grouped_efc} vs {raw_efc}");
-    assert!((grouped_soc - raw_soc).abs() <= 1e-9 * raw_soc, "∫soc dt {grouped_soc} vs {raw_soc}");
+    let grouped_efc: f64 = (0..table.len())
+        .map(|i| table.hours[i] * table.efc[i])
+        .sum();
+    let grouped_soc: f64 = (0..table.len())
+        .map(|i| table.hours[i] * table.soc[i])
+        .sum();
+    assert!(
+        (grouped_efc - raw_efc).abs() <= 1e-9 * raw_efc,
+        "∫efc dt {grouped_efc} vs {raw_efc}"
+    );
+    assert!(
+        (grouped_soc - raw_soc).abs() <= 1e-9 * raw_soc,
+        "∫soc dt {grouped_soc} vs {raw_soc}"
+    );
     let q0 = curve.initial_ah();
-    let throughput: f64 = raw.iter().map(|p| (p.c_rate * q0 * hours(p)).abs()).sum::<f64>() / (2.0 * q0);
+    let throughput: f64 = raw
+        .iter()
+        .map(|p| (p.c_rate * q0 * hours(p)).abs())
+        .sum::<f64>()
+        / (2.0 * q0);
     let last = raw.last().unwrap();
     let end_efc = last.efc + 0.5 * (last.c_rate * q0 * hours(last)).abs() / (2.0 * q0);
-    assert!((end_efc - throughput).abs() < 1e-9 * throughput, "{end_efc} vs {throughput}");
+    assert!(
+        (end_efc - throughput).abs() < 1e-9 * throughput,
+        "{end_efc} vs {throughput}"
+    );
     // Two years of EV use with V2G on workdays: hundreds of cycles, none decreasing.
     assert!((500.0..800.0).contains(&throughput), "efc {throughput}");
     assert!(raw.windows(2).all(|w| w[1].efc >= w[0].efc));
     assert!(raw.iter().all(|p| (0.0..=1.0).contains(&p.soc)));
     for b in curve.boundaries_s().iter().take(52) {
         let first = raw.iter().find(|p| p.start_s >= *b).unwrap();
-        assert!(first.soc > 0.99, "soc {} at the start of a reference discharge", first.soc);
+        assert!(
+            first.soc > 0.99,
+            "soc {} at the start of a reference discharge",
+            first.soc
+        );
     }
 }

@@ -43,7 +43,11 @@ fn sigmoid(a: f64) -> f64 {
 }
 
 fn numbers(v: &Value) -> Vec<f64> {
-    v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
 }
 
 /// log A(x) of a JSON scale.
@@ -80,7 +84,10 @@ fn picnn(net: &Value, y: f64) -> (f64, f64) {
             .collect();
         let mut dpre = dense(&layer["y"], &y_gate);
         if let Some((z_prev, dz_prev)) = &z {
-            let gate: Vec<f64> = dense(&layer["gate"], &u).into_iter().map(|g| g.max(0.0)).collect();
+            let gate: Vec<f64> = dense(&layer["gate"], &u)
+                .into_iter()
+                .map(|g| g.max(0.0))
+                .collect();
             let gz: Vec<f64> = z_prev.iter().zip(&gate).map(|(z, g)| z * g).collect();
             let gd: Vec<f64> = dz_prev.iter().zip(&gate).map(|(d, g)| d * g).collect();
             for (p, v) in pre.iter_mut().zip(dense(&layer["z"], &gz)) {
@@ -90,7 +97,11 @@ fn picnn(net: &Value, y: f64) -> (f64, f64) {
                 *p += v;
             }
         }
-        let dz = pre.iter().zip(&dpre).map(|(a, d)| sigmoid(*a) * d).collect();
+        let dz = pre
+            .iter()
+            .zip(&dpre)
+            .map(|(a, d)| sigmoid(*a) * d)
+            .collect();
         z = Some((pre.into_iter().map(softplus).collect(), dz));
         if let Some(step) = x_path.get(i) {
             u = dense(step, &u).into_iter().map(f64::tanh).collect();
@@ -104,10 +115,18 @@ fn picnn(net: &Value, y: f64) -> (f64, f64) {
 fn rate(model: &Value, age: f64, temperature: f64, efc: f64, soc: f64, c_rate: f64) -> f64 {
     let n = &model["normalization"];
     let norm = |key: &str, v: f64| {
-        let v = if n[key]["log1p"].as_bool().unwrap_or(false) { v.max(0.0).ln_1p() } else { v };
+        let v = if n[key]["log1p"].as_bool().unwrap_or(false) {
+            v.max(0.0).ln_1p()
+        } else {
+            v
+        };
         (v - n[key]["mean"].as_f64().unwrap()) / n[key]["std"].as_f64().unwrap()
     };
-    let x = [norm("age_days", age), norm("temperature_c", temperature), norm("efc", efc)];
+    let x = [
+        norm("age_days", age),
+        norm("temperature_c", temperature),
+        norm("efc", efc),
+    ];
     let kappa = model["soc_exponent"].as_f64().unwrap();
     let calendar = (log_scale(&model["calendar_scale"], &x) + kappa * norm("soc", soc)).exp();
     let (y, y0) = (norm("c_rate", c_rate), norm("c_rate", 0.0));
@@ -137,7 +156,10 @@ fn exported_json_reproduces_burn_to_1e6() {
     assert!(out.status.success(), "{}", common::stderr(&out));
     let model: Value = serde_json::from_str(&std::fs::read_to_string(&out_path).unwrap()).unwrap();
     assert_eq!(model["format"], "v2g-picnn/2");
-    assert_eq!(model["inputs"]["x"], serde_json::json!(["age_days", "temperature_c", "efc"]));
+    assert_eq!(
+        model["inputs"]["x"],
+        serde_json::json!(["age_days", "temperature_c", "efc"])
+    );
     assert_eq!(model["inputs"]["y"]["calendar"], "soc");
 
     let cpu = device::cpu();

@@ -138,20 +138,29 @@ fn cycling_wear_is_nonnegative_with_its_minimum_zero_at_rest() {
     let model = RateEvaluator::new(&checkpoint.model);
     let n = &model.norm;
     let grid = |lo: f64, hi: f64, k: usize| -> Vec<f64> {
-        (0..k).map(|i| lo + (hi - lo) * i as f64 / (k - 1) as f64).collect()
+        (0..k)
+            .map(|i| lo + (hi - lo) * i as f64 / (k - 1) as f64)
+            .collect()
     };
     let efc = n.efc.expect("the test config uses throughput");
     for age_days in grid(0.0, n.age_days.max, 5) {
         for temperature_c in grid(n.temperature_c.min, n.temperature_c.max, 5) {
             for efc in grid(0.0, efc.max, 4) {
-                let state = CellState { age_days, temperature_c, efc };
+                let state = CellState {
+                    age_days,
+                    temperature_c,
+                    efc,
+                };
                 let at = |c: f64| model.parts(&state, 0.6, c).cycling_per_h;
                 assert_eq!(at(0.0), 0.0, "r_cyc(0) at {state:?}");
                 let mut previous = 0.0;
                 for k in 1..=15 {
                     let c = 0.1 * k as f64;
                     let (up, down) = (at(c), at(-c));
-                    assert!(up > previous * (1.0 - 1e-9) && up > 0.0, "r_cyc({c}) = {up} at {state:?}");
+                    assert!(
+                        up > previous * (1.0 - 1e-9) && up > 0.0,
+                        "r_cyc({c}) = {up} at {state:?}"
+                    );
                     assert!(down > 0.0, "r_cyc({}) = {down} at {state:?}", -c);
                     previous = up;
                 }
@@ -159,7 +168,10 @@ fn cycling_wear_is_nonnegative_with_its_minimum_zero_at_rest() {
                     .iter()
                     .map(|&s| model.parts(&state, s, 0.0).calendar_per_h)
                     .collect();
-                assert!(calendar.windows(2).all(|w| w[1] >= w[0]), "r_cal not monotone: {calendar:?}");
+                assert!(
+                    calendar.windows(2).all(|w| w[1] >= w[0]),
+                    "r_cal not monotone: {calendar:?}"
+                );
             }
         }
     }

@@ -58,7 +58,11 @@ pub fn score_table(evaluation: &Evaluation) -> String {
         c.points,
         c.min_second_difference,
         c.min_cycling_per_h,
-        if c.holds() { "convex, cycling wear ≥ 0" } else { "VIOLATED" }
+        if c.holds() {
+            "convex, cycling wear ≥ 0"
+        } else {
+            "VIOLATED"
+        }
     )
 }
 

@@ -60,7 +60,12 @@ fn results_table(results: &[FleetResult], totals: &Totals) -> PolarsResult<DataF
     let wear_per_kwh = pick(&|s| s.wear_eur_per_kwh);
     let warnings: Vec<String> = results
         .iter()
-        .map(|r| r.schedule.as_ref().map(|s| s.warnings.join("; ")).unwrap_or_default())
+        .map(|r| {
+            r.schedule
+                .as_ref()
+                .map(|s| s.warnings.join("; "))
+                .unwrap_or_default()
+        })
         .chain(std::iter::once(String::new()))
         .collect();
     let mut objective = pick(&|s| s.objective_eur);

@@ -48,7 +48,9 @@ pub fn run(checkpoint: &Path, query: &RatesQuery, out: &Path, json: bool) -> Res
     let norm = &model.norm;
     let efc = match (norm.efc.is_some(), query.efc) {
         (true, Some(efc)) if efc.is_finite() && efc >= 0.0 => efc,
-        (true, Some(efc)) => return Err(flag("efc", efc.to_string(), "equivalent full cycles ≥ 0").into()),
+        (true, Some(efc)) => {
+            return Err(flag("efc", efc.to_string(), "equivalent full cycles ≥ 0").into());
+        }
         (true, None) => {
             return Err(flag(
                 "efc",
@@ -58,21 +60,37 @@ pub fn run(checkpoint: &Path, query: &RatesQuery, out: &Path, json: bool) -> Res
             .into());
         }
         (false, Some(efc)) => {
-            return Err(flag("efc", efc.to_string(), "this checkpoint has no throughput input; leave it out").into());
+            return Err(flag(
+                "efc",
+                efc.to_string(),
+                "this checkpoint has no throughput input; leave it out",
+            )
+            .into());
         }
         (false, None) => 0.0,
     };
     let soc = match (norm.soc.is_some(), query.soc) {
         (true, Some(s)) if (0.0..=1.0).contains(&s) => s,
-        (true, Some(s)) => return Err(flag("soc", s.to_string(), "a state of charge in [0, 1]").into()),
+        (true, Some(s)) => {
+            return Err(flag("soc", s.to_string(), "a state of charge in [0, 1]").into());
+        }
         (true, None) => 0.5,
         (false, Some(s)) => {
-            return Err(flag("soc", s.to_string(), "this checkpoint has no state-of-charge input; leave it out").into());
+            return Err(flag(
+                "soc",
+                s.to_string(),
+                "this checkpoint has no state-of-charge input; leave it out",
+            )
+            .into());
         }
         (false, None) => 0.5,
     };
     for (key, v, ok) in [
-        ("age-days", query.age_days, query.age_days.is_finite() && query.age_days >= 0.0),
+        (
+            "age-days",
+            query.age_days,
+            query.age_days.is_finite() && query.age_days >= 0.0,
+        ),
         ("celsius", query.celsius, query.celsius.is_finite()),
     ] {
         if !ok {
@@ -98,7 +116,11 @@ pub fn run(checkpoint: &Path, query: &RatesQuery, out: &Path, json: bool) -> Res
 
     // Three ages: the training range's ends and the requested one, with the throughput
     // scaled in proportion to age (the same use per day).
-    let mut ages = vec![norm.age_days.min.max(0.0), query.age_days, norm.age_days.max];
+    let mut ages = vec![
+        norm.age_days.min.max(0.0),
+        query.age_days,
+        norm.age_days.max,
+    ];
     ages.sort_by(f64::total_cmp);
     ages.dedup_by(|a, b| (*a - *b).abs() < 0.5);
     let curves: Vec<RateCurve> = ages
@@ -133,7 +155,11 @@ pub fn run(checkpoint: &Path, query: &RatesQuery, out: &Path, json: bool) -> Res
     let png = out.join("rates.png");
     plot::rates(
         &png,
-        &format!("Fade rate at {:.1} °C, soc {soc:.2} ({})", query.celsius, checkpoint.dir.display()),
+        &format!(
+            "Fade rate at {:.1} °C, soc {soc:.2} ({})",
+            query.celsius,
+            checkpoint.dir.display()
+        ),
         &curves,
     )?;
     let warnings: Vec<String> = crate::schedule::range::state_warnings(norm, &state);
@@ -171,7 +197,10 @@ pub fn run(checkpoint: &Path, query: &RatesQuery, out: &Path, json: bool) -> Res
                 ]
             })
             .collect();
-        println!("{}", report::table(&["C-rate /h", "r /h", "r_cal /h", "r_cyc /h"], &body));
+        println!(
+            "{}",
+            report::table(&["C-rate /h", "r /h", "r_cal /h", "r_cyc /h"], &body)
+        );
         println!("{} written", png.display());
     }
     Ok(())

@@ -78,7 +78,10 @@ pub fn write_outputs(out: &Path, session: &Session, s: &Schedule) -> Result<()> 
 /// θ2 split into the calendar ageing of the idle session and the schedule's own wear.
 pub fn wear_line(s: &Schedule) -> String {
     let per_kwh = if s.wear_eur_per_kwh.is_finite() {
-        format!("{:.4} €/kWh over {:.1} kWh", s.wear_eur_per_kwh, s.throughput_kwh)
+        format!(
+            "{:.4} €/kWh over {:.1} kWh",
+            s.wear_eur_per_kwh, s.throughput_kwh
+        )
     } else {
         "no energy throughput".to_string()
     };
@@ -158,7 +161,9 @@ pub struct Report {
     /// The cone program's own primal objective (exact softplus, f64), €.
     pub conic_objective_eur: Option<f64>,
     pub conic_solve_ms: Option<f64>,
-    /// `both`: (J_pgd − J_conic)/|J_conic|, both evaluated by the same network.
+    /// `both`: (J_pgd − J_conic)/scale, both evaluated by the same network, with
+    /// scale = max(|J_conic|, ρ·|θ1| + (1 − ρ)·|θ2|): J is a difference of its two terms and
+    /// can be near 0 where a plain relative error says nothing.
     pub pgd_vs_conic_rel: Option<f64>,
 }
 
@@ -198,9 +203,11 @@ pub fn solve(
     report.conic_solve_ms = Some(certified.solve_ms);
     report.schedule = match pgd {
         Some(pgd) => {
-            report.pgd_vs_conic_rel = Some(
-                (pgd.objective_eur - exact.objective_eur) / exact.objective_eur.abs().max(1e-12),
-            );
+            let rho = session.file.rho;
+            let terms =
+                rho * exact.v2g_cost_eur.abs() + (1.0 - rho) * exact.degradation_cost_eur.abs();
+            let scale = exact.objective_eur.abs().max(terms).max(1e-12);
+            report.pgd_vs_conic_rel = Some((pgd.objective_eur - exact.objective_eur) / scale);
             pgd
         }
         None => exact,
@@ -238,7 +245,9 @@ pub fn run(
             );
         }
         if let Some(diff) = report.pgd_vs_conic_rel {
-            println!("PGD vs certified optimum: (J_pgd − J_conic)/|J_conic| = {diff:.2e}");
+            println!(
+                "PGD vs certified optimum: (J_pgd − J_conic)/max(|J_conic|, ρ|θ1| + (1−ρ)|θ2|) = {diff:.2e}"
+            );
         }
         println!(
             "schedule.csv, schedule.png, energy.png in {}",

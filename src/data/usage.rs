@@ -159,8 +159,14 @@ impl UsageTable {
         let n = pieces.len();
         let mut interval = Vec::with_capacity(n);
         let [mut c_bin, mut t_bin, mut s_bin] = [(); 3].map(|_| Vec::with_capacity(n));
-        let [mut hours, mut age_h, mut temp_h, mut efc_h, mut soc_h, mut c_h] =
-            [(); 6].map(|_| Vec::with_capacity(n));
+        let [
+            mut hours,
+            mut age_h,
+            mut temp_h,
+            mut efc_h,
+            mut soc_h,
+            mut c_h,
+        ] = [(); 6].map(|_| Vec::with_capacity(n));
         for p in &pieces {
             let k = boundaries.partition_point(|&b| b <= p.start_s) - 1;
             let h = (p.end_s - p.start_s) / 3600.0;

@@ -5,10 +5,10 @@
 
 use serde::Serialize;
 
+use super::FadeModel;
 use super::fade_net::FadeNet;
 use super::normalization::Normalization;
 use super::weights::FadeWeights;
-use super::FadeModel;
 
 /// The cell's state during an interval: the model's non-convex inputs, raw.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

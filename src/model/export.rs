@@ -58,7 +58,10 @@ impl ExportedModel {
         let pair = |a: &str, b: &str| (a.to_string(), b.to_string());
         let mut x = vec!["age_days".to_string(), "temperature_c".to_string()];
         let mut units = vec![
-            pair("age_days", "days since the cell's first reference discharge"),
+            pair(
+                "age_days",
+                "days since the cell's first reference discharge",
+            ),
             pair("temperature_c", "°C"),
         ];
         if normalization.efc.is_some() {

@@ -111,9 +111,7 @@ impl Normalization {
         let n = conditions.len();
         let efc = |i: usize| conditions.efc.get(i).copied().unwrap_or(0.0);
         let data: Vec<f32> = (0..n)
-            .flat_map(|i| {
-                self.x_row(conditions.age_days[i], conditions.temperature_c[i], efc(i))
-            })
+            .flat_map(|i| self.x_row(conditions.age_days[i], conditions.temperature_c[i], efc(i)))
             .map(|v| v as f32)
             .collect();
         Tensor::from_data(TensorData::new(data, [n, self.n_x()]), device)

@@ -80,9 +80,17 @@ pub fn scale_terms(n_x: usize) -> (Vec<TermSpec>, Vec<TermSpec>) {
         term(1, Trend::LinearIncreasing),
     ];
     let cycling = if n_x > 2 {
-        vec![term(1, Trend::Free), term(1, Trend::Linear), term(2, Trend::PowerLaw)]
+        vec![
+            term(1, Trend::Free),
+            term(1, Trend::Linear),
+            term(2, Trend::PowerLaw),
+        ]
     } else {
-        vec![term(0, Trend::Free), term(1, Trend::Free), term(1, Trend::Linear)]
+        vec![
+            term(0, Trend::Free),
+            term(1, Trend::Free),
+            term(1, Trend::Linear),
+        ]
     };
     (calendar, cycling)
 }
@@ -147,7 +155,9 @@ impl FadeNet {
         }
         let calendar = log_calendar.exp();
         let f = self.cycling.forward(one.clone(), input.c.clone());
-        let (f0, slope) = self.cycling.forward_with_slope(one.clone(), one * input.c_zero);
+        let (f0, slope) = self
+            .cycling
+            .forward_with_slope(one.clone(), one * input.c_zero);
         let a = softplus(self.throughput.val(), 1.0).reshape([1, 1]);
         let delta = THROUGHPUT_SMOOTHING as f32;
         let hinge = (input.c_raw.clone().powi_scalar(2) + delta * delta).sqrt() - delta;
@@ -168,9 +178,10 @@ impl FadeNet {
     pub fn weights(&self) -> FadeWeights {
         FadeWeights {
             calendar_scale: self.calendar_scale.weights(),
-            soc_exponent: self.soc_exponent.as_ref().map(|theta| {
-                super::fade::scalar(softplus(theta.val(), 1.0)).unwrap_or(f64::NAN)
-            }),
+            soc_exponent: self
+                .soc_exponent
+                .as_ref()
+                .map(|theta| super::fade::scalar(softplus(theta.val(), 1.0)).unwrap_or(f64::NAN)),
             cycling_scale: self.cycling_scale.weights(),
             throughput: super::fade::scalar(softplus(self.throughput.val(), 1.0))
                 .unwrap_or(f64::NAN),

@@ -118,7 +118,10 @@ impl Normalization {
 
     /// The normalised non-convex inputs of one row.
     pub fn x_row(&self, age_days: f64, temperature_c: f64, efc: f64) -> Vec<f64> {
-        let mut x = vec![self.age_days.apply(age_days), self.temperature_c.apply(temperature_c)];
+        let mut x = vec![
+            self.age_days.apply(age_days),
+            self.temperature_c.apply(temperature_c),
+        ];
         if let Some(a) = &self.efc {
             x.push(a.apply(efc));
         }

@@ -74,7 +74,11 @@ pub fn additive_scale(terms: &[TermSpec], width: usize, device: &Device) -> Addi
             Trend::PowerLaw | Trend::LinearIncreasing | Trend::Linear
         )
     };
-    let power_columns: Vec<usize> = terms.iter().filter(|t| linear(t)).map(|t| t.column).collect();
+    let power_columns: Vec<usize> = terms
+        .iter()
+        .filter(|t| linear(t))
+        .map(|t| t.column)
+        .collect();
     let power_signs: Vec<i8> = terms
         .iter()
         .filter(|t| linear(t))
@@ -104,8 +108,9 @@ pub fn additive_scale(terms: &[TermSpec], width: usize, device: &Device) -> Addi
                 _ => 0,
             })
             .collect(),
-        power: (!power_columns.is_empty())
-            .then(|| Initializer::Zeros.init_with([power_columns.len(), 1], Some(1), Some(1), device)),
+        power: (!power_columns.is_empty()).then(|| {
+            Initializer::Zeros.init_with([power_columns.len(), 1], Some(1), Some(1), device)
+        }),
         power_columns,
         power_signs,
         weight: kaiming([n, width], 1, width),
@@ -242,4 +247,3 @@ impl ScaleWeights {
         sum
     }
 }
-

@@ -92,7 +92,11 @@ impl PicnnWeights {
                     *d += v;
                 }
             }
-            let dz = pre.iter().zip(&dpre).map(|(&a, d)| sigmoid(a) * d).collect();
+            let dz = pre
+                .iter()
+                .zip(&dpre)
+                .map(|(&a, d)| sigmoid(a) * d)
+                .collect();
             z = Some((pre.into_iter().map(softplus).collect(), dz));
             if let Some(step) = self.x_path.get(i) {
                 u = step.apply(&u).into_iter().map(f64::tanh).collect();

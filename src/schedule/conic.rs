@@ -159,7 +159,8 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
     // y = (P/capacity − mean)/std = P·dy + y₀, y₀ = y(c = 0)
     let (dy, y0) = (1.0 / (s.capacity_kwh * c_std), -c_mean / c_std);
     // € per unit of network output in one interval.
-    let price = (1.0 - s.rho) * s.gamma_eur_per_kwh * s.capacity_kwh * s.dt_h * norm.rate_scale_per_h;
+    let price =
+        (1.0 - s.rho) * s.gamma_eur_per_kwh * s.capacity_kwh * s.dt_h * norm.rate_scale_per_h;
 
     // Variables: u (T), e (T), then (s, v1, v2) per unit and interval.
     let (u, e) = (|t: usize| t, |t: usize| steps + t);
@@ -178,7 +179,7 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
     let mut throughput_cones: Vec<(usize, usize, f64)> = Vec::new();
     // Calendar epigraphs: (log A + κ·y_soc, 1, t_cal) ∈ K_exp, with t_cal's cost.
     let mut calendar_cones: Vec<(Affine, usize, f64)> = Vec::new();
-    for t in 0..steps {
+    for (t, tangent) in tangent_q.iter_mut().enumerate() {
         let x = evaluator.x(&CellState {
             age_days: s.age_days,
             temperature_c: session.temperature_c[t],
@@ -220,7 +221,7 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
             constant: y0,
         };
         outputs.push((epigraphs.network(&weights.cycling, &[1.0], &c_y), price * b));
-        tangent_q[t] = -price * b * slope * dy;
+        *tangent = -price * b * slope * dy;
         constant -= price * b * f0;
         if weights.throughput > 0.0 {
             let w = epigraphs.next;
@@ -269,8 +270,11 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
         rows.push(&[(*v2, -1.0)], 0.0);
     }
     for (exponent, t_cal, _) in &calendar_cones {
-        let negated: Vec<(usize, f64)> =
-            exponent.terms.iter().map(|&(col, coef)| (col, -coef)).collect();
+        let negated: Vec<(usize, f64)> = exponent
+            .terms
+            .iter()
+            .map(|&(col, coef)| (col, -coef))
+            .collect();
         rows.push(&negated, exponent.constant);
         rows.push(&[], 1.0);
         rows.push(&[(*t_cal, -1.0)], 0.0);

@@ -247,16 +247,18 @@ pub fn schedule_fleet(
                             .map_err(|e| ("invalid", format!("{e:#}")))
                     })
                     .and_then(|session| {
-                        scheduler.schedule(&session, &label.display().to_string()).map_err(|e| {
-                            let kind = if e.is::<super::feasible::Infeasible>() {
-                                "infeasible"
-                            } else if e.is::<super::range::MissingEfc>() {
-                                "invalid"
-                            } else {
-                                "error"
-                            };
-                            (kind, format!("{e:#}"))
-                        })
+                        scheduler
+                            .schedule(&session, &label.display().to_string())
+                            .map_err(|e| {
+                                let kind = if e.is::<super::feasible::Infeasible>() {
+                                    "infeasible"
+                                } else if e.is::<super::range::MissingEfc>() {
+                                    "invalid"
+                                } else {
+                                    "error"
+                                };
+                                (kind, format!("{e:#}"))
+                            })
                     });
                 bar.inc(1);
                 match outcome {

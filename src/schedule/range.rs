@@ -24,7 +24,11 @@ pub struct MissingEfc {
 pub struct OutOfRange(pub String);
 
 /// Checks that `session` gives every input the model takes.
-pub fn require_inputs(norm: &Normalization, session: &Session, path: &str) -> Result<(), MissingEfc> {
+pub fn require_inputs(
+    norm: &Normalization,
+    session: &Session,
+    path: &str,
+) -> Result<(), MissingEfc> {
     if norm.efc.is_some() && session.file.efc.is_none() {
         return Err(MissingEfc {
             path: path.to_string(),
@@ -49,10 +53,25 @@ fn outside(name: &str, unit: &str, lo: f64, hi: f64, range: &Affine) -> Option<S
 }
 
 /// Warnings for a cell state outside the training range.
-pub fn state_warnings(norm: &Normalization, state: &crate::model::evaluator::CellState) -> Vec<String> {
+pub fn state_warnings(
+    norm: &Normalization,
+    state: &crate::model::evaluator::CellState,
+) -> Vec<String> {
     let mut out: Vec<String> = [
-        outside("age_days", " d", state.age_days, state.age_days, &norm.age_days),
-        outside("temperature", " °C", state.temperature_c, state.temperature_c, &norm.temperature_c),
+        outside(
+            "age_days",
+            " d",
+            state.age_days,
+            state.age_days,
+            &norm.age_days,
+        ),
+        outside(
+            "temperature",
+            " °C",
+            state.temperature_c,
+            state.temperature_c,
+            &norm.temperature_c,
+        ),
     ]
     .into_iter()
     .flatten()

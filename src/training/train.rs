@@ -158,7 +158,9 @@ pub fn train<N: RateNet>(
         // The backend's random generator is shared: seeding and drawing the initial weights
         // happen under one lock, so that runs in parallel threads stay reproducible.
         let net = {
-            let _guard = INIT.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+            let _guard = INIT
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
             device.seed(seed);
             // Parameters are drawn lazily; renumbering them materialises every one here.
             crate::model::ids::with_sequential_ids(init(&device, norm.n_x())).project()
@@ -175,7 +177,11 @@ pub fn train<N: RateNet>(
             history: Vec::with_capacity(settings.epochs),
             seed,
         };
-        let epochs = if settings.restarts > 1 { head } else { settings.epochs };
+        let epochs = if settings.restarts > 1 {
+            head
+        } else {
+            settings.epochs
+        };
         run_epochs(&mut run, 0..epochs)?;
         let loss = |r: &Run<N>| r.history.last().map_or(f64::INFINITY, |e| e.train);
         if best.as_ref().is_none_or(|b| loss(&run) < loss(b)) {
