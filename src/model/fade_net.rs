@@ -70,8 +70,8 @@ pub struct FadeNetConfig {
 /// ln(1 + v), so those terms are linear with a slope ≤ 0 (the rate's exponent p − 1), and
 /// the calendar's temperature term is non-decreasing: a tanh term plus a linear one with a
 /// slope ≥ 0, so that the rate keeps growing with temperature beyond the training range
-/// (Arrhenius) instead of saturating. The cycling temperature term is free, tanh plus linear
-/// (cycling wear can rise at low and at high temperature).
+/// (Arrhenius) instead of saturating. The cycling temperature term is free (cycling wear can
+/// rise at low and at high temperature).
 pub fn scale_terms(n_x: usize) -> (Vec<TermSpec>, Vec<TermSpec>) {
     let term = |column, trend| TermSpec { column, trend };
     let calendar = vec![
@@ -80,17 +80,9 @@ pub fn scale_terms(n_x: usize) -> (Vec<TermSpec>, Vec<TermSpec>) {
         term(1, Trend::LinearIncreasing),
     ];
     let cycling = if n_x > 2 {
-        vec![
-            term(1, Trend::Free),
-            term(1, Trend::Linear),
-            term(2, Trend::PowerLaw),
-        ]
+        vec![term(1, Trend::Free), term(2, Trend::PowerLaw)]
     } else {
-        vec![
-            term(0, Trend::Free),
-            term(1, Trend::Free),
-            term(1, Trend::Linear),
-        ]
+        vec![term(0, Trend::Free), term(1, Trend::Free)]
     };
     (calendar, cycling)
 }

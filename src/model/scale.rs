@@ -31,8 +31,6 @@ pub enum Trend {
     /// Linear with a slope ≥ 0 (an Arrhenius-like exponential growth of the rate, which
     /// keeps growing outside the training range where a tanh term saturates).
     LinearIncreasing,
-    /// Linear with a free slope.
-    Linear,
 }
 
 /// One term of a scale: the column of x it reads and its allowed trend.
@@ -54,7 +52,7 @@ pub struct AdditiveScale {
     /// Per term: 0 free, 1 increasing, −1 decreasing.
     trends: Vec<i8>,
     /// The columns of x that enter linearly, with θ `[n, 1]` and the sign of each slope:
-    /// −1: −softplus(θ), +1: softplus(θ), 0: θ.
+    /// −1: −softplus(θ), +1: softplus(θ).
     power_columns: Vec<usize>,
     power_signs: Vec<i8>,
     power: Option<Param<Tensor<2>>>,
@@ -68,12 +66,7 @@ pub struct AdditiveScale {
 
 /// Builds an [`AdditiveScale`] over the given terms with `width` hidden units per term.
 pub fn additive_scale(terms: &[TermSpec], width: usize, device: &Device) -> AdditiveScale {
-    let linear = |t: &TermSpec| {
-        matches!(
-            t.trend,
-            Trend::PowerLaw | Trend::LinearIncreasing | Trend::Linear
-        )
-    };
+    let linear = |t: &TermSpec| matches!(t.trend, Trend::PowerLaw | Trend::LinearIncreasing);
     let power_columns: Vec<usize> = terms
         .iter()
         .filter(|t| linear(t))
@@ -84,8 +77,7 @@ pub fn additive_scale(terms: &[TermSpec], width: usize, device: &Device) -> Addi
         .filter(|t| linear(t))
         .map(|t| match t.trend {
             Trend::PowerLaw => -1,
-            Trend::LinearIncreasing => 1,
-            _ => 0,
+            _ => 1,
         })
         .collect();
     let terms: Vec<TermSpec> = terms.iter().copied().filter(|t| !linear(t)).collect();
@@ -174,14 +166,8 @@ impl AdditiveScale {
         let power = self.power.as_ref().map(|p| {
             let theta = p.val();
             let signs: Vec<f32> = self.power_signs.iter().map(|&s| f32::from(s)).collect();
-            let free: Vec<f32> = self
-                .power_signs
-                .iter()
-                .map(|&s| if s == 0 { 1.0 } else { 0.0 })
-                .collect();
             let n = signs.len();
-            let column = |v: Vec<f32>| Tensor::<2>::from_data(TensorData::new(v, [n, 1]), &device);
-            softplus(theta.clone(), 1.0) * column(signs) + theta * column(free)
+            softplus(theta, 1.0) * Tensor::<2>::from_data(TensorData::new(signs, [n, 1]), &device)
         });
         (w, v, power)
     }
