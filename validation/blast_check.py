@@ -150,13 +150,13 @@ def main():
         margin_model = result[1.0][0] - result[0.0][0]
         margin_true = result[1.0][1] - result[0.0][1]
         margin = margin_model / margin_true if margin_true > 0 else float("nan")
-        passed = abs(level - 1) <= args.tolerance and abs(margin - 1) <= args.tolerance
+        passed = bool(abs(level - 1) <= args.tolerance and abs(margin - 1) <= args.tolerance)
         ok &= passed
-        rows.append(dict(case=label, age_days=days, efc=round(efc, 1), base_c=base_c,
+        rows.append(dict(case=label, age_days=days, efc=round(float(efc), 1), base_c=base_c,
                          v2g_h=v2g_h, session_c=session_c,
-                         fade_rho0_model=result[0.0][0], fade_rho0_true=result[0.0][1],
-                         extra_rho1_model=margin_model, extra_rho1_true=margin_true,
-                         level_ratio=level, margin_ratio=margin, passed=passed))
+                         fade_rho0_model=float(result[0.0][0]), fade_rho0_true=float(result[0.0][1]),
+                         extra_rho1_model=float(margin_model), extra_rho1_true=float(margin_true),
+                         level_ratio=float(level), margin_ratio=float(margin), passed=passed))
     if args.json:
         print(json.dumps(rows))
     else:
