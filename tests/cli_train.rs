@@ -47,10 +47,10 @@ fn checkpoint_holds_weights_config_metrics_and_loss_history() {
         loss.lines().next().unwrap(),
         "epoch,learning_rate,train_loss,validation_loss"
     );
-    assert_eq!(loss.lines().count(), 61);
+    assert_eq!(loss.lines().count(), 121);
     let metrics: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(ckpt.join("metrics.json")).unwrap()).unwrap();
-    assert_eq!(metrics["epochs"], 60);
+    assert_eq!(metrics["epochs"], 120);
     assert!((metrics["learning_rate_final"].as_f64().unwrap() - 0.004).abs() < 1e-9);
     assert!(metrics["evaluation"]["cells"][0]["r2"].as_f64().unwrap() > 0.9);
 }
@@ -155,7 +155,7 @@ fn killed_training_leaves_the_previous_checkpoint_loadable() {
     let config = test_config(dir.path());
     let long = std::fs::read_to_string(&config)
         .unwrap()
-        .replace("epochs = 60", "epochs = 100000");
+        .replace("epochs = 120", "epochs = 100000");
     std::fs::write(&config, long).unwrap();
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_v2g"))
         .current_dir(dir.path())
@@ -219,7 +219,7 @@ fn checkpoint_from_an_incompatible_model_config() {
         let text = std::fs::read_to_string(c.join("config.toml")).unwrap();
         std::fs::write(
             c.join("config.toml"),
-            text.replace("hidden = [\n    32,", "hidden = [\n    16,"),
+            text.replace("hidden = [\n    8,", "hidden = [\n    16,"),
         )
         .unwrap();
     });
@@ -227,6 +227,6 @@ fn checkpoint_from_an_incompatible_model_config() {
     assert!(text.contains("16"), "edit did not apply: {text}");
     assert_input_error(
         &eval(dir.path(), &ckpt, &[]),
-        &["model.bpk", "[16, 8, 1]", "incompatible"],
+        &["model.bpk", "[16, 4, 1]", "incompatible"],
     );
 }

@@ -129,7 +129,7 @@ pub fn run(checkpoint: &Path, query: &RatesQuery, out: &Path, json: bool) -> Res
             let scaled_efc = if query.age_days > 0.0 {
                 efc * age / query.age_days
             } else {
-                efc
+                efc + age * norm.efc.map_or(0.0, |e| e.max / norm.age_days.max.max(1.0))
             };
             let s = CellState {
                 age_days: age,
