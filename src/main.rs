@@ -122,7 +122,7 @@ enum Command {
     Fleet {
         #[arg(long, default_value = "checkpoints/picnn")]
         checkpoint: PathBuf,
-        /// One row per EV: id, start (or arrival, departure), horizon_h, e0, e_des, capacity_kwh, p_max_kw, rho, age_days.
+        /// One row per EV: id, start (or arrival, departure), horizon_h, e0, e_des, capacity_kwh, p_max_kw, rho, age_days, efc, eta.
         #[arg(long)]
         sessions: PathBuf,
         /// Base session: defaults and the shared tariff and temperature sources.
