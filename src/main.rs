@@ -25,7 +25,7 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
-    /// Train the PICNN fade-rate model (and its baselines) and write a checkpoint.
+    /// Train the fade-rate model (calendar ageing + cycling PICNN) and its baselines; write a checkpoint.
     Train {
         #[arg(long, default_value = "configs/picnn.toml")]
         config: PathBuf,
