@@ -77,3 +77,64 @@ fn fleet_file_with_an_unknown_column() {
     let out = fleet(dir.path(), &sessions, &[]);
     common::assert_input_error(&out, &["sessions.csv", "unknown column `soc`", "e0"]);
 }
+
+/// A fleet where no row can be scheduled still writes its per-row statuses, then exits 2.
+#[test]
+fn fleet_with_no_schedulable_row_exits_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let sessions = dir.path().join("sessions.csv");
+    std::fs::write(&sessions, "id,e0\nev-1,1.4\nev-2,-0.1\n").unwrap();
+    let results = dir.path().join("results.csv");
+    let out = fleet(dir.path(), &sessions, &["--out", results.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2), "{}", common::stderr(&out));
+    let err = common::stderr(&out);
+    assert!(
+        err.contains("none of the 2 session(s) could be scheduled"),
+        "{err}"
+    );
+    let csv = std::fs::read_to_string(&results).unwrap();
+    assert_eq!(
+        csv.lines().filter(|l| l.contains(",invalid,")).count(),
+        2,
+        "{csv}"
+    );
+}
+
+/// A row's `efc` reaches the model: more throughput so far prices cycling differently.
+#[test]
+fn fleet_rows_carry_efc() {
+    let dir = tempfile::tempdir().unwrap();
+    let sessions = dir.path().join("sessions.csv");
+    std::fs::write(&sessions, "id,efc\nyoung,20\nworn,700\nbad,-1\n").unwrap();
+    let out = fleet(
+        dir.path(),
+        &sessions,
+        &[
+            "--json",
+            "--out",
+            dir.path().join("r.csv").to_str().unwrap(),
+        ],
+    );
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let report: serde_json::Value = serde_json::from_str(common::stdout(&out).trim()).unwrap();
+    let row = |id: &str| {
+        report["rows"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["id"] == id)
+            .unwrap()
+            .clone()
+    };
+    let (young, worn) = (row("young"), row("worn"));
+    assert_eq!(young["status"], "ok");
+    assert_eq!(worn["status"], "ok");
+    assert_ne!(young["degradation_cost_eur"], worn["degradation_cost_eur"]);
+    assert_eq!(row("bad")["status"], "invalid");
+    assert!(
+        row("bad")["reason"]
+            .as_str()
+            .unwrap()
+            .contains("`efc` = -1")
+    );
+}

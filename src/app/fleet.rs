@@ -220,5 +220,13 @@ pub fn run(
         );
         println!("{} and {}", out.display(), profiles_path(out).display());
     }
+    if totals.scheduled == 0 && totals.sessions > 0 {
+        return Err(crate::schedule::fleet::FleetError::NothingScheduled {
+            path: sessions.to_path_buf(),
+            rows: totals.sessions,
+            results: out.to_path_buf(),
+        }
+        .into());
+    }
     Ok(())
 }

@@ -44,6 +44,16 @@ pub enum FleetError {
     UnknownColumn { path: PathBuf, column: String },
     #[error("{}: no column `id`", path.display())]
     NoId { path: PathBuf },
+    #[error(
+        "{}: none of the {rows} session(s) could be scheduled (see the status of each row in {}); fix the rows or the base session",
+        path.display(),
+        results.display()
+    )]
+    NothingScheduled {
+        path: PathBuf,
+        rows: usize,
+        results: PathBuf,
+    },
 }
 
 /// One EV of the fleet file, as text.
