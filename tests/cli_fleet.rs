@@ -138,3 +138,27 @@ fn fleet_rows_carry_efc() {
             .contains("`efc` = -1")
     );
 }
+
+/// The base session is checked on its own first, even where every row overrides the bad field.
+#[test]
+fn fleet_refuses_a_bad_base_session_before_any_row() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = common::session_with(dir.path(), "rho = 0.5", "rho = 1.5");
+    let sessions = dir.path().join("sessions.csv");
+    std::fs::write(&sessions, "id,rho\nev-1,0.5\n").unwrap();
+    let results = dir.path().join("r.csv");
+    let args = [
+        "fleet",
+        "--checkpoint",
+        common::shared_checkpoint().to_str().unwrap(),
+        "--sessions",
+        sessions.to_str().unwrap(),
+        "--session",
+        base.to_str().unwrap(),
+        "--out",
+        results.to_str().unwrap(),
+    ];
+    let out = common::v2g(dir.path(), &args);
+    common::assert_input_error(&out, &["session.toml", "`rho` = 1.5"]);
+    assert!(!results.exists());
+}

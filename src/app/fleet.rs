@@ -139,6 +139,13 @@ pub fn run(
 ) -> Result<()> {
     let (model, device) = load_model(checkpoint)?;
     let base: SessionFile = read_toml(session)?;
+    // A bad base session is reported once, before any row, even where rows override the
+    // offending field.
+    crate::schedule::session::Session::resolve(
+        base.clone(),
+        session,
+        &crate::schedule::series::SeriesCache::default(),
+    )?;
     let rows = read_rows(sessions)?;
     let bar = if json {
         ProgressBar::hidden()

@@ -234,7 +234,20 @@ pub fn run(
     if json {
         println!("{}", serde_json::to_string(&report)?);
     } else {
-        println!("{}", summary(&report.schedule));
+        if method == Method::Conic {
+            let s = &report.schedule;
+            println!(
+                "ρ = {:.3}: V2G cost {:.4} €, degradation cost {:.4} €, objective {:.4} €\n{}\nfinal energy {:.4} pu",
+                s.rho,
+                s.v2g_cost_eur,
+                s.degradation_cost_eur,
+                s.objective_eur,
+                wear_line(s),
+                s.energy_pu.last().copied().unwrap_or(f64::NAN)
+            );
+        } else {
+            println!("{}", summary(&report.schedule));
+        }
         if let (Some(bound), Some(gap)) = (report.lower_bound_eur, report.gap_rel) {
             println!(
                 "cone program: objective {:.6} €, dual bound {:.6} €, relative gap {:.1e}, {:.1} ms",
