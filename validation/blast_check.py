@@ -6,7 +6,8 @@ cells). For each case this script
 
 1. ages a BLAST-Lite cell day by day with an EV-like use (morning and evening drives,
    V2G on workdays, home charging to 0.8-0.9, rest; ambient = base + 8 K seasonal +
-   3 K daily), one state update per day, counting its equivalent full cycles;
+   3 K daily; with --reference-tests a full capacity check every 14 days, as the shipped
+   cells have), one state update per day, counting its equivalent full cycles;
 2. runs `v2g schedule --json` at rho = 0 and rho = 1 for a session at that age and
    throughput, at the case's session temperature;
 3. replays each schedule's energy_pu (the state of charge) at the session temperature on a
@@ -78,12 +79,26 @@ def ev_day(day, base_c, v2g_hours, rng, soc_start):
     return times, np.array(soc), base_c + season + daily
 
 
-def aged_cell(days, base_c, v2g_hours, seed):
+def reference_day(day, base_c, soc_start):
+    """A capacity check as the shipped cells have one: charge to full, discharge at about
+    0.37 C (1 A) to empty, recharge to 0.85; ambient as on any day."""
+    season = 8.0 * math.sin(2 * math.pi * (day - 110) / 365.0)
+    h = 3600.0
+    t = [0.0, 9 * h, 9 * h + (1 - soc_start) / 0.7 * h, 12 * h + 2.7 * h, 18.5 * h, 18.5 * h + 0.85 / 0.22 * h, DAY]
+    s = [soc_start, soc_start, 1.0, 0.0, 0.0, 0.85, 0.85]
+    times = np.array(t)
+    return times, np.array(s), base_c + season + 3.0 * np.sin(2 * math.pi * (times / DAY - 0.375))
+
+
+def aged_cell(days, base_c, v2g_hours, seed, reference_tests=False):
     cell = Nca_Gr_Panasonic3Ah_Battery(degradation_scalar=1)
     rng = np.random.default_rng(seed)
     soc, efc = 0.85, 0.0
     for day in range(days):
-        t, s, temp = ev_day(day, base_c, v2g_hours, rng, soc)
+        if reference_tests and day % 14 == 0:
+            t, s, temp = reference_day(day, base_c, soc)
+        else:
+            t, s, temp = ev_day(day, base_c, v2g_hours, rng, soc)
         cell.update_battery_state(day * DAY + t, s, temp)
         efc += np.sum(np.abs(np.diff(s))) / 2
         soc = s[-1]
@@ -128,12 +143,14 @@ def main():
     parser.add_argument("--binary", default="target/release/v2g")
     parser.add_argument("--tolerance", type=float, default=0.30)
     parser.add_argument("--json", action="store_true")
+    parser.add_argument("--reference-tests", action="store_true",
+                        help="give the histories a capacity check every 14 days, as the shipped cells have")
     args = parser.parse_args()
     repo = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     prices = os.path.join(repo, "data/prices/nl_day_ahead_hourly_utc.csv")
     rows, ok = [], True
     for i, (label, days, base_c, v2g_h, session_c, start) in enumerate(CASES):
-        cell, efc = aged_cell(days, base_c, v2g_h, seed=100 + i)
+        cell, efc = aged_cell(days, base_c, v2g_h, seed=100 + i, reference_tests=args.reference_tests)
         session = (
             f"age_days = {days}\nefc = {efc:.3f}\ne0 = 0.5\ne_des = 0.7\n"
             f"[tariff]\nfile = \"{prices}\"\nstart = \"{start}\"\n"
