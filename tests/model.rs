@@ -30,7 +30,7 @@ proptest! {
     #[test]
     fn convex_in_y_for_random_weights(seed in 0u64..1_000_000, age in -3.0f64..3.0, temp in -3.0f64..3.0,
                                       y in -4.0f64..4.0, h in 0.01f64..2.0) {
-        let weights = random_picnn(seed).weights();
+        let weights = random_picnn(seed).weights().unwrap();
         prop_assert!(weights.min_convex_weight() >= 0.0);
         let f = |y: f64| weights.forward(&[age, temp], y);
         let second = f(y - h) - 2.0 * f(y) + f(y + h);
@@ -44,7 +44,7 @@ proptest! {
 #[test]
 fn f64_reference_matches_burn_forward() {
     let net = random_picnn(3).valid();
-    let weights = net.weights();
+    let weights = net.weights().unwrap();
     let cpu = device::cpu();
     let xs: Vec<f32> = (0..20)
         .flat_map(|i| [i as f32 * 0.3 - 3.0, 1.5 - i as f32 * 0.15])
@@ -82,16 +82,16 @@ fn optimiser_step_then_clip_keeps_convex_weights_nonnegative() {
     let grads = GradientsParams::from_grads(loss.backward(), &net);
     let stepped = optimizer.step(0.5, net, grads);
     assert!(
-        stepped.weights().min_convex_weight() < 0.0,
+        stepped.weights().unwrap().min_convex_weight() < 0.0,
         "the step alone must leave some W(z) negative"
     );
     net = stepped.clamp_convex_weights();
-    assert!(net.weights().min_convex_weight() >= 0.0);
+    assert!(net.weights().unwrap().min_convex_weight() >= 0.0);
     // The clipped parameters stay trainable: a second step runs.
     let loss = net.forward(x, y).sum();
     let grads = GradientsParams::from_grads(loss.backward(), &net);
     let net = optimizer.step(0.5, net, grads).clamp_convex_weights();
-    assert!(net.weights().min_convex_weight() >= 0.0);
+    assert!(net.weights().unwrap().min_convex_weight() >= 0.0);
 }
 
 #[test]
@@ -135,7 +135,7 @@ fn cycling_wear_is_nonnegative_with_its_minimum_zero_at_rest() {
     use v2g::model::evaluator::{CellState, RateEvaluator};
     let cpu = device::cpu();
     let checkpoint = Checkpoint::load(common::shared_checkpoint(), &cpu).unwrap();
-    let model = RateEvaluator::new(&checkpoint.model);
+    let model = RateEvaluator::new(&checkpoint.model).unwrap();
     let n = &model.norm;
     let grid = |lo: f64, hi: f64, k: usize| -> Vec<f64> {
         (0..k)

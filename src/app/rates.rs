@@ -44,7 +44,7 @@ fn flag(key: &str, value: String, fix: &str) -> ConfigError {
 
 pub fn run(checkpoint: &Path, query: &RatesQuery, out: &Path, json: bool) -> Result<()> {
     let checkpoint = Checkpoint::load(checkpoint, &device::cpu())?;
-    let model = RateEvaluator::new(&checkpoint.model);
+    let model = RateEvaluator::new(&checkpoint.model)?;
     let norm = &model.norm;
     let efc = match (norm.efc.is_some(), query.efc) {
         (true, Some(efc)) if efc.is_finite() && efc >= 0.0 => efc,

@@ -6,6 +6,7 @@
 use serde::Serialize;
 
 use super::FadeModel;
+use super::fade::TensorReadError;
 use super::fade_net::FadeNet;
 use super::normalization::Normalization;
 use super::weights::FadeWeights;
@@ -40,11 +41,11 @@ pub struct RateEvaluator {
 }
 
 impl RateEvaluator {
-    pub fn new(model: &FadeModel<FadeNet>) -> Self {
-        Self {
-            weights: model.net.weights(),
+    pub fn new(model: &FadeModel<FadeNet>) -> Result<Self, TensorReadError> {
+        Ok(Self {
+            weights: model.net.weights()?,
             norm: model.norm.clone(),
-        }
+        })
     }
 
     /// Normalised x of a state.

@@ -45,6 +45,7 @@ use burn::nn::Initializer;
 use burn::tensor::activation::softplus;
 use burn::tensor::{Device, Tensor};
 
+use super::fade::{TensorReadError, scalar};
 use super::picnn::{Picnn, PicnnConfig};
 use super::scale::{AdditiveScale, TermSpec, Trend, additive_scale};
 use super::weights::FadeWeights;
@@ -167,17 +168,14 @@ impl FadeNet {
     }
 
     /// The weights as plain numbers.
-    pub fn weights(&self) -> FadeWeights {
-        FadeWeights {
-            calendar_scale: self.calendar_scale.weights(),
-            soc_exponent: self
-                .soc_exponent
-                .as_ref()
-                .map(|theta| super::fade::scalar(softplus(theta.val(), 1.0)).unwrap_or(f64::NAN)),
-            cycling_scale: self.cycling_scale.weights(),
-            throughput: super::fade::scalar(softplus(self.throughput.val(), 1.0))
-                .unwrap_or(f64::NAN),
-            cycling: self.cycling.weights(),
-        }
+    pub fn weights(&self) -> Result<FadeWeights, TensorReadError> {
+        let positive = |theta: &Param<Tensor<1>>| scalar(softplus(theta.val(), 1.0));
+        Ok(FadeWeights {
+            calendar_scale: self.calendar_scale.weights()?,
+            soc_exponent: self.soc_exponent.as_ref().map(positive).transpose()?,
+            cycling_scale: self.cycling_scale.weights()?,
+            throughput: positive(&self.throughput)?,
+            cycling: self.cycling.weights()?,
+        })
     }
 }

@@ -19,6 +19,7 @@ use burn::nn::{Linear, LinearConfig};
 use burn::tensor::activation::{relu, sigmoid, softplus, tanh};
 use burn::tensor::{Device, Tensor};
 
+use super::fade::{TensorReadError, values};
 use super::weights::{Dense, LayerWeights, PicnnWeights};
 
 /// Number of convex inputs y of one PICNN.
@@ -155,37 +156,33 @@ impl Picnn {
     }
 
     /// The weights as plain numbers.
-    pub fn weights(&self) -> PicnnWeights {
-        PicnnWeights {
-            x_path: self.x_path.iter().map(dense).collect(),
+    pub fn weights(&self) -> Result<PicnnWeights, TensorReadError> {
+        let optional = |l: &Option<Linear>| l.as_ref().map(dense).transpose();
+        Ok(PicnnWeights {
+            x_path: self.x_path.iter().map(dense).collect::<Result<_, _>>()?,
             layers: self
                 .layers
                 .iter()
-                .map(|l| LayerWeights {
-                    gate: l.gate.as_ref().map(dense),
-                    z: l.z.as_ref().map(dense),
-                    y_gate: dense(&l.y_gate),
-                    y: dense(&l.y),
-                    u: dense(&l.u),
+                .map(|l| {
+                    Ok(LayerWeights {
+                        gate: optional(&l.gate)?,
+                        z: optional(&l.z)?,
+                        y_gate: dense(&l.y_gate)?,
+                        y: dense(&l.y)?,
+                        u: dense(&l.u)?,
+                    })
                 })
-                .collect(),
-        }
+                .collect::<Result<_, TensorReadError>>()?,
+        })
     }
 }
 
-fn values(t: Tensor<1>) -> Vec<f64> {
-    t.into_data()
-        .convert::<f64>()
-        .try_to_vec::<f64>()
-        .unwrap_or_default()
-}
-
-pub(crate) fn dense(linear: &Linear) -> Dense {
+fn dense(linear: &Linear) -> Result<Dense, TensorReadError> {
     let [d_in, d_out] = linear.weight.val().dims();
-    Dense {
+    Ok(Dense {
         d_in,
         d_out,
-        weight: values(linear.weight.val().flatten(0, 1)),
-        bias: linear.bias.as_ref().map(|b| values(b.val())),
-    }
+        weight: values(linear.weight.val().flatten::<1>(0, 1))?,
+        bias: linear.bias.as_ref().map(|b| values(b.val())).transpose()?,
+    })
 }

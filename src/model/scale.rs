@@ -17,6 +17,8 @@ use burn::tensor::activation::{softplus, tanh};
 use burn::tensor::{Device, Int, Tensor, TensorData};
 use serde::{Deserialize, Serialize};
 
+use super::fade::{TensorReadError, scalar, values};
+
 /// The direction a term is allowed to move in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -172,24 +174,21 @@ impl AdditiveScale {
         (w, v, power)
     }
 
-    pub fn weights(&self) -> ScaleWeights {
-        let values = |t: Tensor<2>| super::fade::values(t).unwrap_or_default();
-        let [n, width] = self.weight.val().dims();
+    pub fn weights(&self) -> Result<ScaleWeights, TensorReadError> {
+        let [_, width] = self.weight.val().dims();
         let (weight, out, power) = self.effective();
-        let rows = |flat: Vec<f64>| flat.chunks(width).map(<[f64]>::to_vec).collect::<Vec<_>>();
-        ScaleWeights {
+        let rows = |t: Tensor<2>| -> Result<Vec<Vec<f64>>, TensorReadError> {
+            Ok(values(t)?.chunks(width).map(<[f64]>::to_vec).collect())
+        };
+        Ok(ScaleWeights {
             columns: self.columns.clone(),
-            weight: rows(values(weight)),
-            bias: rows(values(self.bias.val())),
-            out: rows(values(out)),
+            weight: rows(weight)?,
+            bias: rows(self.bias.val())?,
+            out: rows(out)?,
             power_columns: self.power_columns.clone(),
-            power: power.map(values).unwrap_or_default(),
-            out_bias: super::fade::values(self.out_bias.val())
-                .ok()
-                .and_then(|v| v.first().copied())
-                .unwrap_or(f64::NAN),
-        }
-        .check(n)
+            power: power.map(values).transpose()?.unwrap_or_default(),
+            out_bias: scalar(self.out_bias.val())?,
+        })
     }
 }
 
@@ -210,14 +209,6 @@ pub struct ScaleWeights {
 }
 
 impl ScaleWeights {
-    /// Keeps the term count consistent (a conversion that lost values yields NaN terms).
-    fn check(mut self, n: usize) -> Self {
-        for rows in [&mut self.weight, &mut self.bias, &mut self.out] {
-            rows.resize(n, vec![f64::NAN]);
-        }
-        self
-    }
-
     /// log A(x) for one normalised input.
     pub fn log_scale(&self, x: &[f64]) -> f64 {
         let mut sum = self.out_bias;

@@ -46,6 +46,8 @@ use crate::model::{FadeModel, FadeNet};
 pub enum ConicError {
     #[error(transparent)]
     NotConvex(#[from] NotConvex),
+    #[error(transparent)]
+    Weights(#[from] crate::model::fade::TensorReadError),
     #[error("clarabel rejected the cone program: {0}")]
     Setup(String),
     #[error("the exponential-cone program ended with clarabel status {status:?}")]
@@ -145,7 +147,7 @@ pub struct NotConvex {
 /// Builds and solves the cone program of `session` with `model`.
 pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResult, ConicError> {
     let clock = Instant::now();
-    let evaluator = RateEvaluator::new(model);
+    let evaluator = RateEvaluator::new(model)?;
     let min_weight = evaluator.weights.min_convex_weight();
     if min_weight < 0.0 {
         return Err(NotConvex { min_weight }.into());

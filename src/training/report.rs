@@ -68,6 +68,6 @@ pub fn evaluate(
             mlp: report(cells, network(mlp, device))?,
             constant: report(cells, |c| Ok(vec![constant_rate; c.usage.len()]))?,
         },
-        convexity: ConvexityReport::check(&RateEvaluator::new(picnn)),
+        convexity: ConvexityReport::check(&RateEvaluator::new(picnn)?),
     })
 }
