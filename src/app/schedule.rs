@@ -102,15 +102,24 @@ pub fn warn(warnings: &[String], strict: bool) -> Result<()> {
     Ok(())
 }
 
-pub fn summary(s: &Schedule) -> String {
+/// The costs, the wear split and the final energy of a schedule, however it was found.
+fn outcome(s: &Schedule) -> String {
     format!(
-        "ρ = {:.3}: V2G cost {:.4} €, degradation cost {:.4} €, objective {:.4} €\n{}\nfinal energy {:.4} pu; {} iterations, converged: {}, gradient-mapping norm {:.2e}, {:.1} ms (gradients {:.1} ms in {}, values {:.1} ms in {}, projections {:.1} ms in {}){}{}",
+        "ρ = {:.3}: V2G cost {:.4} €, degradation cost {:.4} €, objective {:.4} €\n{}\nfinal energy {:.4} pu",
         s.rho,
         s.v2g_cost_eur,
         s.degradation_cost_eur,
         s.objective_eur,
         wear_line(s),
         s.energy_pu.last().copied().unwrap_or(f64::NAN),
+    )
+}
+
+/// [`outcome`] and PGD's account of the solve.
+pub fn summary(s: &Schedule) -> String {
+    format!(
+        "{}; {} iterations, converged: {}, gradient-mapping norm {:.2e}, {:.1} ms (gradients {:.1} ms in {}, values {:.1} ms in {}, projections {:.1} ms in {}){}{}",
+        outcome(s),
         s.iterations,
         s.converged,
         s.grad_map_norm,
@@ -235,16 +244,7 @@ pub fn run(
         println!("{}", serde_json::to_string(&report)?);
     } else {
         if method == Method::Conic {
-            let s = &report.schedule;
-            println!(
-                "ρ = {:.3}: V2G cost {:.4} €, degradation cost {:.4} €, objective {:.4} €\n{}\nfinal energy {:.4} pu",
-                s.rho,
-                s.v2g_cost_eur,
-                s.degradation_cost_eur,
-                s.objective_eur,
-                wear_line(s),
-                s.energy_pu.last().copied().unwrap_or(f64::NAN)
-            );
+            println!("{}", outcome(&report.schedule));
         } else {
             println!("{}", summary(&report.schedule));
         }

@@ -52,58 +52,49 @@ fn outside(name: &str, unit: &str, lo: f64, hi: f64, range: &Affine) -> Option<S
     })
 }
 
+/// Warnings for the cell's state: an age, a temperature range and, if the model uses it,
+/// throughput.
+fn state_range_warnings(
+    norm: &Normalization,
+    age_days: f64,
+    (t_lo, t_hi): (f64, f64),
+    efc: Option<f64>,
+) -> Vec<String> {
+    let mut out: Vec<String> = [
+        outside("age_days", " d", age_days, age_days, &norm.age_days),
+        outside("temperature", " °C", t_lo, t_hi, &norm.temperature_c),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    if let (Some(range), Some(efc)) = (&norm.efc, efc) {
+        out.extend(outside("efc", "", efc, efc, range));
+    }
+    out
+}
+
 /// Warnings for a cell state outside the training range.
 pub fn state_warnings(
     norm: &Normalization,
     state: &crate::model::evaluator::CellState,
 ) -> Vec<String> {
-    let mut out: Vec<String> = [
-        outside(
-            "age_days",
-            " d",
-            state.age_days,
-            state.age_days,
-            &norm.age_days,
-        ),
-        outside(
-            "temperature",
-            " °C",
-            state.temperature_c,
-            state.temperature_c,
-            &norm.temperature_c,
-        ),
-    ]
-    .into_iter()
-    .flatten()
-    .collect();
-    if let Some(range) = &norm.efc {
-        out.extend(outside("efc", "", state.efc, state.efc, range));
-    }
-    out
+    let t = state.temperature_c;
+    state_range_warnings(norm, state.age_days, (t, t), Some(state.efc))
 }
 
 /// One warning per session condition outside the model's training range. The C-rate and
 /// state of charge are checked over what the session allows (±p_max/capacity, [e_min, e_max]).
 pub fn warnings(norm: &Normalization, session: &Session) -> Vec<String> {
     let s = &session.file;
-    let (t_lo, t_hi) = session
+    let temperatures = session
         .temperature_c
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &t| {
             (lo.min(t), hi.max(t))
         });
+    let mut out = state_range_warnings(norm, s.age_days, temperatures, s.efc);
     let c_max = s.p_max_kw / s.capacity_kwh;
-    let mut out: Vec<String> = [
-        outside("age_days", " d", s.age_days, s.age_days, &norm.age_days),
-        outside("temperature", " °C", t_lo, t_hi, &norm.temperature_c),
-        outside("C-rate", " /h", -c_max, c_max, &norm.c_rate),
-    ]
-    .into_iter()
-    .flatten()
-    .collect();
-    if let (Some(range), Some(efc)) = (&norm.efc, s.efc) {
-        out.extend(outside("efc", "", efc, efc, range));
-    }
+    out.extend(outside("C-rate", " /h", -c_max, c_max, &norm.c_rate));
     if let Some(range) = &norm.soc {
         out.extend(outside("state of charge", " pu", s.e_min, s.e_max, range));
     }
