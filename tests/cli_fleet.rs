@@ -6,7 +6,11 @@ use std::path::Path;
 
 /// Runs `v2g fleet` on `sessions` with the default session and the shared checkpoint.
 fn fleet(dir: &Path, sessions: &Path, extra: &[&str]) -> std::process::Output {
-    let session = common::session_with(dir, "", "");
+    fleet_with(dir, &common::session_with(dir, "", ""), sessions, extra)
+}
+
+/// Runs `v2g fleet` on `sessions` with the base session `session` and the shared checkpoint.
+fn fleet_with(dir: &Path, session: &Path, sessions: &Path, extra: &[&str]) -> std::process::Output {
     let mut args = vec![
         "fleet",
         "--checkpoint",
@@ -147,18 +151,12 @@ fn fleet_refuses_a_bad_base_session_before_any_row() {
     let sessions = dir.path().join("sessions.csv");
     std::fs::write(&sessions, "id,rho\nev-1,0.5\n").unwrap();
     let results = dir.path().join("r.csv");
-    let args = [
-        "fleet",
-        "--checkpoint",
-        common::shared_checkpoint().to_str().unwrap(),
-        "--sessions",
-        sessions.to_str().unwrap(),
-        "--session",
-        base.to_str().unwrap(),
-        "--out",
-        results.to_str().unwrap(),
-    ];
-    let out = common::v2g(dir.path(), &args);
+    let out = fleet_with(
+        dir.path(),
+        &base,
+        &sessions,
+        &["--out", results.to_str().unwrap()],
+    );
     common::assert_input_error(&out, &["session.toml", "`rho` = 1.5"]);
     assert!(!results.exists());
 }
