@@ -17,6 +17,7 @@ use serde::{Deserialize, Serialize};
 
 use super::dataset::FadeTargets;
 use crate::data::PreparedCell;
+use crate::model::fade::scalar;
 use crate::model::{FadeModel, Normalization, OptionalInputs, RateNet};
 
 static INIT: std::sync::Mutex<()> = std::sync::Mutex::new(());
@@ -208,8 +209,4 @@ struct Run<N: RateNet> {
     schedule: burn::lr_scheduler::module_lr_scheduler::ModuleLrScheduler,
     history: Vec<EpochLoss>,
     seed: u64,
-}
-
-fn scalar(t: burn::tensor::Tensor<1>) -> Result<f64> {
-    Ok(crate::model::fade::scalar(t)?)
 }
