@@ -134,14 +134,35 @@ impl FadeNetConfig {
     }
 }
 
+/// log A(x) and log B(x) of a batch, `[batch, 1]` each: they depend on the cell's state only,
+/// so a schedule computes them once per session.
+#[derive(Debug, Clone)]
+pub struct StateScales {
+    log_calendar: Tensor<2>,
+    log_cycling: Tensor<2>,
+}
+
 impl FadeNet {
+    /// The state-dependent factors at normalised x `[batch, n_x]`.
+    pub fn state_scales(&self, x: Tensor<2>) -> StateScales {
+        StateScales {
+            log_calendar: self.calendar_scale.log_scale(x.clone()),
+            log_cycling: self.cycling_scale.log_scale(x),
+        }
+    }
+
     /// Calendar and cycling parts, `[batch, 1]` each, both ≥ 0 (before the rate scale).
     pub fn parts(&self, input: &NetInput) -> (Tensor<2>, Tensor<2>) {
+        self.parts_at(&self.state_scales(input.x.clone()), input)
+    }
+
+    /// [`Self::parts`] with the state-dependent factors given (`input.x` is not read).
+    pub fn parts_at(&self, scales: &StateScales, input: &NetInput) -> (Tensor<2>, Tensor<2>) {
         // The convex nets' non-convex input is the constant 1: their x path, gates and
         // y-gates are computed once ([1, ·]) and broadcast over the batch.
-        let device = input.x.device();
+        let device = input.c.device();
         let one = Tensor::<2>::ones([1, 1], &device);
-        let mut log_calendar = self.calendar_scale.log_scale(input.x.clone());
+        let mut log_calendar = scales.log_calendar.clone();
         if let Some(theta) = &self.soc_exponent {
             let kappa = softplus(theta.val(), 1.0).reshape([1, 1]);
             log_calendar = log_calendar + input.soc.clone() * kappa;
@@ -155,7 +176,7 @@ impl FadeNet {
         let delta = THROUGHPUT_SMOOTHING as f32;
         let hinge = (input.c_raw.clone().powi_scalar(2) + delta * delta).sqrt() - delta;
         let shape = f - f0 - (input.c.clone() - input.c_zero) * slope + hinge * a;
-        let cycling = self.cycling_scale.log_scale(input.x.clone()).exp() * shape;
+        let cycling = scales.log_cycling.clone().exp() * shape;
         (calendar, cycling)
     }
 

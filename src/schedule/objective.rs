@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use super::session::Session;
 use crate::model::fade::{TensorReadError, column, scalar, values};
-use crate::model::{Conditions, FadeModel, FadeNet};
+use crate::model::{Conditions, FadeModel, FadeNet, StateScales};
 
 /// Both costs of a schedule, €.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -45,6 +45,8 @@ pub struct Objective<'a> {
     rho: f64,
     /// `[T, n_x]` normalised non-convex inputs per interval.
     x: Tensor<2>,
+    /// log A(x), log B(x) per interval: constant over the session.
+    scales: StateScales,
     /// `[T, T]` sₜ − e₀ per kW: k for j < t, k/2 for j = t.
     soc_map: Tensor<2>,
     e0: f32,
@@ -86,6 +88,7 @@ impl<'a> Objective<'a> {
             device: device.clone(),
             rho: s.rho,
             x: model.norm.x(&conditions, device),
+            scales: model.net.state_scales(model.norm.x(&conditions, device)),
             soc_map: Tensor::from_data(TensorData::new(soc_map, [steps, steps]), device),
             e0: s.e0 as f32,
             price_dt: column(price_dt.into_iter(), device),
@@ -103,7 +106,9 @@ impl<'a> Objective<'a> {
             .model
             .norm
             .input(self.x.clone(), soc, u / self.capacity_kwh as f32);
-        (v2g, self.model.rate_of(&input) * self.dt_h as f32)
+        let (calendar, cycling) = self.model.net.parts_at(&self.scales, &input);
+        let rate = (calendar + cycling) * self.model.norm.rate_scale_per_h as f32;
+        (v2g, rate * self.dt_h as f32)
     }
 
     /// J(u) and ∇J(u) (€/kW) by reverse-mode autodiff.
