@@ -9,8 +9,8 @@ use indicatif::ProgressBar;
 
 use v2g::app::schedule::load_model;
 use v2g::config::read_toml;
+use v2g::schedule::Algorithm;
 use v2g::schedule::fleet::{read_rows, schedule_fleet};
-use v2g::schedule::pgd::PgdSettings;
 use v2g::schedule::session::SessionFile;
 
 /// 1000 sessions: the default one with e0, e_des, ρ and the arrival hour varied.
@@ -39,29 +39,33 @@ fn fleet(c: &mut Criterion) {
     sessions_csv(&path);
     let rows = read_rows(&path).expect("rows");
     let bar = ProgressBar::hidden();
-    let run = || {
+    let run = |algorithm| {
         schedule_fleet(
             &model,
             &device,
-            PgdSettings::default(),
+            algorithm,
             &base,
             Path::new("configs/session.toml"),
             &rows,
             &bar,
         )
     };
-    let start = std::time::Instant::now();
-    let results = run();
-    let seconds = start.elapsed().as_secs_f64();
-    let ok = results.iter().filter(|r| r.status == "ok").count();
-    println!(
-        "1000 sessions: {ok} ok in {seconds:.2} s = {:.0} sessions/s on {} threads",
-        1000.0 / seconds,
-        rayon::current_num_threads()
-    );
+    for algorithm in [Algorithm::Newton, Algorithm::Fista] {
+        let start = std::time::Instant::now();
+        let results = run(algorithm);
+        let seconds = start.elapsed().as_secs_f64();
+        let ok = results.iter().filter(|r| r.status == "ok").count();
+        println!(
+            "1000 sessions, {algorithm:?}: {ok} ok in {seconds:.2} s = {:.0} sessions/s on {} threads",
+            1000.0 / seconds,
+            rayon::current_num_threads()
+        );
+    }
     let mut group = c.benchmark_group("fleet");
     group.sample_size(10);
-    group.bench_function("1000 sessions", |b| b.iter(run));
+    group.bench_function("1000 sessions (Newton)", |b| {
+        b.iter(|| run(Algorithm::Newton))
+    });
     group.finish();
 }
 

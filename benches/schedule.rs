@@ -1,92 +1,76 @@
-//! One T = 48 schedule of the default session (ρ = 0.5) from the default checkpoint.
+//! Single sessions from the default checkpoint: the default session (T = 48, ρ = 0.5) by
+//! projected Newton (default) and by the FISTA reference path, longer horizons against the
+//! cone program, and an 11-point trade-off curve.
 //!
-//! Needs `checkpoints/picnn` (run `v2g train` first). Also prints the iteration count and
-//! the time split of one solve (gradients, values, projections).
+//! Needs `checkpoints/picnn` (run `v2g train` first). Also prints the iteration counts and
+//! the time split of one solve.
 
 use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 
-use v2g::app::schedule::{load_model, load_session};
+use v2g::app::schedule::{load_model, load_session, summary};
+use v2g::app::tradeoff::tradeoff;
 use v2g::schedule::series::SeriesCache;
 use v2g::schedule::session::Session;
-use v2g::schedule::{Scheduler, conic};
+use v2g::schedule::{Algorithm, Scheduler, conic};
+
+const PATH: &str = "configs/session.toml";
 
 fn schedule(c: &mut Criterion) {
-    let checkpoint = Path::new("checkpoints/picnn");
-    let (model, device) =
-        load_model(checkpoint).expect("train the default checkpoint first: v2g train");
-    let session =
-        load_session(Path::new("configs/session.toml"), Some(0.5)).expect("configs/session.toml");
-    let scheduler = Scheduler::new(&model, device);
-    let once = scheduler
-        .schedule(&session, "configs/session.toml")
-        .expect("schedule");
-    let t = once.timings;
-    println!(
-        "T = {}: {} iterations, converged {}, ‖G‖ = {:.2e}; {:.2} ms = gradients {:.2} ms ({}) + values {:.2} ms ({}) + projections {:.2} ms ({})",
-        once.power_kw.len(),
-        once.iterations,
-        once.converged,
-        once.grad_map_norm,
-        once.solve_ms,
-        t.gradient_ms,
-        t.gradients,
-        t.value_ms,
-        t.values,
-        t.projection_ms,
-        t.projections
-    );
-    c.bench_function("schedule T=48 (prepare + PGD)", |b| {
-        b.iter(|| {
-            scheduler
-                .schedule(&session, "configs/session.toml")
-                .expect("schedule")
-        })
-    });
-    let mut prepared = scheduler
-        .prepare(&session, "configs/session.toml")
-        .expect("prepare");
-    c.bench_function("schedule T=48 (PGD only)", |b| {
-        b.iter(|| scheduler.solve(&mut prepared, None).expect("solve"))
-    });
+    let (model, device) = load_model(Path::new("checkpoints/picnn"))
+        .expect("train the default checkpoint first: v2g train");
+    let session = load_session(Path::new(PATH), Some(0.5)).expect(PATH);
+    for algorithm in [Algorithm::Newton, Algorithm::Fista] {
+        let scheduler = Scheduler::new(&model, device.clone())
+            .expect("weights")
+            .with_algorithm(algorithm);
+        let once = scheduler.schedule(&session, PATH).expect("schedule");
+        println!(
+            "T = 48, {algorithm:?}: {}",
+            summary(&once).replace('\n', "; ")
+        );
+        c.bench_function(
+            &format!("schedule T=48 {algorithm:?} (prepare + solve)"),
+            |b| b.iter(|| scheduler.schedule(&session, PATH).expect("schedule")),
+        );
+    }
 
-    // Conic vs PGD at T = 48 (12 h) and T = 96 (24 h).
-    let mut group = c.benchmark_group("conic vs pgd");
+    let scheduler = Scheduler::new(&model, device).expect("weights");
+    let mut group = c.benchmark_group("horizons");
     group.sample_size(10);
-    for horizon_h in [12.0, 24.0] {
+    for horizon_h in [24.0, 168.0] {
         let mut file = session.file.clone();
         file.horizon_h = horizon_h;
-        let long = Session::resolve(
-            file,
-            Path::new("configs/session.toml"),
-            &SeriesCache::default(),
-        )
-        .expect("session");
+        file.dt_h = if horizon_h > 24.0 { 0.25 } else { file.dt_h };
+        let long =
+            Session::resolve(file, Path::new(PATH), &SeriesCache::default()).expect("session");
         let steps = long.steps;
-        let exact = conic::solve(&model, &long).expect("conic");
-        let pgd = scheduler
-            .schedule(&long, "configs/session.toml")
-            .expect("pgd");
+        let newton = scheduler.schedule(&long, PATH).expect("newton");
         println!(
-            "T = {steps}: conic {} iterations, gap {:.1e}, {} exponential cones; PGD {} iterations; J_pgd − J_conic = {:.2e} €",
-            exact.iterations,
-            exact.gap_rel,
-            exact.exponential_cones,
-            pgd.iterations,
-            pgd.objective_eur - exact.objective_eur
+            "T = {steps}, Newton: {}",
+            summary(&newton).replace('\n', "; ")
         );
-        group.bench_function(format!("pgd T={steps}"), |b| {
-            b.iter(|| {
-                scheduler
-                    .schedule(&long, "configs/session.toml")
-                    .expect("pgd")
-            })
+        group.bench_function(format!("newton T={steps}"), |b| {
+            b.iter(|| scheduler.schedule(&long, PATH).expect("newton"))
         });
-        group.bench_function(format!("conic T={steps}"), |b| {
-            b.iter(|| conic::solve(&model, &long).expect("conic"))
-        });
+        if steps <= 96 {
+            let exact = conic::solve(&model, &long).expect("conic");
+            println!(
+                "T = {steps}: conic {} iterations, gap {:.1e}, {} exponential cones; J_newton − J_conic = {:.2e} €",
+                exact.iterations,
+                exact.gap_rel,
+                exact.exponential_cones,
+                newton.objective_eur - exact.objective_eur
+            );
+            group.bench_function(format!("conic T={steps}"), |b| {
+                b.iter(|| conic::solve(&model, &long).expect("conic"))
+            });
+        }
     }
+    group.bench_function("tradeoff 11 points T=48", |b| {
+        b.iter(|| tradeoff(&scheduler, &session, PATH, 11, false).expect("tradeoff"))
+    });
     group.finish();
 }
 

@@ -47,7 +47,7 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Optimal charging profile of one session (projected gradient descent on J).
+    /// Optimal charging profile of one session (projected Newton or gradient descent on J).
     Schedule {
         #[arg(long, default_value = "checkpoints/picnn")]
         checkpoint: PathBuf,
@@ -56,9 +56,14 @@ enum Command {
         /// User preference ρ ∈ [0, 1], overriding the session file's.
         #[arg(long)]
         rho: Option<f64>,
-        /// pgd (projected gradient), conic (exact cone program with dual bound) or both.
+        /// pgd (projected descent, see --algorithm), conic (exact cone program with dual
+        /// bound) or both.
         #[arg(long, value_enum, default_value = "pgd")]
         method: app::schedule::Method,
+        /// newton (fast: projected Newton on J in f64) or fista (the reference path: burn
+        /// autodiff gradients, accelerated projected gradient).
+        #[arg(long, value_enum, default_value = "newton")]
+        algorithm: v2g::schedule::Algorithm,
         /// Output folder for schedule.csv, schedule.png, energy.png.
         #[arg(long, default_value = "out")]
         out: PathBuf,
@@ -78,6 +83,10 @@ enum Command {
         /// Number of ρ values, evenly spaced over [0, 1].
         #[arg(long, default_value_t = 11)]
         points: usize,
+        /// newton (fast: projected Newton on J in f64) or fista (the reference path: burn
+        /// autodiff gradients, accelerated projected gradient).
+        #[arg(long, value_enum, default_value = "newton")]
+        algorithm: v2g::schedule::Algorithm,
         /// Output folder for tradeoff.csv and tradeoff.png.
         #[arg(long, default_value = "out")]
         out: PathBuf,
@@ -131,6 +140,10 @@ enum Command {
         /// Per-EV results; the profiles go to <name>-profiles.csv beside it.
         #[arg(long, default_value = "out/fleet-results.csv")]
         out: PathBuf,
+        /// newton (fast: projected Newton on J in f64) or fista (the reference path: burn
+        /// autodiff gradients, accelerated projected gradient).
+        #[arg(long, value_enum, default_value = "newton")]
+        algorithm: v2g::schedule::Algorithm,
         /// Print exactly one JSON object on stdout.
         #[arg(long)]
         json: bool,
@@ -169,18 +182,28 @@ fn run(cli: Cli) -> Result<()> {
             session,
             rho,
             method,
+            algorithm,
             out,
             json,
             strict,
-        } => app::schedule::run(&checkpoint, &session, rho, method, &out, json, strict),
+        } => app::schedule::run(
+            &checkpoint,
+            &session,
+            rho,
+            (method, algorithm),
+            &out,
+            json,
+            strict,
+        ),
         Command::Tradeoff {
             checkpoint,
             session,
             points,
+            algorithm,
             out,
             json,
             strict,
-        } => app::tradeoff::run(&checkpoint, &session, points, &out, json, strict),
+        } => app::tradeoff::run(&checkpoint, &session, points, algorithm, &out, json, strict),
         Command::Rates {
             checkpoint,
             age_days,
@@ -206,8 +229,9 @@ fn run(cli: Cli) -> Result<()> {
             sessions,
             session,
             out,
+            algorithm,
             json,
-        } => app::fleet::run(&checkpoint, &sessions, &session, &out, json),
+        } => app::fleet::run(&checkpoint, &sessions, &session, algorithm, &out, json),
         Command::Eval {
             checkpoint,
             cells,

@@ -49,11 +49,12 @@ fn schedule_json_and_outputs() {
         "schedule_wear_eur",
         "wear_eur_per_kwh",
         "objective_eur",
-        "grad_map_norm",
+        "stationarity",
         "solve_ms",
     ] {
         assert!(s[key].is_number(), "{key}");
     }
+    assert_eq!(s["algorithm"], "newton");
     // θ2 splits exactly into the idle session's calendar ageing and the schedule's wear.
     let f = |k: &str| s[k].as_f64().unwrap();
     assert!(

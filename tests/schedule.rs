@@ -10,10 +10,11 @@ use proptest::prelude::*;
 use v2g::app::schedule::load_model;
 use v2g::app::tradeoff::tradeoff;
 use v2g::schedule::feasible::Bounds;
+use v2g::schedule::problem::Project;
 use v2g::schedule::projection::Projector;
 use v2g::schedule::series::SeriesCache;
 use v2g::schedule::session::{Session, SessionFile, TariffSource, TemperatureSource};
-use v2g::schedule::{Scheduler, describe};
+use v2g::schedule::{Algorithm, Scheduler, describe};
 
 fn session(edit: impl FnOnce(&mut SessionFile)) -> Session {
     let mut file = SessionFile {
@@ -81,7 +82,7 @@ fn linear_prices_rho_one_gives_the_known_optimum() {
             ..TariffSource::default()
         };
     });
-    let scheduler = Scheduler::new(&model, device);
+    let scheduler = Scheduler::new(&model, device).unwrap();
     let schedule = scheduler.schedule(&s, "test-session").unwrap();
     let k = 0.0045;
     let expected = [22.0, 22.0, 22.0, 22.0, 0.004 / k, -0.002 / k, -22.0, -22.0];
@@ -105,7 +106,7 @@ fn constant_price_rho_one_buys_the_least_energy() {
             ..TariffSource::default()
         };
     });
-    let scheduler = Scheduler::new(&model, device);
+    let scheduler = Scheduler::new(&model, device).unwrap();
     let schedule = scheduler.schedule(&s, "test-session").unwrap();
     // J* = α·(e_des − ε − e0)·capacity/η = 0.2 · 0.18 · 50 / 0.9 = 2.0 €.
     assert!(
@@ -117,9 +118,18 @@ fn constant_price_rho_one_buys_the_least_energy() {
 }
 
 #[test]
-fn pgd_beats_every_random_feasible_point() {
+fn both_algorithms_beat_every_random_feasible_point() {
     let (model, device) = load_model(common::shared_checkpoint()).unwrap();
-    let scheduler = Scheduler::new(&model, device);
+    for algorithm in [Algorithm::Newton, Algorithm::Fista] {
+        beats_random_points(
+            Scheduler::new(&model, device.clone())
+                .unwrap()
+                .with_algorithm(algorithm),
+        );
+    }
+}
+
+fn beats_random_points(scheduler: Scheduler) {
     let mut rng = 0x2545_f491_4f6c_dd1du64;
     let mut uniform = move || {
         rng ^= rng << 13;
@@ -133,14 +143,16 @@ fn pgd_beats_every_random_feasible_point() {
         let best = scheduler.solve(&mut prepared, None).unwrap();
         assert!(best.converged, "ρ = {rho}: {:?}", best.stopped_by);
         assert!(best.violation <= 1e-7);
+        let mut projector = Projector::new(&prepared.bounds).unwrap();
         for _ in 0..40 {
             let v: Vec<f64> = (0..48).map(|_| 44.0 * uniform() - 22.0).collect();
-            let point = prepared.projector.project(&v).unwrap().point;
-            let other = describe(&prepared, point).unwrap();
+            let point = projector.project(&v).unwrap().point;
+            let other = describe(&prepared, point);
             assert!(
                 best.objective_eur
                     <= other.objective_eur + 1e-6 * other.objective_eur.abs().max(1.0),
-                "ρ = {rho}: PGD {} > random feasible {}",
+                "ρ = {rho}, {:?}: {} > random feasible {}",
+                scheduler.algorithm,
                 best.objective_eur,
                 other.objective_eur
             );
@@ -151,7 +163,7 @@ fn pgd_beats_every_random_feasible_point() {
 #[test]
 fn tradeoff_is_monotone_in_rho() {
     let (model, device) = load_model(common::shared_checkpoint()).unwrap();
-    let scheduler = Scheduler::new(&model, device);
+    let scheduler = Scheduler::new(&model, device).unwrap();
     let result = tradeoff(&scheduler, &session(|_| {}), "test-session", 11, false).unwrap();
     assert_eq!(result.curve.len(), 11);
     for w in result.curve.windows(2) {

@@ -11,8 +11,8 @@ use serde::Serialize;
 use super::schedule::load_model;
 use crate::config::read_toml;
 use crate::data::tables::write_csv;
+use crate::schedule::Algorithm;
 use crate::schedule::fleet::{FleetResult, read_rows, schedule_fleet};
-use crate::schedule::pgd::PgdSettings;
 use crate::schedule::session::SessionFile;
 
 /// Sums over the rows that were scheduled.
@@ -134,6 +134,7 @@ pub fn run(
     checkpoint: &Path,
     sessions: &Path,
     session: &Path,
+    algorithm: Algorithm,
     out: &Path,
     json: bool,
 ) -> Result<()> {
@@ -159,15 +160,7 @@ pub fn run(
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let clock = Instant::now();
-    let results = schedule_fleet(
-        &model,
-        &device,
-        PgdSettings::default(),
-        &base,
-        session,
-        &rows,
-        &bar,
-    );
+    let results = schedule_fleet(&model, &device, algorithm, &base, session, &rows, &bar);
     let seconds = clock.elapsed().as_secs_f64();
     bar.finish_and_clear();
     let totals = totals(&results, seconds);

@@ -11,7 +11,7 @@ use crate::data::tables::write_csv;
 use crate::model::{FadeModel, FadeNet};
 use crate::schedule::conic;
 use crate::schedule::session::Session;
-use crate::schedule::{Schedule, Scheduler, describe};
+use crate::schedule::{Algorithm, Schedule, Scheduler, describe};
 use crate::{device, plot};
 
 /// The checkpoint's model with constant weights on the autodiff device (∇ w.r.t. inputs only).
@@ -115,14 +115,22 @@ fn outcome(s: &Schedule) -> String {
     )
 }
 
-/// [`outcome`] and PGD's account of the solve.
+/// [`outcome`] and the solver's account of the solve.
 pub fn summary(s: &Schedule) -> String {
+    let (name, stationarity, qp) = match s.algorithm {
+        Algorithm::Newton => (
+            "projected Newton",
+            "predicted decrease (€)",
+            "Newton-step QPs",
+        ),
+        Algorithm::Fista => ("FISTA", "gradient-mapping norm", "projections"),
+    };
     format!(
-        "{}; {} iterations, converged: {}, gradient-mapping norm {:.2e}, {:.1} ms (gradients {:.1} ms in {}, values {:.1} ms in {}, projections {:.1} ms in {}){}{}",
+        "{}; {name}: {} iterations, converged: {}, {stationarity} {:.2e}, {:.1} ms (gradients {:.1} ms in {}, values {:.1} ms in {}, {qp} {:.1} ms in {}){}{}",
         outcome(s),
         s.iterations,
         s.converged,
-        s.grad_map_norm,
+        s.stationarity,
         s.solve_ms,
         s.timings.gradient_ms,
         s.timings.gradients,
@@ -132,7 +140,7 @@ pub fn summary(s: &Schedule) -> String {
         s.timings.projections,
         if s.timings.inexact_projections > 0 {
             format!(
-                "; {} projections at clarabel's reduced accuracy, constraint violation {:.1e}",
+                "; {} QPs at clarabel's reduced accuracy, constraint violation {:.1e}",
                 s.timings.inexact_projections, s.violation
             )
         } else {
@@ -202,7 +210,7 @@ pub fn solve(
         return Ok(report);
     }
     let certified = conic::solve(scheduler.model, session)?;
-    let mut exact = describe(&prepared, certified.power_kw.clone())?;
+    let mut exact = describe(&prepared, certified.power_kw.clone());
     exact.iterations = certified.iterations as usize;
     exact.converged = certified.status == "Solved";
     exact.solve_ms = certified.solve_ms;
@@ -228,7 +236,7 @@ pub fn run(
     checkpoint: &Path,
     session: &Path,
     rho: Option<f64>,
-    method: Method,
+    (method, algorithm): (Method, Algorithm),
     out: &Path,
     json: bool,
     strict: bool,
@@ -236,7 +244,7 @@ pub fn run(
     let (model, device) = load_model(checkpoint)?;
     let path = session.display().to_string();
     let session = load_session(session, rho)?;
-    let scheduler = Scheduler::new(&model, device);
+    let scheduler = Scheduler::new(&model, device)?.with_algorithm(algorithm);
     let report = solve(&scheduler, &session, &path, method)?;
     warn(&report.schedule.warnings, strict)?;
     write_outputs(out, &session, &report.schedule)?;

@@ -12,7 +12,7 @@ use crate::config::ConfigError;
 use crate::data::tables::write_csv;
 use crate::plot::{self, TradeoffPoint};
 use crate::schedule::session::Session;
-use crate::schedule::{Schedule, Scheduler, describe};
+use crate::schedule::{Algorithm, Schedule, Scheduler, describe};
 
 /// One row of the trade-off table.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -100,12 +100,16 @@ pub fn tradeoff(
     }
     bar.finish_and_clear();
     let prepared = scheduler.prepare(session, path)?;
-    let uncontrolled = describe(&prepared, prepared.bounds.uncontrolled(session.file.e_des))?;
+    let uncontrolled = describe(&prepared, prepared.bounds.uncontrolled(session.file.e_des));
     let mut references = vec![TradeoffRow::of("uncontrolled".to_string(), &uncontrolled)];
     if let Some(price_only) = last {
         let mut row = TradeoffRow::of("price-only".to_string(), &price_only);
         row.rho = session.file.rho;
-        row.objective_eur = prepared.objective.value(&price_only.power_kw)?;
+        row.objective_eur = prepared
+            .objective
+            .evaluate(&price_only.power_kw)
+            .0
+            .objective(session.file.rho);
         references.push(row);
     }
     Ok(Tradeoff {
@@ -143,6 +147,7 @@ pub fn run(
     checkpoint: &Path,
     session: &Path,
     points: usize,
+    algorithm: Algorithm,
     out: &Path,
     json: bool,
     strict: bool,
@@ -150,7 +155,7 @@ pub fn run(
     let (model, device) = load_model(checkpoint)?;
     let path = session.display().to_string();
     let session = load_session(session, None)?;
-    let scheduler = Scheduler::new(&model, device);
+    let scheduler = Scheduler::new(&model, device)?.with_algorithm(algorithm);
     let result = tradeoff(&scheduler, &session, &path, points, !json)?;
     warn(&result.warnings, strict)?;
     std::fs::create_dir_all(out)?;

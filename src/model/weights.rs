@@ -4,6 +4,7 @@
 //! checks that must not be blurred by f32 rounding (the convexity report). A [`Dense`]
 //! layer computes `out = in · W + b` with `W` stored row-major as `[d_in][d_out]`.
 
+use num_dual::{Dual2_64, Dual64, DualNum};
 use serde::{Deserialize, Serialize};
 
 use super::scale::ScaleWeights;
@@ -57,53 +58,66 @@ pub struct PicnnWeights {
 
 /// softplus(a) = ln(1 + eᵃ), evaluated without overflow.
 pub fn softplus(a: f64) -> f64 {
-    a.max(0.0) + (-a.abs()).exp().ln_1p()
+    softplus_dual(a)
+}
+
+/// softplus of a (dual) number, without overflow: a + ln(1 + e⁻ᵃ) for a > 0.
+fn softplus_dual<D: DualNum<Primitive = f64> + Copy>(a: D) -> D {
+    if a.re() > 0.0 {
+        a + (-a).exp().ln_1p()
+    } else {
+        a.exp().ln_1p()
+    }
 }
 
 impl PicnnWeights {
     /// The network output for one normalised input (x: the non-convex inputs; y: the convex one).
     pub fn forward(&self, x: &[f64], y: f64) -> f64 {
-        self.forward_with_slope(x, y).0
+        self.forward_dual(x, y)
     }
 
-    /// The output and its derivative in y (forward mode, as [`super::picnn::Picnn::forward_with_slope`]).
+    /// The output and its derivative in y.
     pub fn forward_with_slope(&self, x: &[f64], y: f64) -> (f64, f64) {
+        let out = self.forward_dual(x, Dual64::from_re(y).derivative());
+        (out.re, out.eps)
+    }
+
+    /// The output, its slope and its curvature in y.
+    pub fn forward_with_curvature(&self, x: &[f64], y: f64) -> (f64, f64, f64) {
+        let out = self.forward_dual(x, Dual2_64::from_re(y).derivative());
+        (out.re, out.v1, out.v2)
+    }
+
+    /// The forward pass with y a (possibly dual) number: the x path, gates and y-gates are
+    /// plain f64, only the convex path carries y's derivatives (exact forward mode).
+    fn forward_dual<D: DualNum<Primitive = f64> + Copy>(&self, x: &[f64], y: D) -> D {
         let mut u = x.to_vec();
-        let mut z: Option<(Vec<f64>, Vec<f64>)> = None;
+        let mut z: Vec<D> = Vec::new();
         for (i, layer) in self.layers.iter().enumerate() {
-            let y_gate = layer.y_gate.apply(&u);
-            let scaled_y: Vec<f64> = y_gate.iter().map(|g| g * y).collect();
-            let mut pre: Vec<f64> = layer
-                .y
-                .apply(&scaled_y)
-                .iter()
-                .zip(layer.u.apply(&u))
-                .map(|(a, b)| a + b)
+            let y_gate = layer.y_gate.apply(&u)[0]; // one convex input: W⁽ʸᵘ⁾ is [n_u][1]
+            let mut pre: Vec<D> = layer
+                .u
+                .apply(&u)
+                .into_iter()
+                .zip(&layer.y.weight) // W⁽ʸ⁾ is [1][d_out]
+                .map(|(b, w)| y * (w * y_gate) + b)
                 .collect();
-            let mut dpre = layer.y.apply(&y_gate);
-            if let (Some((z_prev, dz_prev)), Some(gate), Some(wz)) = (&z, &layer.gate, &layer.z) {
-                let gate: Vec<f64> = gate.apply(&u).into_iter().map(|g| g.max(0.0)).collect();
-                let gated: Vec<f64> = z_prev.iter().zip(&gate).map(|(z, g)| z * g).collect();
-                let dgated: Vec<f64> = dz_prev.iter().zip(&gate).map(|(d, g)| d * g).collect();
-                for (p, v) in pre.iter_mut().zip(wz.apply(&gated)) {
-                    *p += v;
-                }
-                for (d, v) in dpre.iter_mut().zip(wz.apply(&dgated)) {
-                    *d += v;
+            if let (Some(gate), Some(wz)) = (&layer.gate, &layer.z) {
+                let gate = gate.apply(&u);
+                for (m, (z_m, g)) in z.iter().zip(&gate).enumerate() {
+                    let gated = *z_m * g.max(0.0);
+                    let row = &wz.weight[m * wz.d_out..(m + 1) * wz.d_out];
+                    for (p, w) in pre.iter_mut().zip(row) {
+                        *p += gated * *w;
+                    }
                 }
             }
-            let dz = pre
-                .iter()
-                .zip(&dpre)
-                .map(|(&a, d)| sigmoid(a) * d)
-                .collect();
-            z = Some((pre.into_iter().map(softplus).collect(), dz));
+            z = pre.into_iter().map(softplus_dual).collect();
             if let Some(step) = self.x_path.get(i) {
                 u = step.apply(&u).into_iter().map(f64::tanh).collect();
             }
         }
-        z.and_then(|(z, dz)| Some((*z.first()?, *dz.first()?)))
-            .unwrap_or((f64::NAN, f64::NAN))
+        z.first().copied().unwrap_or(D::from(f64::NAN))
     }
 
     /// The smallest entry of every W⁽ᶻ⁾ (convexity needs it ≥ 0); +∞ for a one-layer net.
@@ -113,16 +127,6 @@ impl PicnnWeights {
             .filter_map(|l| l.z.as_ref())
             .flat_map(|z| z.weight.iter().copied())
             .fold(f64::INFINITY, f64::min)
-    }
-}
-
-/// σ(a) = 1/(1 + e⁻ᵃ), the derivative of softplus.
-pub fn sigmoid(a: f64) -> f64 {
-    if a >= 0.0 {
-        1.0 / (1.0 + (-a).exp())
-    } else {
-        let e = a.exp();
-        e / (1.0 + e)
     }
 }
 

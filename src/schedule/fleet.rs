@@ -18,6 +18,7 @@ use serde::Serialize;
 use super::series::{SeriesCache, parse_timestamp};
 use super::session::{Session, SessionFile};
 use super::{Schedule, Scheduler};
+use crate::model::evaluator::RateEvaluator;
 use crate::model::{FadeModel, FadeNet};
 
 pub const COLUMNS: [&str; 13] = [
@@ -225,7 +226,7 @@ pub struct FleetResult {
 pub fn schedule_fleet(
     model: &FadeModel<FadeNet>,
     device: &burn::tensor::Device,
-    settings: super::pgd::PgdSettings,
+    algorithm: super::Algorithm,
     base: &SessionFile,
     base_path: &Path,
     rows: &[FleetRow],
@@ -236,12 +237,26 @@ pub fn schedule_fleet(
     let _ = Session::resolve(base.clone(), base_path, &cache);
     rows.par_iter()
         .map_init(
-            || model.clone(),
-            |model, row| {
-                let scheduler = Scheduler {
-                    model,
-                    device: device.clone(),
-                    settings,
+            || {
+                let model = model.clone();
+                let evaluator = RateEvaluator::new(&model);
+                (model, evaluator)
+            },
+            |(model, evaluator), row| {
+                let scheduler = match evaluator {
+                    Ok(evaluator) => {
+                        Scheduler::with_evaluator(model, evaluator.clone(), device.clone())
+                            .with_algorithm(algorithm)
+                    }
+                    Err(e) => {
+                        return FleetResult {
+                            id: row.id.clone(),
+                            row: row.row,
+                            status: "error".to_string(),
+                            reason: e.to_string(),
+                            schedule: None,
+                        };
+                    }
                 };
                 let label = PathBuf::from(format!(
                     "{} row {} (id {})",

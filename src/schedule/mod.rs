@@ -1,12 +1,24 @@
-//! User-centric smart charging: the session, its feasible set Ω, the objective J and the
-//! projected-gradient solver (burn autodiff for ∇J, clarabel for Π_Ω).
+//! User-centric smart charging: the session, its feasible set Ω, the objective J and its
+//! solvers.
+//!
+//! - [`newton`] (default): projected Newton on J conditioned on the session in f64
+//!   ([`conditioned`]), each step a clarabel QP over Ω in the Hessian's metric.
+//! - [`pgd`]: the reference path, accelerated projected gradient with ∇J from burn's
+//!   autodiff through the loaded network ([`objective`]) and clarabel's Euclidean
+//!   projection; hundreds of iterations where Newton takes a handful.
+//! - [`conic`]: the exact cone program, which certifies either.
 
+pub mod conditioned;
 pub mod conic;
 pub mod feasible;
 pub mod fleet;
+pub mod newton;
+pub mod newton_step;
 pub mod objective;
 pub mod omega;
+pub mod omega_qp;
 pub mod pgd;
+pub mod problem;
 pub mod projection;
 pub mod range;
 pub mod series;
@@ -18,12 +30,28 @@ use anyhow::Result;
 use burn::tensor::Device;
 use serde::Serialize;
 
+use crate::model::evaluator::RateEvaluator;
+use crate::model::fade::TensorReadError;
 use crate::model::{FadeModel, FadeNet};
+use conditioned::Conditioned;
 use feasible::Bounds;
+use newton::NewtonSettings;
+use newton_step::NewtonStep;
 use objective::{Costs, Objective};
 use pgd::{PgdSettings, Timings};
 use projection::Projector;
 use session::Session;
+
+/// How a session is optimised.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Algorithm {
+    /// Projected Newton on J in f64 (fast).
+    #[default]
+    Newton,
+    /// Accelerated projected gradient with burn's autodiff gradient (the reference path).
+    Fista,
+}
 
 /// One optimised (or reference) schedule with everything a user reads off it.
 #[derive(Debug, Clone, PartialEq, Default, Serialize)]
@@ -48,9 +76,13 @@ pub struct Schedule {
     /// Σ|Pₜ|·dt, kWh at the charger.
     pub throughput_kwh: f64,
     pub objective_eur: f64,
+    /// The solver that found it.
+    pub algorithm: Algorithm,
     pub iterations: usize,
     pub converged: bool,
-    pub grad_map_norm: f64,
+    /// Optimality when the solver stopped: Newton's predicted decrease (€) or FISTA's
+    /// gradient-mapping norm (€/kW).
+    pub stationarity: f64,
     pub stopped_by: Option<String>,
     pub solve_ms: f64,
     pub timings: Timings,
@@ -63,16 +95,30 @@ pub struct Schedule {
 /// Solves sessions with one model; build once, schedule many times.
 pub struct Scheduler<'a> {
     pub model: &'a FadeModel<FadeNet>,
+    /// The model's weights in f64 (J, its derivatives and the cone program).
+    pub evaluator: RateEvaluator,
     pub device: Device,
-    pub settings: PgdSettings,
+    pub algorithm: Algorithm,
+    pub newton: NewtonSettings,
+    pub fista: PgdSettings,
 }
 
-/// The problem data of one session: Ω checked non-empty, its projector and J.
+/// The solver state of a prepared session.
+enum Method<'a> {
+    Newton(NewtonStep),
+    Fista {
+        objective: Box<Objective<'a>>,
+        projector: Projector,
+    },
+}
+
+/// The problem data of one session: Ω checked non-empty, J and the solver's state.
 pub struct Prepared<'a> {
     pub session: Session,
     pub bounds: Bounds,
-    pub projector: Projector,
-    pub objective: Objective<'a>,
+    /// J in f64: the costs every output reports.
+    pub objective: Conditioned<'a>,
+    method: Method<'a>,
     /// θ2 at zero power.
     pub idle_degradation_eur: f64,
     /// Session conditions outside the model's training range.
@@ -80,60 +126,100 @@ pub struct Prepared<'a> {
 }
 
 impl<'a> Scheduler<'a> {
-    /// A scheduler with the default PGD settings.
-    pub fn new(model: &'a FadeModel<FadeNet>, device: Device) -> Self {
+    /// A scheduler with the default algorithm and settings.
+    pub fn new(model: &'a FadeModel<FadeNet>, device: Device) -> Result<Self, TensorReadError> {
+        Ok(Self::with_evaluator(
+            model,
+            RateEvaluator::new(model)?,
+            device,
+        ))
+    }
+
+    /// A scheduler with the default algorithm around weights already read.
+    pub fn with_evaluator(
+        model: &'a FadeModel<FadeNet>,
+        evaluator: RateEvaluator,
+        device: Device,
+    ) -> Self {
         Self {
             model,
+            evaluator,
             device,
-            settings: PgdSettings::default(),
+            algorithm: Algorithm::default(),
+            newton: NewtonSettings::default(),
+            fista: PgdSettings::default(),
         }
     }
 
-    /// Checks the session's inputs and Ω, and builds the projector and objective of
-    /// `session` (`path` names the session in errors).
-    pub fn prepare(&self, session: &Session, path: &str) -> Result<Prepared<'a>> {
+    /// The same scheduler with another algorithm.
+    pub fn with_algorithm(self, algorithm: Algorithm) -> Self {
+        Self { algorithm, ..self }
+    }
+
+    /// Checks the session's inputs and Ω, and builds J and the solver state of `session`
+    /// (`path` names the session in errors).
+    pub fn prepare(&self, session: &Session, path: &str) -> Result<Prepared<'_>> {
         range::require_inputs(&self.model.norm, session, path)?;
         let warnings = range::warnings(&self.model.norm, session);
         let bounds = Bounds::of(session);
         bounds.check()?;
-        let projector = Projector::new(&bounds)?;
-        let objective = Objective::new(self.model, session, &self.device);
+        let method = match self.algorithm {
+            Algorithm::Newton => Method::Newton(NewtonStep::new(&bounds)),
+            Algorithm::Fista => Method::Fista {
+                objective: Box::new(Objective::new(self.model, session, &self.device)),
+                projector: Projector::new(&bounds)?,
+            },
+        };
+        let objective = Conditioned::new(&self.evaluator, session);
         let idle_degradation_eur = objective
-            .evaluate(&vec![0.0; session.steps])?
+            .evaluate(&vec![0.0; session.steps])
             .0
             .degradation_cost_eur;
         Ok(Prepared {
             session: session.clone(),
             bounds,
-            projector,
             objective,
+            method,
             idle_degradation_eur,
             warnings,
         })
     }
 
-    /// Optimises a prepared session from `start` (default: uncontrolled charging).
+    /// Optimises a prepared session from `start` (default: uncontrolled charging; a start
+    /// outside Ω is projected onto it first).
     pub fn solve(&self, prepared: &mut Prepared, start: Option<&[f64]>) -> Result<Schedule> {
         let clock = Instant::now();
-        let uncontrolled;
         let start = match start {
-            Some(s) => s,
-            None => {
-                uncontrolled = prepared.bounds.uncontrolled(prepared.session.file.e_des);
-                &uncontrolled
-            }
+            Some(s) => s.to_vec(),
+            None => prepared.bounds.uncontrolled(prepared.session.file.e_des),
         };
-        let result = pgd::solve(
-            &prepared.objective,
-            &mut prepared.projector,
-            start,
-            &self.settings,
-        )?;
+        let result = match &mut prepared.method {
+            Method::Newton(step) => {
+                let start = if prepared.bounds.violation(&start) > START_TOLERANCE {
+                    let mut projector = Projector::new(&prepared.bounds)?;
+                    problem::Project::project(&mut projector, &start)?.point
+                } else {
+                    start
+                };
+                newton::solve(
+                    &prepared.objective,
+                    &prepared.bounds,
+                    step,
+                    &start,
+                    &self.newton,
+                )?
+            }
+            Method::Fista {
+                objective,
+                projector,
+            } => pgd::solve(&**objective, projector, &start, &self.fista)?,
+        };
         let solve_ms = clock.elapsed().as_secs_f64() * 1e3;
-        let mut schedule = describe(prepared, result.power_kw.clone())?;
+        let mut schedule = describe(prepared, result.power_kw.clone());
+        schedule.algorithm = self.algorithm;
         schedule.iterations = result.iterations;
         schedule.converged = result.converged;
-        schedule.grad_map_norm = result.grad_map_norm;
+        schedule.stationarity = result.stationarity;
         schedule.stopped_by = result.stopped_by;
         schedule.solve_ms = solve_ms;
         schedule.timings = result.timings;
@@ -147,13 +233,16 @@ impl<'a> Scheduler<'a> {
     }
 }
 
+/// Largest violation of Ω (pu or kW) of a start point that Newton takes as it is.
+const START_TOLERANCE: f64 = 1e-9;
+
 /// Costs, energy and fade of a given power profile (no optimisation).
-pub fn describe(prepared: &Prepared, power_kw: Vec<f64>) -> Result<Schedule> {
+pub fn describe(prepared: &Prepared, power_kw: Vec<f64>) -> Schedule {
     let session = &prepared.session;
-    let (costs, fade): (Costs, Vec<f64>) = prepared.objective.evaluate(&power_kw)?;
+    let (costs, fade): (Costs, Vec<f64>) = prepared.objective.evaluate(&power_kw);
     let throughput_kwh: f64 = power_kw.iter().map(|p| p.abs() * session.file.dt_h).sum();
     let schedule_wear_eur = costs.degradation_cost_eur - prepared.idle_degradation_eur;
-    Ok(Schedule {
+    Schedule {
         rho: session.file.rho,
         dt_h: session.file.dt_h,
         energy_pu: prepared.bounds.energy(&power_kw),
@@ -173,12 +262,13 @@ pub fn describe(prepared: &Prepared, power_kw: Vec<f64>) -> Result<Schedule> {
         throughput_kwh,
         objective_eur: costs.objective(session.file.rho),
         power_kw,
+        algorithm: Algorithm::default(),
         iterations: 0,
         converged: false,
-        grad_map_norm: f64::NAN,
+        stationarity: f64::NAN,
         stopped_by: None,
         solve_ms: 0.0,
         timings: Timings::default(),
         warnings: prepared.warnings.clone(),
-    })
+    }
 }

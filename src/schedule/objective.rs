@@ -111,18 +111,6 @@ impl<'a> Objective<'a> {
         (v2g, rate * self.dt_h as f32)
     }
 
-    /// J(u) and ∇J(u) (€/kW) by reverse-mode autodiff.
-    pub fn value_and_gradient(&self, power_kw: &[f64]) -> Result<(f64, Vec<f64>), ObjectiveError> {
-        let u = column(power_kw.iter().copied(), &self.device).require_grad();
-        let (v2g, fade) = self.terms(u.clone());
-        let j =
-            v2g * self.rho as f32 + fade.sum() * ((1.0 - self.rho) * self.fade_price_eur) as f32;
-        let value = scalar(j.clone())?;
-        let grads = j.backward();
-        let gradient = u.grad(&grads).ok_or(ObjectiveError::NoGradient)?;
-        Ok((value, values(gradient)?))
-    }
-
     /// θ1, θ2 and the fade of each interval (fraction of Q₀), without a gradient.
     pub fn evaluate(&self, power_kw: &[f64]) -> Result<(Costs, Vec<f64>), TensorReadError> {
         let (v2g, fade) = self.terms(column(power_kw.iter().copied(), &self.device));
@@ -133,9 +121,22 @@ impl<'a> Objective<'a> {
         };
         Ok((costs, fade))
     }
+}
 
-    /// J(u) without a gradient.
-    pub fn value(&self, power_kw: &[f64]) -> Result<f64, TensorReadError> {
+impl super::problem::SmoothObjective for Objective<'_> {
+    fn value(&self, power_kw: &[f64]) -> Result<f64, ObjectiveError> {
         Ok(self.evaluate(power_kw)?.0.objective(self.rho))
+    }
+
+    /// J(u) and ∇J(u) (€/kW) by reverse-mode autodiff.
+    fn value_and_gradient(&self, power_kw: &[f64]) -> Result<(f64, Vec<f64>), ObjectiveError> {
+        let u = column(power_kw.iter().copied(), &self.device).require_grad();
+        let (v2g, fade) = self.terms(u.clone());
+        let j =
+            v2g * self.rho as f32 + fade.sum() * ((1.0 - self.rho) * self.fade_price_eur) as f32;
+        let value = scalar(j.clone())?;
+        let grads = j.backward();
+        let gradient = u.grad(&grads).ok_or(ObjectiveError::NoGradient)?;
+        Ok((value, values(gradient)?))
     }
 }

@@ -13,8 +13,9 @@ use std::time::{Duration, Instant};
 
 use serde::{Deserialize, Serialize};
 
-use super::objective::{Objective, ObjectiveError};
-use super::projection::{ProjectionFailed, Projector};
+use super::objective::ObjectiveError;
+use super::omega_qp::QpFailed;
+use super::problem::{Project, SmoothObjective};
 
 /// Iteration limits and tolerances.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -60,31 +61,72 @@ pub struct Timings {
 
 /// The outcome of a solve: always a point of Ω (the best one found) and how it ended.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct PgdResult {
+pub struct SolveResult {
     pub power_kw: Vec<f64>,
     pub objective: f64,
     pub iterations: usize,
     pub converged: bool,
-    pub grad_map_norm: f64,
-    /// Why it stopped early, if it did: an iteration limit or a projection status.
+    /// The solver's optimality measure when it stopped: the gradient-mapping norm (€/kW)
+    /// for this method, the predicted decrease (€) for [`super::newton`].
+    pub stationarity: f64,
+    /// Why it stopped early, if it did: an iteration limit or a QP status.
     pub stopped_by: Option<String>,
     pub timings: Timings,
+}
+
+impl SolveResult {
+    pub fn converged(
+        power_kw: Vec<f64>,
+        objective: f64,
+        iterations: usize,
+        stationarity: f64,
+        timings: Timings,
+    ) -> Self {
+        Self {
+            power_kw,
+            objective,
+            iterations,
+            converged: true,
+            stationarity,
+            stopped_by: None,
+            timings,
+        }
+    }
+
+    pub fn stopped(
+        power_kw: Vec<f64>,
+        objective: f64,
+        iterations: usize,
+        stationarity: f64,
+        why: String,
+        timings: Timings,
+    ) -> Self {
+        Self {
+            power_kw,
+            objective,
+            iterations,
+            converged: false,
+            stationarity,
+            stopped_by: Some(why),
+            timings,
+        }
+    }
 }
 
 /// Most doublings of the Lipschitz estimate in one step-size search (2⁶⁰ ≈ 1e18).
 const MAX_DOUBLINGS: u32 = 60;
 
-fn ms(d: Duration) -> f64 {
+pub(super) fn ms(d: Duration) -> f64 {
     d.as_secs_f64() * 1e3
 }
 
-struct Counted<'a, 'b> {
-    objective: &'a Objective<'b>,
-    projector: &'a mut Projector,
+struct Counted<'a, O, P> {
+    objective: &'a O,
+    projector: &'a mut P,
     timings: Timings,
 }
 
-impl Counted<'_, '_> {
+impl<O: SmoothObjective, P: Project> Counted<'_, O, P> {
     fn value_and_gradient(&mut self, u: &[f64]) -> Result<(f64, Vec<f64>), ObjectiveError> {
         let start = Instant::now();
         let out = self.objective.value_and_gradient(u);
@@ -97,9 +139,9 @@ impl Counted<'_, '_> {
         let out = self.objective.value(u);
         self.timings.value_ms += ms(start.elapsed());
         self.timings.values += 1;
-        Ok(out?)
+        out
     }
-    fn project(&mut self, v: &[f64]) -> Result<Vec<f64>, ProjectionFailed> {
+    fn project(&mut self, v: &[f64]) -> Result<Vec<f64>, QpFailed> {
         let start = Instant::now();
         let out = self.projector.project(v);
         self.timings.projection_ms += ms(start.elapsed());
@@ -121,11 +163,11 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 
 /// Minimises `objective` over Ω from `start` (any point; it is projected first).
 pub fn solve(
-    objective: &Objective,
-    projector: &mut Projector,
+    objective: &impl SmoothObjective,
+    projector: &mut impl Project,
     start: &[f64],
     settings: &PgdSettings,
-) -> anyhow::Result<PgdResult> {
+) -> anyhow::Result<SolveResult> {
     let mut run = Counted {
         objective,
         projector,
@@ -153,7 +195,7 @@ pub fn solve(
             let candidate = match run.project(&target) {
                 Ok(c) => c,
                 Err(failed) => {
-                    return Ok(stopped(
+                    return Ok(SolveResult::stopped(
                         x,
                         fx,
                         iteration,
@@ -171,7 +213,14 @@ pub fn solve(
                 } else {
                     format!("objective not finite ({f_candidate}) at a trial point")
                 };
-                return Ok(stopped(x, fx, iteration, grad_map_norm, why, run.timings));
+                return Ok(SolveResult::stopped(
+                    x,
+                    fx,
+                    iteration,
+                    grad_map_norm,
+                    why,
+                    run.timings,
+                ));
             }
             let model = fy + dot(&gy, &step) + 0.5 * lipschitz * dot(&step, &step);
             // The network runs in f32: values carry ~1e-7 relative noise, so the test allows
@@ -190,15 +239,13 @@ pub fn solve(
             } else {
                 (x, fx)
             };
-            return Ok(PgdResult {
-                power_kw: x,
-                objective: fx,
-                iterations: iteration,
-                converged: true,
+            return Ok(SolveResult::converged(
+                x,
+                fx,
+                iteration,
                 grad_map_norm,
-                stopped_by: None,
-                timings: run.timings,
-            });
+                run.timings,
+            ));
         }
         // Gradient restart (O'Donoghue & Candès): drop the momentum when the step turns
         // against it, (y − u⁺)ᵀ(u⁺ − x) > 0; it needs no (noisy) function values.
@@ -236,7 +283,7 @@ pub fn solve(
         gy = g;
     }
     let limit = format!("iteration limit {} reached", settings.max_iterations);
-    Ok(stopped(
+    Ok(SolveResult::stopped(
         x,
         fx,
         settings.max_iterations,
@@ -244,23 +291,4 @@ pub fn solve(
         limit,
         run.timings,
     ))
-}
-
-fn stopped(
-    x: Vec<f64>,
-    fx: f64,
-    iterations: usize,
-    grad_map_norm: f64,
-    why: String,
-    timings: Timings,
-) -> PgdResult {
-    PgdResult {
-        power_kw: x,
-        objective: fx,
-        iterations,
-        converged: false,
-        grad_map_norm,
-        stopped_by: Some(why),
-        timings,
-    }
 }

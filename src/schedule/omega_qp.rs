@@ -1,0 +1,144 @@
+//! A quadratic program over Ω, solved by one reusable clarabel solver.
+//!
+//! Variables x = (u₁…u_T, e₁…e_T): the power and the energy after each interval, with
+//!
+//! ```text
+//! min ½·xᵀPx + qᵀx
+//! e_t − e_{t−1} − k·u_t = 0        (e_0 = e₀)               ZeroCone(T)
+//! ±u_t ≤ p_max,  e_t ≤ hi_t,  −e_t ≤ −lo_t                  NonnegativeCone(4T)
+//! ```
+//!
+//! The constraints are built once per session; each solve replaces q and, if given, the
+//! values of P on its fixed sparsity pattern, so one solver (presolve off, as data updates
+//! require) serves every iteration. Tolerances (gap 1e-12, feasibility 1e-11) put the
+//! result inside Ω to ~1e-9.
+
+#![allow(non_snake_case)] // P, A, b: the names of clarabel's problem data
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+
+use super::feasible::Bounds;
+use super::omega::Rows;
+
+/// A QP over Ω that gave no point; clarabel's status is kept as data.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum QpFailed {
+    #[error("clarabel rejected the QP over the feasible set: {0}")]
+    Setup(String),
+    #[error("clarabel refused a data update of the QP over the feasible set: {0}")]
+    Update(String),
+    #[error("the QP over the feasible set ended with clarabel status {0:?}")]
+    Status(SolverStatus),
+}
+
+/// A solution; `exact` is false when clarabel reached only its reduced accuracy
+/// (`AlmostSolved`), which the caller counts and reports.
+#[derive(Debug, Clone, PartialEq)]
+pub struct QpSolution {
+    /// The power profile u (kW).
+    pub point: Vec<f64>,
+    pub exact: bool,
+}
+
+fn settings() -> DefaultSettings<f64> {
+    DefaultSettingsBuilder::default()
+        .verbose(false)
+        .presolve_enable(false)
+        .tol_gap_abs(1e-12)
+        .tol_gap_rel(1e-12)
+        .tol_feas(1e-11)
+        .build()
+        .expect("valid clarabel settings")
+}
+
+/// The reusable QP solver of one session.
+pub struct OmegaQp {
+    steps: usize,
+    P: CscMatrix<f64>,
+    A: CscMatrix<f64>,
+    b: Vec<f64>,
+    cones: [SupportedConeT<f64>; 2],
+    q: Vec<f64>,
+    solver: DefaultSolver<f64>,
+}
+
+impl std::fmt::Debug for OmegaQp {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("OmegaQp")
+            .field("steps", &self.steps)
+            .finish()
+    }
+}
+
+/// Column of uₜ and eₜ (0-based t) in x.
+pub fn power_column(t: usize) -> usize {
+    t
+}
+
+pub fn energy_column(steps: usize, t: usize) -> usize {
+    steps + t
+}
+
+impl OmegaQp {
+    /// The QP with the objective ½·xᵀPx + qᵀx (`P` upper triangular, 2T × 2T); later solves
+    /// may change P's values on this pattern.
+    pub fn new(bounds: &Bounds, P: CscMatrix<f64>, q: &[f64]) -> Result<Self, QpFailed> {
+        let steps = bounds.steps;
+        let mut rows = Rows::default();
+        let e = |t| energy_column(steps, t);
+        rows.energy_balance(bounds, power_column, e);
+        rows.bounds(bounds, power_column, e);
+        let A = rows.matrix(2 * steps);
+        let cones = [
+            SupportedConeT::ZeroConeT(steps),
+            SupportedConeT::NonnegativeConeT(4 * steps),
+        ];
+        let solver = DefaultSolver::new(&P, q, &A, &rows.b, &cones, settings())
+            .map_err(|e| QpFailed::Setup(e.to_string()))?;
+        Ok(Self {
+            steps,
+            P,
+            A,
+            b: rows.b,
+            cones,
+            q: q.to_vec(),
+            solver,
+        })
+    }
+
+    /// Minimises with new q and, when `p_values` is given, new values of P (in the order
+    /// of the pattern's entries).
+    pub fn solve(&mut self, p_values: Option<&[f64]>, q: &[f64]) -> Result<QpSolution, QpFailed> {
+        if let Some(values) = p_values {
+            self.P.nzval.copy_from_slice(values);
+            self.solver
+                .update_P(&self.P.nzval)
+                .map_err(|e| QpFailed::Update(e.to_string()))?;
+        }
+        self.q.copy_from_slice(q);
+        self.solver
+            .update_q(&self.q)
+            .map_err(|e| QpFailed::Update(e.to_string()))?;
+        self.solver.solve();
+        if !matches!(
+            self.solver.solution.status,
+            SolverStatus::Solved | SolverStatus::AlmostSolved
+        ) {
+            // A reused interior-point solver occasionally stalls (InsufficientProgress) where a
+            // fresh one succeeds: rebuild it once from the current data before giving up.
+            self.solver = DefaultSolver::new(&self.P, q, &self.A, &self.b, &self.cones, settings())
+                .map_err(|e| QpFailed::Setup(e.to_string()))?;
+            self.solver.solve();
+        }
+        match self.solver.solution.status {
+            status @ (SolverStatus::Solved | SolverStatus::AlmostSolved) => Ok(QpSolution {
+                point: self.solver.solution.x[..self.steps].to_vec(),
+                exact: status == SolverStatus::Solved,
+            }),
+            status => Err(QpFailed::Status(status)),
+        }
+    }
+}

@@ -1,0 +1,93 @@
+//! The solvers on toy problems without the network, where the optimum is known.
+
+use v2g::schedule::objective::ObjectiveError;
+use v2g::schedule::omega_qp::{QpFailed, QpSolution};
+use v2g::schedule::pgd::{PgdSettings, solve};
+use v2g::schedule::problem::{Project, SmoothObjective};
+
+/// J(u) = Σ wᵢ·(uᵢ − cᵢ)²/2 + σ·Σ uᵢ: separable, badly scaled (w spans 4 decades).
+struct Quadratic {
+    weight: Vec<f64>,
+    centre: Vec<f64>,
+    tilt: f64,
+}
+
+impl SmoothObjective for Quadratic {
+    fn value(&self, u: &[f64]) -> Result<f64, ObjectiveError> {
+        Ok(u.iter()
+            .zip(&self.weight)
+            .zip(&self.centre)
+            .map(|((u, w), c)| 0.5 * w * (u - c).powi(2) + self.tilt * u)
+            .sum())
+    }
+
+    fn value_and_gradient(&self, u: &[f64]) -> Result<(f64, Vec<f64>), ObjectiveError> {
+        let gradient = u
+            .iter()
+            .zip(&self.weight)
+            .zip(&self.centre)
+            .map(|((u, w), c)| w * (u - c) + self.tilt)
+            .collect();
+        Ok((self.value(u)?, gradient))
+    }
+}
+
+/// The box [−1, 1]ⁿ.
+struct UnitBox;
+
+impl Project for UnitBox {
+    fn project(&mut self, v: &[f64]) -> Result<QpSolution, QpFailed> {
+        Ok(QpSolution {
+            point: v.iter().map(|x| x.clamp(-1.0, 1.0)).collect(),
+            exact: true,
+        })
+    }
+}
+
+#[test]
+fn fista_finds_the_clamped_minimiser_of_a_separable_quadratic() {
+    let n = 20;
+    let problem = Quadratic {
+        weight: (0..n)
+            .map(|i| 10f64.powf(-2.0 + 4.0 * i as f64 / n as f64))
+            .collect(),
+        centre: (0..n).map(|i| -3.0 + 6.0 * i as f64 / n as f64).collect(),
+        tilt: 0.01,
+    };
+    // Per coordinate: uᵢ* = clamp(cᵢ − σ/wᵢ, −1, 1).
+    let expected: Vec<f64> = problem
+        .weight
+        .iter()
+        .zip(&problem.centre)
+        .map(|(w, c)| (c - problem.tilt / w).clamp(-1.0, 1.0))
+        .collect();
+    let settings = PgdSettings {
+        max_iterations: 5000,
+        tolerance: 1e-9,
+        // The box projection is exact: only the gradient mapping decides.
+        projection_accuracy_kw: 0.0,
+        ..PgdSettings::default()
+    };
+    let result = solve(&problem, &mut UnitBox, &vec![0.0; n], &settings).unwrap();
+    assert!(result.converged, "{:?}", result.stopped_by);
+    for (i, (u, e)) in result.power_kw.iter().zip(&expected).enumerate() {
+        assert!((u - e).abs() < 1e-5, "coordinate {i}: {u} vs {e}");
+    }
+}
+
+#[test]
+fn fista_stops_with_a_status_when_the_objective_is_not_finite() {
+    struct Broken;
+    impl SmoothObjective for Broken {
+        fn value(&self, u: &[f64]) -> Result<f64, ObjectiveError> {
+            Ok(if u[0] > 0.5 { f64::NAN } else { -u[0] })
+        }
+        fn value_and_gradient(&self, u: &[f64]) -> Result<(f64, Vec<f64>), ObjectiveError> {
+            Ok((self.value(u)?, vec![-1.0]))
+        }
+    }
+    let result = solve(&Broken, &mut UnitBox, &[0.0], &PgdSettings::default()).unwrap();
+    assert!(!result.converged);
+    assert!(result.stopped_by.unwrap().contains("not finite"));
+    assert!(result.objective.is_finite());
+}
