@@ -107,6 +107,12 @@ impl Bounds {
         Ok(())
     }
 
+    /// The constant power that reaches `e_des` at the end: the solvers' default start, where
+    /// J's curvature is that of moderate use (it is projected onto Ω when outside).
+    pub fn even(&self, e_des: f64) -> Vec<f64> {
+        vec![(e_des - self.e0) / (self.k * self.steps as f64); self.steps]
+    }
+
     /// Uncontrolled charging: full power from the start until the target e_des is met (the
     /// last interval at partial power), then idle.
     pub fn uncontrolled(&self, e_des: f64) -> Vec<f64> {

@@ -185,13 +185,13 @@ impl<'a> Scheduler<'a> {
         })
     }
 
-    /// Optimises a prepared session from `start` (default: uncontrolled charging; a start
-    /// outside Ω is projected onto it first).
+    /// Optimises a prepared session from `start` (default: the constant power that reaches
+    /// e_des, [`Bounds::even`]; a start outside Ω is projected onto it first).
     pub fn solve(&self, prepared: &mut Prepared, start: Option<&[f64]>) -> Result<Schedule> {
         let clock = Instant::now();
         let start = match start {
             Some(s) => s.to_vec(),
-            None => prepared.bounds.uncontrolled(prepared.session.file.e_des),
+            None => prepared.bounds.even(prepared.session.file.e_des),
         };
         let result = match &mut prepared.method {
             Method::Newton(step) => {

@@ -28,6 +28,11 @@ pub struct NewtonSettings {
     pub max_iterations: usize,
     /// Stop when the predicted decrease is ≤ tolerance·max(1e-3, |J|) (default 1e-10).
     pub tolerance: f64,
+    /// Also stop right after a full step whose predicted decrease was ≤ this·max(1e-3, |J|)
+    /// and matched the actual decrease to 10 % (default 1e-6): the model is then accurate and
+    /// Newton's quadratic convergence leaves an error of the order of its square, so the
+    /// confirming QP is skipped.
+    pub final_step_tolerance: f64,
 }
 
 impl Default for NewtonSettings {
@@ -35,6 +40,7 @@ impl Default for NewtonSettings {
         Self {
             max_iterations: 50,
             tolerance: 1e-10,
+            final_step_tolerance: 1e-6,
         }
     }
 }
@@ -135,8 +141,14 @@ pub fn solve(
             halvings += 1;
         };
         timings.value_ms += ms(clock.elapsed());
-        debug_assert!(next_value <= value);
+        let actual = value - next_value;
+        let accurate = halvings == 0 && (actual - decrease).abs() <= 0.1 * decrease;
         u = next;
+        if accurate && decrease <= settings.final_step_tolerance * value.abs().max(1e-3) {
+            return Ok(SolveResult::converged(
+                u, next_value, iteration, decrease, timings,
+            ));
+        }
     }
     let value = objective.value(&u)?;
     let limit = format!("iteration limit {} reached", settings.max_iterations);
