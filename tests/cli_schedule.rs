@@ -128,7 +128,8 @@ fn infeasible_session_shows_the_reachable_range() {
     bad_session(
         "p_max_kw = 22",
         "p_max_kw = 0.5",
-        &["infeasible session", "reachable range", "[0.392, 0.608]"],
+        // 48 intervals at 0.5 kW: up 48·0.9·0.25·0.5/50 = 0.108, down 48·0.25·0.5/(0.9·50) = 0.133.
+        &["infeasible session", "reachable range", "[0.367, 0.608]"],
     );
 }
 
@@ -485,5 +486,30 @@ fn rates_show_calendar_and_cycling_parts() {
             ],
         ),
         &["--efc", "throughput"],
+    );
+}
+
+#[test]
+fn import_price_below_export_price_is_rejected() {
+    // A VAT factor above 1 makes a negative import price more negative than the export
+    // price: 2024-05-01 08:00 UTC cleared at a negative price.
+    bad_session(
+        "start = \"2024-06-14T08:00:00Z\"",
+        "start = \"2024-05-01T08:00:00Z\"\nimport_vat_factor = 1.21",
+        &[
+            "tariff",
+            "below export",
+            "interval 0",
+            "import price must be at least the export price",
+        ],
+    );
+}
+
+#[test]
+fn eta_under_split_losses_is_rejected() {
+    bad_session(
+        "efficiency = \"split\"",
+        "efficiency = \"split\"\neta = 0.9",
+        &["`eta` = 0.9", "efficiency = \"average\"", "eta_charge"],
     );
 }

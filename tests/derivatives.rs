@@ -1,4 +1,4 @@
-//! The fast path's J: its gradient against central finite differences and against burn's
+//! The fast path's J over x = (P⁺, P⁻): its gradient against central finite differences and against burn's
 //! autodiff through the network, its Hessian against differences of the gradient, and its
 //! values against the plain burn forward pass, on random sessions and points.
 
@@ -11,6 +11,7 @@ use proptest::prelude::*;
 use v2g::app::schedule::load_model;
 use v2g::model::evaluator::RateEvaluator;
 use v2g::schedule::conditioned::Conditioned;
+use v2g::schedule::feasible::Bounds;
 use v2g::schedule::objective::Objective;
 use v2g::schedule::problem::SmoothObjective;
 use v2g::schedule::series::SeriesCache;
@@ -50,8 +51,8 @@ proptest! {
 
     #[test]
     fn gradient_and_curvature_match_differences_and_autodiff(
-        power in prop::collection::vec(-22.0f64..22.0, 48),
-        direction in prop::collection::vec(-1.0f64..1.0, 48),
+        x in prop::collection::vec(0.0f64..11.0, 96),
+        direction in prop::collection::vec(-1.0f64..1.0, 96),
         rho in 0.0f64..1.0,
         e0 in 0.3f64..0.8,
         swing in 0.0f64..7.5,
@@ -59,49 +60,56 @@ proptest! {
         let (model, device) = load_model(common::shared_checkpoint()).unwrap();
         let evaluator = RateEvaluator::new(&model).unwrap();
         let s = session(rho, e0, swing);
+        let bounds = Bounds::of(&s);
         let fast = Conditioned::new(&evaluator, &s);
         let plain = Objective::new(&model, &s, &device);
-        let (value, gradient) = fast.value_and_gradient(&power).unwrap();
+        let (value, gradient) = fast.value_and_gradient(&x).unwrap();
         let scale = max_abs(gradient.iter().copied()).max(1e-9);
 
-        // Central differences in f64, h = 1e-4 kW (truncation ~h²·J''' ≪ 1e-6 of ∇J).
+        // Central differences in f64, h = 1e-4 kW (truncation ~h²·J‴ ≪ 1e-6 of ∇J).
         let h = 1e-4;
-        for t in [0, 7, 23, 47] {
-            let mut up = power.clone();
-            let mut down = power.clone();
-            up[t] += h;
-            down[t] -= h;
+        for i in [0, 7, 23, 47, 48, 70, 95] {
+            let mut up = x.clone();
+            let mut down = x.clone();
+            up[i] += h;
+            down[i] -= h;
             let fd = (fast.value(&up).unwrap() - fast.value(&down).unwrap()) / (2.0 * h);
-            prop_assert!((fd - gradient[t]).abs() <= 1e-6 * scale, "t = {t}: {fd} vs {}", gradient[t]);
+            prop_assert!((fd - gradient[i]).abs() <= 1e-6 * scale, "i = {i}: {fd} vs {}", gradient[i]);
         }
 
         // burn's autodiff through the network (f32).
-        let (plain_value, plain_gradient) = plain.value_and_gradient(&power).unwrap();
+        let (plain_value, plain_gradient) = plain.value_and_gradient(&x).unwrap();
         prop_assert!((plain_value - value).abs() <= 1e-5 * value.abs().max(1e-2), "{plain_value} vs {value}");
         let diff = max_abs(plain_gradient.iter().zip(&gradient).map(|(a, b)| a - b));
         prop_assert!(diff <= 1e-3 * scale, "autodiff differs by {diff} (scale {scale})");
 
-        // H·v from the curvature factors against (∇J(u + εv) − ∇J(u − εv))/2ε.
-        let curvature = fast.curvature(&power);
-        let k = s.energy_per_kw();
+        // H·v from the curvature factors, Eᵀ(D·Δd + Mᵀh·M·Δd), against
+        // (∇J(x + εv) − ∇J(x − εv))/2ε.
+        let curvature = fast.curvature(&x);
+        let steps = bounds.energy_steps(&direction);
         let mut before = 0.0;
-        let ds: Vec<f64> = direction.iter().map(|d| { let s = k * (before + 0.5 * d); before += d; s }).collect();
-        // Mᵀ(h ⊙ M v): (Mᵀw)ⱼ = k·(wⱼ/2 + Σ_{t>j} wₜ).
-        let weighted: Vec<f64> = curvature.soc.iter().zip(&ds).map(|(h, s)| h * s).collect();
+        let soc_part: Vec<f64> = steps.iter().zip(&curvature.soc).map(|(d, h)| {
+            let ds = before + 0.5 * d;
+            before += d;
+            h * ds
+        }).collect();
         let mut later = 0.0;
-        let mut hv = vec![0.0; 48];
+        let mut per_step = vec![0.0; 48];
         for j in (0..48).rev() {
-            hv[j] = curvature.power[j] * direction[j] + k * (0.5 * weighted[j] + later);
-            later += weighted[j];
+            per_step[j] = curvature.energy_step[j] * steps[j] + 0.5 * soc_part[j] + later;
+            later += soc_part[j];
         }
+        let hv: Vec<f64> = per_step.iter().map(|q| bounds.charge_gain * q)
+            .chain(per_step.iter().map(|q| -bounds.discharge_gain * q))
+            .collect();
         let eps = 1e-5;
         let shifted = |sign: f64| -> Vec<f64> {
-            power.iter().zip(&direction).map(|(p, d)| p + sign * eps * d).collect()
+            x.iter().zip(&direction).map(|(p, d)| p + sign * eps * d).collect()
         };
         let g_up = fast.value_and_gradient(&shifted(1.0)).unwrap().1;
         let g_down = fast.value_and_gradient(&shifted(-1.0)).unwrap().1;
         let hv_scale = max_abs(hv.iter().copied()).max(1e-12);
-        for j in 0..48 {
+        for j in 0..96 {
             let fd = (g_up[j] - g_down[j]) / (2.0 * eps);
             prop_assert!((fd - hv[j]).abs() <= 1e-4 * hv_scale, "j = {j}: {fd} vs {}", hv[j]);
         }

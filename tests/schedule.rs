@@ -13,7 +13,7 @@ use v2g::schedule::feasible::Bounds;
 use v2g::schedule::problem::Project;
 use v2g::schedule::projection::Projector;
 use v2g::schedule::series::SeriesCache;
-use v2g::schedule::session::{Session, SessionFile, TariffSource, TemperatureSource};
+use v2g::schedule::session::{Efficiency, Session, SessionFile, TariffSource, TemperatureSource};
 use v2g::schedule::{Algorithm, Scheduler, describe};
 
 fn session(edit: impl FnOnce(&mut SessionFile)) -> Session {
@@ -68,12 +68,14 @@ proptest! {
 
 #[test]
 fn linear_prices_rho_one_gives_the_known_optimum() {
-    // Rising prices: charge as early and discharge as late as the bounds allow.
+    // The paper's average efficiency, η = 0.9 both ways. Rising prices: charge as early and discharge as late as the bounds allow.
     // k = 0.9·0.25/50 = 0.0045 pu/kW, one full interval = 0.099 pu. From 0.5: four full
     // charges reach 0.896, 0.004/k = 0.8889 kW tops up to e_max = 0.9; the last two full
     // discharges bring 0.9 − 0.198 = 0.702, so interval 6 discharges 0.002/k = 0.4444 kW.
     let (model, device) = load_model(common::shared_checkpoint()).unwrap();
     let s = session(|f| {
+        f.efficiency = Efficiency::Average;
+        f.eta = Some(0.9);
         f.horizon_h = 2.0;
         f.eps = 0.0;
         f.rho = 1.0;
@@ -186,4 +188,88 @@ fn tradeoff_is_monotone_in_rho() {
     assert_eq!(labels, ["uncontrolled", "price-only"]);
     // The price-only optimum is never costlier than uncontrolled charging.
     assert!(result.references[1].v2g_cost_eur <= result.references[0].v2g_cost_eur);
+}
+
+/// A two-interval session at ρ = 1 (price only) from e₀ = e_des = 0.5 with `prices`.
+fn round_trip(prices: [f64; 2], edit: impl FnOnce(&mut SessionFile)) -> v2g::schedule::Schedule {
+    let (model, device) = load_model(common::shared_checkpoint()).unwrap();
+    let s = session(|f| {
+        f.horizon_h = 0.5;
+        f.e_des = 0.5;
+        f.eps = 0.0;
+        f.rho = 1.0;
+        f.tariff = TariffSource {
+            values_eur_per_kwh: Some(prices.to_vec()),
+            ..TariffSource::default()
+        };
+        edit(f);
+    });
+    let scheduler = Scheduler::new(&model, device).unwrap();
+    let schedule = scheduler.schedule(&s, "test-session").unwrap();
+    assert!(schedule.converged, "{:?}", schedule.stopped_by);
+    schedule
+}
+
+fn assert_close(actual: &[f64], expected: &[f64], what: &str) {
+    for (t, (a, e)) in actual.iter().zip(expected).enumerate() {
+        assert!((a - e).abs() < 1e-4, "{what} {t}: {a} vs {e} ({actual:?})");
+    }
+}
+
+#[test]
+fn split_losses_make_a_round_trip_return_less_than_it_bought() {
+    // Buy at 0.10 €/kWh, sell at 0.15 €/kWh, back to e₀. Split losses (0.9 each way): a kWh
+    // bought stores 0.9, which delivers 0.81 to the grid, so P⁻ = 0.81·P⁺ and one unit of P⁺
+    // nets 0.10 − 0.81·0.15 = −0.0215 €/kWh: full power, P⁺ = 22, P⁻ = 17.82 kW,
+    // J = 0.25·22·(−0.0215) = −0.11825 €.
+    let split = round_trip([0.10, 0.15], |_| {});
+    assert_close(&split.charge_kw, &[22.0, 0.0], "charge");
+    assert_close(&split.discharge_kw, &[0.0, 17.82], "discharge");
+    assert!(
+        (split.objective_eur + 0.11825).abs() < 1e-6,
+        "J = {}",
+        split.objective_eur
+    );
+    assert!((split.energy_pu[2] - 0.5).abs() < 1e-7);
+    assert!(split.max_simultaneous_kw < 1e-6);
+    // The paper's average η moves η·P both ways, so the same trip returns everything:
+    // P⁻ = P⁺ = 22 kW, J = 0.25·22·(0.10 − 0.15) = −0.275 €.
+    let average = round_trip([0.10, 0.15], |f| {
+        f.efficiency = Efficiency::Average;
+        f.eta = Some(0.9);
+    });
+    assert_close(&average.power_kw, &[22.0, -22.0], "power");
+    assert!((average.objective_eur + 0.275).abs() < 1e-6);
+    // Selling at 0.12: 0.81·0.12 = 0.0972 < 0.10, the round trip loses money: stay idle.
+    let idle = round_trip([0.10, 0.12], |_| {});
+    assert_close(&idle.power_kw, &[0.0, 0.0], "power");
+    assert!(idle.objective_eur.abs() < 1e-6);
+}
+
+#[test]
+fn an_export_markup_above_the_spread_stops_discharging() {
+    // Average losses, buy at 0.10 and sell at 0.15 − 0.06 = 0.09 €/kWh: every round trip
+    // loses 0.01 €/kWh, so the optimum is not to trade (J = 0), where without the markup it
+    // earned 0.275 € (test above).
+    let schedule = round_trip([0.10, 0.15], |f| {
+        f.efficiency = Efficiency::Average;
+        f.eta = Some(0.9);
+        f.tariff.export_markup_eur_per_kwh = 0.06;
+    });
+    assert_close(&schedule.discharge_kw, &[0.0, 0.0], "discharge");
+    assert_close(&schedule.charge_kw, &[0.0, 0.0], "charge");
+    assert!(schedule.objective_eur.abs() < 1e-6);
+    // An import markup with VAT prices what is bought: charging 1 kW for one interval at
+    // 0.10 €/kWh costs (0.10 + 0.12)·1.21·0.25.
+    let s = session(|f| {
+        f.horizon_h = 0.25;
+        f.tariff = TariffSource {
+            values_eur_per_kwh: Some(vec![0.10]),
+            import_markup_eur_per_kwh: 0.12,
+            import_vat_factor: 1.21,
+            ..TariffSource::default()
+        };
+    });
+    assert!((s.import_eur_per_kwh[0] - 0.22 * 1.21).abs() < 1e-12);
+    assert!((s.export_eur_per_kwh[0] - 0.10).abs() < 1e-12);
 }

@@ -4,6 +4,7 @@ use std::path::Path;
 
 use anyhow::Result;
 use burn::module::Module;
+use clarabel::solver::SolverStatus;
 use polars::prelude::*;
 
 use crate::checkpoint::Checkpoint;
@@ -210,9 +211,9 @@ pub fn solve(
         return Ok(report);
     }
     let certified = conic::solve(scheduler.model, session)?;
-    let mut exact = describe(&prepared, certified.power_kw.clone());
+    let mut exact = describe(&prepared, certified.schedule.clone());
     exact.iterations = certified.iterations as usize;
-    exact.converged = certified.status == "Solved";
+    exact.converged = certified.status == SolverStatus::Solved;
     exact.solve_ms = certified.solve_ms;
     report.lower_bound_eur = Some(certified.lower_bound_eur);
     report.gap_rel = Some(certified.gap_rel);

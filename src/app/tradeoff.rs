@@ -95,7 +95,7 @@ pub fn tradeoff(
         bar.set_message(format!("ρ = {rho:.2}: {} iterations", schedule.iterations));
         bar.inc(1);
         curve.push(TradeoffRow::of(format!("rho={rho:.2}"), &schedule));
-        warm = Some(schedule.power_kw.clone());
+        warm = Some(schedule.point());
         last = Some(schedule);
     }
     bar.finish_and_clear();
@@ -107,7 +107,7 @@ pub fn tradeoff(
         row.rho = session.file.rho;
         row.objective_eur = prepared
             .objective
-            .evaluate(&price_only.power_kw)
+            .evaluate(&price_only.point())
             .0
             .objective(session.file.rho);
         references.push(row);

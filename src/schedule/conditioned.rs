@@ -1,21 +1,25 @@
 //! J of one session in f64, with the network conditioned on the session's cell states.
 //!
 //! Per interval the state xₜ = (age, Tₜ, efc) is fixed, so log A(xₜ) and log B(xₜ) are
-//! constants of the session and only the convex inputs move with the schedule u (kW):
+//! constants of the session and only the convex inputs move with the schedule
+//! x = (P⁺, P⁻) (kW bought and sold):
 //!
 //! ```text
-//! J(u) = ρ·Σₜ αₜ·dt·uₜ + w·Σₜ [Aₜ·exp(κ·yₜ) + Bₜ·g(uₜ)]
+//! J(x) = ρ·dt·Σₜ (α⁺ₜ·P⁺ₜ − α⁻ₜ·P⁻ₜ) + w·Σₜ [Aₜ·exp(κ·yₜ) + Bₜ·g(cₜ)]
+//! Δeₜ  = k⁺·P⁺ₜ − k⁻·P⁻ₜ,  cₜ = Δeₜ/dt (the cell's C-rate),  sₜ = (eₜ₋₁ + eₜ)/2,  yₜ = (sₜ − μ)/σ
 //! w    = (1 − ρ)·γ·capacity·dt·scale        (€ per unit of network output and interval)
-//! yₜ   = (sₜ − μ)/σ,  sₜ = e₀ + k·(Σ_{j<t} uⱼ + uₜ/2)     (mean state of charge, affine in u)
-//! g(u) = a·(√(c² + δ²) − δ) + f(v) − f(v₀) − (v − v₀)·f'(v₀),  c = u/capacity, v = v₀ + c/σ_c
+//! g(c) = a·(√(c² + δ²) − δ) + f(v) − f(v₀) − (v − v₀)·f'(v₀),  v = v₀ + c/σ_c
 //! ```
 //!
-//! The gradient is O(T): ∂J/∂uⱼ = ρ·αⱼ·dt + w·[Bⱼ·g'(uⱼ) + (κ·k/σ)·(calⱼ/2 + Σ_{t>j} calₜ)]
-//! with calₜ = Aₜ·exp(κ·yₜ). The Hessian is diag(w·Bⱼ·g''(uⱼ)) + Mᵀ·diag(w·κ²·calₜ/σ²)·M
-//! with M = ∂s/∂u; [`Curvature`] returns its two diagonal factors. f, f' and f'' come from
+//! with α⁺ the import and α⁻ the export price. J depends on the energy path only through
+//! Δe and s, so with calₜ = Aₜ·exp(κ·yₜ) the gradient is O(T):
+//! ∂J/∂Δeⱼ = w·[Bⱼ·g'(cⱼ)/dt + (κ/σ)·(calⱼ/2 + Σ_{t>j} calₜ)], ∂J/∂P⁺ⱼ = ρ·dt·α⁺ⱼ + k⁺·∂J/∂Δeⱼ,
+//! ∂J/∂P⁻ⱼ = −ρ·dt·α⁻ⱼ − k⁻·∂J/∂Δeⱼ. The Hessian is that of Σₜ [Dₜ·Δeₜ²/2 + hₜ·sₜ²/2] locally,
+//! with Dₜ = w·Bₜ·g''(cₜ)/dt² and hₜ = w·κ²·calₜ/σ² ([`Curvature`]). f, f' and f'' come from
 //! the PICNN's exact forward mode in f64 ([`crate::model::weights::PicnnWeights`]), so
 //! values carry no f32 noise.
 
+use super::feasible::Bounds;
 use super::objective::{Costs, ObjectiveError};
 use super::problem::{SecondOrder, SmoothObjective};
 use super::session::Session;
@@ -24,11 +28,12 @@ use crate::model::fade_net::THROUGHPUT_SMOOTHING;
 use crate::model::normalization::Affine;
 use crate::model::weights::FadeWeights;
 
-/// The Hessian of J in two diagonal factors: ∇²J = diag(`power`) + Mᵀ·diag(`soc`)·M.
+/// The Hessian of J in the energy path: ∇²J = Eᵀ·(diag(`energy_step`) on Δe +
+/// diag(`soc`) on s)·E, E the (linear) map from the schedule to the energy path.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Curvature {
-    /// ∂²J/∂uₜ² of the separable cycling part, €/kW².
-    pub power: Vec<f64>,
+    /// ∂²J/∂Δeₜ² of the cycling part, € per pu².
+    pub energy_step: Vec<f64>,
     /// ∂²J/∂sₜ² of the calendar part in the mean state of charge sₜ, € per pu².
     pub soc: Vec<f64>,
 }
@@ -37,9 +42,12 @@ pub struct Curvature {
 #[derive(Debug, Clone)]
 pub struct Conditioned<'a> {
     weights: &'a FadeWeights,
+    bounds: Bounds,
     rho: f64,
-    /// αₜ·dt, €/kW.
-    price_dt: Vec<f64>,
+    dt_h: f64,
+    /// α⁺ₜ·dt and α⁻ₜ·dt, €/kW.
+    import_dt: Vec<f64>,
+    export_dt: Vec<f64>,
     /// γ·capacity: € per unit of relative fade.
     fade_price_eur: f64,
     /// scale·dt: relative fade per unit of network output in one interval.
@@ -49,11 +57,7 @@ pub struct Conditioned<'a> {
     /// Normalisation of the state of charge (absent: not an input, κ = 0).
     soc: Option<Affine>,
     kappa: f64,
-    e0: f64,
-    /// Energy per kW and interval, pu.
-    k: f64,
-    capacity_kwh: f64,
-    /// v = v₀ + dv·u: the normalised C-rate of a power.
+    /// v − v₀ = dv·c: the normalised C-rate.
     dv: f64,
     v0: f64,
     /// f(v₀) and f'(v₀): the tangent removed from the cycling part.
@@ -84,24 +88,21 @@ impl<'a> Conditioned<'a> {
             })
             .unzip();
         let v0 = norm.c_zero();
+        let per_interval = |prices: &[f64]| prices.iter().map(|a| a * s.dt_h).collect();
         Self {
             weights,
+            bounds: Bounds::of(session),
             rho: s.rho,
-            price_dt: session
-                .tariff_eur_per_kwh
-                .iter()
-                .map(|a| a * s.dt_h)
-                .collect(),
+            dt_h: s.dt_h,
+            import_dt: per_interval(&session.import_eur_per_kwh),
+            export_dt: per_interval(&session.export_eur_per_kwh),
             fade_price_eur: s.gamma_eur_per_kwh * s.capacity_kwh,
             fade_per_output: norm.rate_scale_per_h * s.dt_h,
             log_calendar,
             cycling_scale,
             soc: norm.soc,
             kappa: weights.soc_exponent.unwrap_or(0.0),
-            e0: s.e0,
-            k: session.energy_per_kw(),
-            capacity_kwh: s.capacity_kwh,
-            dv: 1.0 / (s.capacity_kwh * norm.c_rate.std),
+            dv: 1.0 / norm.c_rate.std,
             v0,
             tangent: weights.cycling.forward_with_slope(&[1.0], v0),
         }
@@ -124,36 +125,37 @@ impl<'a> Conditioned<'a> {
         (1.0 - self.rho) * self.fade_price_eur * self.fade_per_output
     }
 
-    /// g(u) with its first and second derivative in u (kW).
-    fn shape(&self, u: f64) -> Jet {
+    /// g(c) with its first and second derivative in the C-rate c (1/h).
+    fn shape(&self, c: f64) -> Jet {
         let delta = THROUGHPUT_SMOOTHING;
         let a = self.weights.throughput;
-        let c = u / self.capacity_kwh;
         let root = (c * c + delta * delta).sqrt();
         let (f0, slope0) = self.tangent;
-        let v = self.v0 + self.dv * u;
+        let v = self.v0 + self.dv * c;
         let (f, df, d2f) = self.weights.cycling.forward_with_curvature(&[1.0], v);
-        let cap = self.capacity_kwh;
         (
             a * (root - delta) + f - f0 - (v - self.v0) * slope0,
-            a * c / root / cap + (df - slope0) * self.dv,
-            a * delta * delta / (root * root * root) / (cap * cap) + d2f * self.dv * self.dv,
+            a * c / root + (df - slope0) * self.dv,
+            a * delta * delta / (root * root * root) + d2f * self.dv * self.dv,
         )
     }
 
-    /// calₜ = Aₜ·exp(κ·yₜ) per interval (network output units).
-    fn calendar(&self, power_kw: &[f64]) -> Vec<f64> {
-        let mut previous = self.e0;
-        power_kw
+    /// The C-rate cₜ = Δeₜ/dt and calₜ = Aₜ·exp(κ·yₜ) (network output units) per interval.
+    fn path(&self, x: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let steps = self.bounds.energy_steps(x);
+        let mut previous = self.bounds.e0;
+        let calendar = steps
             .iter()
             .zip(&self.log_calendar)
-            .map(|(p, log_a)| {
-                let next = previous + self.k * p;
+            .map(|(step, log_a)| {
+                let next = previous + step;
                 let y = self.soc.map_or(0.0, |a| a.apply(0.5 * (previous + next)));
                 previous = next;
                 (log_a + self.kappa * y).exp()
             })
-            .collect()
+            .collect();
+        let c_rate = steps.iter().map(|d| d / self.dt_h).collect();
+        (c_rate, calendar)
     }
 
     /// dyₜ/dsₜ: 1/σ of the state-of-charge normalisation (0 without that input).
@@ -162,67 +164,67 @@ impl<'a> Conditioned<'a> {
     }
 
     /// θ1, θ2 and the fade of each interval (fraction of Q₀).
-    pub fn evaluate(&self, power_kw: &[f64]) -> (Costs, Vec<f64>) {
-        let calendar = self.calendar(power_kw);
-        let fade: Vec<f64> = power_kw
+    pub fn evaluate(&self, x: &[f64]) -> (Costs, Vec<f64>) {
+        let (c_rate, calendar) = self.path(x);
+        let fade: Vec<f64> = c_rate
             .iter()
             .zip(&calendar)
             .zip(&self.cycling_scale)
-            .map(|((&u, cal), b)| self.fade_per_output * (cal + b * self.shape(u).0))
+            .map(|((&c, cal), b)| self.fade_per_output * (cal + b * self.shape(c).0))
             .collect();
+        let (plus, minus) = self.bounds.split(x);
+        let bought: f64 = plus.iter().zip(&self.import_dt).map(|(p, a)| p * a).sum();
+        let sold: f64 = minus.iter().zip(&self.export_dt).map(|(p, a)| p * a).sum();
         let costs = Costs {
-            v2g_cost_eur: power_kw
-                .iter()
-                .zip(&self.price_dt)
-                .map(|(u, a)| u * a)
-                .sum(),
+            v2g_cost_eur: bought - sold,
             degradation_cost_eur: self.fade_price_eur * fade.iter().sum::<f64>(),
         };
         (costs, fade)
     }
 
-    /// The Hessian's diagonal factors at `power_kw`.
-    pub fn curvature(&self, power_kw: &[f64]) -> Curvature {
+    /// The Hessian's factors at `x`.
+    pub fn curvature(&self, x: &[f64]) -> Curvature {
         let w = self.wear_weight();
         let slope = self.kappa * self.soc_slope();
+        let (c_rate, calendar) = self.path(x);
+        let per_step = 1.0 / (self.dt_h * self.dt_h);
         Curvature {
-            power: power_kw
+            energy_step: c_rate
                 .iter()
                 .zip(&self.cycling_scale)
-                .map(|(&u, b)| w * b * self.shape(u).2)
+                .map(|(&c, b)| w * b * self.shape(c).2 * per_step)
                 .collect(),
-            soc: self
-                .calendar(power_kw)
-                .iter()
-                .map(|cal| w * cal * slope * slope)
-                .collect(),
+            soc: calendar.iter().map(|cal| w * cal * slope * slope).collect(),
         }
     }
 }
 
 impl SmoothObjective for Conditioned<'_> {
-    fn value(&self, power_kw: &[f64]) -> Result<f64, ObjectiveError> {
-        Ok(self.evaluate(power_kw).0.objective(self.rho))
+    fn value(&self, x: &[f64]) -> Result<f64, ObjectiveError> {
+        Ok(self.evaluate(x).0.objective(self.rho))
     }
 
-    fn value_and_gradient(&self, power_kw: &[f64]) -> Result<(f64, Vec<f64>), ObjectiveError> {
+    fn value_and_gradient(&self, x: &[f64]) -> Result<(f64, Vec<f64>), ObjectiveError> {
         let w = self.wear_weight();
-        let calendar = self.calendar(power_kw);
-        let soc_gain = self.kappa * self.soc_slope() * self.k;
+        let (c_rate, calendar) = self.path(x);
+        let soc_gain = self.kappa * self.soc_slope();
+        let steps = c_rate.len();
         let mut later = 0.0; // Σ_{t>j} calₜ
-        let mut gradient = vec![0.0; power_kw.len()];
-        for j in (0..power_kw.len()).rev() {
-            let (_, dg, _) = self.shape(power_kw[j]);
-            gradient[j] = self.rho * self.price_dt[j]
-                + w * (self.cycling_scale[j] * dg + soc_gain * (0.5 * calendar[j] + later));
+        let mut gradient = vec![0.0; 2 * steps];
+        for j in (0..steps).rev() {
+            let (_, dg, _) = self.shape(c_rate[j]);
+            let step = w
+                * (self.cycling_scale[j] * dg / self.dt_h + soc_gain * (0.5 * calendar[j] + later));
+            gradient[j] = self.rho * self.import_dt[j] + self.bounds.charge_gain * step;
+            gradient[steps + j] = -self.rho * self.export_dt[j] - self.bounds.discharge_gain * step;
             later += calendar[j];
         }
-        Ok((self.value(power_kw)?, gradient))
+        Ok((self.value(x)?, gradient))
     }
 }
 
 impl SecondOrder for Conditioned<'_> {
-    fn curvature(&self, power_kw: &[f64]) -> Curvature {
-        Conditioned::curvature(self, power_kw)
+    fn curvature(&self, x: &[f64]) -> Curvature {
+        Conditioned::curvature(self, x)
     }
 }

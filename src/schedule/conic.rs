@@ -2,7 +2,7 @@
 //!
 //! For a fixed x per interval the model is A(x)·exp(κ·sₜ) + B(x)·[f(cₜ) − tangent] with
 //! constant positive factors A, B, the state of charge sₜ = (eₜ₋₁ + eₜ)/2 and the PICNN f of
-//! the C-rate Pₜ/capacity. The calendar part is one exponential cone per interval,
+//! the cell's C-rate cₜ = (k⁺·P⁺ₜ − k⁻·P⁻ₜ)/dt. The calendar part is one exponential cone per interval,
 //! (log A + κ·sₜ, 1, t) ∈ K_exp. f is a composition in its y of softplus units whose
 //! z-inputs enter with non-negative weights W⁽ᶻ⁾ times non-negative gates relu(·), so
 //! with epigraph variables sⱼ ≥ softplus(preⱼ) per unit and interval, J becomes linear and
@@ -15,10 +15,10 @@
 //!
 //! with K_exp = {(x, y, z) : y·e^{x/y} ≤ z}. preⱼ = Σₘ W⁽ᶻ⁾ₘⱼ·gateₘ·s_{prev,m} + aⱼ·Pₜ + bⱼ
 //! is affine in the variables (the x path, the gates and the y scaling are constants of the
-//! interval, and y is affine in P or e). The cycling part subtracts f's tangent at c = 0,
+//! interval, and y is affine in P⁺, P⁻ or e). The cycling part subtracts f's tangent at c = 0,
 //! B·[f(y₀) + (y − y₀)·f'(y₀)]: a constant and a term linear in Pₜ,
 //! computed in f64 from the weights, so the program stays exact. Minimising
-//! ρ·Σαₜ·Pₜ·dt + (1−ρ)·γ·capacity·dt·scale·Σₜ (Aₜ·s_cal,t + Bₜ·s_cyc,t − tangentₜ) pushes every s onto
+//! ρ·dt·Σ(α⁺ₜ·P⁺ₜ − α⁻ₜ·P⁻ₜ) + (1−ρ)·γ·capacity·dt·scale·Σₜ (Aₜ·s_cal,t + Bₜ·s_cyc,t − tangentₜ) pushes every s onto
 //! its softplus, since each output is non-decreasing in every s. clarabel returns the primal
 //! objective and a dual bound (both shifted by J's constant part): their gap certifies
 //! global optimality. A network with a negative W⁽ᶻ⁾ is refused: the program would bound a
@@ -35,7 +35,7 @@ use clarabel::solver::{
 use serde::Serialize;
 
 use super::feasible::Bounds;
-use super::omega::Rows;
+use super::omega::{BOUND_ROWS, Columns, Rows};
 use super::session::Session;
 use crate::model::evaluator::{CellState, RateEvaluator};
 use crate::model::weights::PicnnWeights;
@@ -57,19 +57,25 @@ pub enum ConicError {
 /// The conic solve: a schedule, its certificate and clarabel's account of it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ConicResult {
-    pub power_kw: Vec<f64>,
+    /// The schedule x = (P⁺, P⁻), kW.
+    pub schedule: Vec<f64>,
     /// Primal objective J, €.
     pub objective_eur: f64,
     /// Dual objective: a lower bound on J over Ω, €.
     pub lower_bound_eur: f64,
     /// (primal − dual)/|primal|.
     pub gap_rel: f64,
-    pub status: String,
+    #[serde(serialize_with = "status_name")]
+    pub status: SolverStatus,
     pub iterations: u32,
     pub solve_ms: f64,
     /// Size of the cone program.
     pub variables: usize,
     pub exponential_cones: usize,
+}
+
+fn status_name<S: serde::Serializer>(status: &SolverStatus, out: S) -> Result<S::Ok, S::Error> {
+    out.serialize_str(&format!("{status:?}"))
 }
 
 /// An affine expression Σ coefficient·variable + constant.
@@ -158,25 +164,30 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
     let bounds = Bounds::of(session);
     let steps = session.steps;
     let (c_mean, c_std) = (norm.c_rate.mean, norm.c_rate.std);
-    // y = (P/capacity − mean)/std = P·dy + y₀, y₀ = y(c = 0)
-    let (dy, y0) = (1.0 / (s.capacity_kwh * c_std), -c_mean / c_std);
+    // y = (c − mean)/std with the C-rate c = (k⁺·P⁺ − k⁻·P⁻)/dt: y − y₀ = dy⁺·P⁺ − dy⁻·P⁻.
+    let y0 = -c_mean / c_std;
+    let (dy_plus, dy_minus) = (
+        bounds.charge_gain / (s.dt_h * c_std),
+        bounds.discharge_gain / (s.dt_h * c_std),
+    );
     // € per unit of network output in one interval.
     let price =
         (1.0 - s.rho) * s.gamma_eur_per_kwh * s.capacity_kwh * s.dt_h * norm.rate_scale_per_h;
 
-    // Variables: u (T), e (T), then (s, v1, v2) per unit and interval.
-    let (u, e) = (|t: usize| t, |t: usize| steps + t);
+    // Variables: P⁺ (T), P⁻ (T), e (T), then (s, v1, v2) per unit and interval.
+    let columns = Columns { steps };
+    let e = |t: usize| columns.energy(t);
     let mut epigraphs = Epigraphs {
         units: Vec::new(),
-        next: 2 * steps,
+        next: columns.len(),
     };
     let mut outputs = Vec::with_capacity(2 * steps);
-    // q's coefficients on u from the cycling tangent, and J's constant part.
+    // q's coefficients on P⁺ (the tangent's slope per unit of y − y₀) and J's constant part.
     let mut tangent_q = vec![0.0; steps];
     let mut constant = 0.0;
     let (f0, slope) = weights.cycling.forward_with_slope(&[1.0], y0);
     let kappa = weights.soc_exponent.unwrap_or(0.0);
-    // Throughput epigraphs: (w, Pₜ/capacity, δ) ∈ SOC, i.e. w ≥ √(c² + δ²), with w's cost.
+    // Throughput epigraphs: (w, cₜ, δ) ∈ SOC, i.e. w ≥ √(c² + δ²), with w's cost.
     let delta = crate::model::fade_net::THROUGHPUT_SMOOTHING;
     let mut throughput_cones: Vec<(usize, usize, f64)> = Vec::new();
     // Calendar epigraphs: (log A + κ·y_soc, 1, t_cal) ∈ K_exp, with t_cal's cost.
@@ -216,20 +227,20 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
         } else {
             constant += price * log_a.exp();
         }
-        // Cycling part: B(x)·[f(y) − f(y₀) − (y − y₀)·f'(y₀)], y − y₀ = dy·P.
+        // Cycling part: B(x)·[f(y) − f(y₀) − (y − y₀)·f'(y₀)].
         let b = weights.cycling_scale.log_scale(&x).exp();
         let c_y = Affine {
-            terms: vec![(u(t), dy)],
+            terms: vec![(columns.plus(t), dy_plus), (columns.minus(t), -dy_minus)],
             constant: y0,
         };
         outputs.push((epigraphs.network(&weights.cycling, &[1.0], &c_y), price * b));
-        *tangent = -price * b * slope * dy;
+        *tangent = -price * b * slope;
         constant -= price * b * f0;
         if weights.throughput > 0.0 {
             let w = epigraphs.next;
             epigraphs.next += 1;
             let cost = price * b * weights.throughput;
-            throughput_cones.push((w, u(t), cost));
+            throughput_cones.push((w, t, cost));
             constant -= cost * delta;
         }
     }
@@ -240,7 +251,10 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
 
     let mut q = vec![0.0; n];
     for t in 0..steps {
-        q[u(t)] = s.rho * session.tariff_eur_per_kwh[t] * s.dt_h + tangent_q[t];
+        q[columns.plus(t)] =
+            s.rho * session.import_eur_per_kwh[t] * s.dt_h + tangent_q[t] * dy_plus;
+        q[columns.minus(t)] =
+            -s.rho * session.export_eur_per_kwh[t] * s.dt_h - tangent_q[t] * dy_minus;
     }
     for &(output, cost) in &outputs {
         q[output] = cost;
@@ -253,8 +267,8 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
     }
 
     let mut rows = Rows::default();
-    rows.energy_balance(&bounds, u, e);
-    rows.bounds(&bounds, u, e);
+    rows.energy_balance(&bounds, &columns);
+    rows.bounds(&bounds, &columns);
     // v₁ + v₂ ≤ 1 per unit (Nonnegative).
     for (_, _, v1, v2) in &exp_rows {
         rows.push(&[(*v1, 1.0), (*v2, 1.0)], 1.0);
@@ -281,9 +295,16 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
         rows.push(&[], 1.0);
         rows.push(&[(*t_cal, -1.0)], 0.0);
     }
-    for &(w, u_t, _) in &throughput_cones {
+    for &(w, t, _) in &throughput_cones {
         rows.push(&[(w, -1.0)], 0.0);
-        rows.push(&[(u_t, -1.0 / s.capacity_kwh)], 0.0);
+        // c = (k⁺·P⁺ − k⁻·P⁻)/dt
+        rows.push(
+            &[
+                (columns.plus(t), -bounds.charge_gain / s.dt_h),
+                (columns.minus(t), bounds.discharge_gain / s.dt_h),
+            ],
+            0.0,
+        );
         rows.push(&[], delta);
     }
     let A = rows.matrix(n);
@@ -291,7 +312,7 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
     let units = exp_rows.len();
     let mut cones = vec![
         SupportedConeT::ZeroConeT(steps),
-        SupportedConeT::NonnegativeConeT(4 * steps + units),
+        SupportedConeT::NonnegativeConeT(BOUND_ROWS * steps + units),
     ];
     cones.extend(std::iter::repeat_n(
         SupportedConeT::ExponentialConeT(),
@@ -317,11 +338,11 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
     let info = &solver.info;
     let (primal, dual) = (info.cost_primal + constant, info.cost_dual + constant);
     Ok(ConicResult {
-        power_kw: solver.solution.x[..steps].to_vec(),
+        schedule: solver.solution.x[..2 * steps].to_vec(),
         objective_eur: primal,
         lower_bound_eur: dual,
         gap_rel: (primal - dual).abs() / primal.abs().max(1e-12),
-        status: format!("{status:?}"),
+        status,
         iterations: info.iterations,
         solve_ms: clock.elapsed().as_secs_f64() * 1e3,
         variables: n,

@@ -1,8 +1,17 @@
 //! The feasible set Ω of a session and the energy it implies.
 //!
-//! With k = η·dt/capacity and eₜ = e₀ + k·Σ_{j≤t} Pⱼ (per unit):
-//! −p_max ≤ Pₜ ≤ p_max, e_min ≤ eₜ ≤ e_max for t = 1…T, and |e_des − e_T| ≤ ε, i.e.
+//! A schedule is x = (P⁺₁…P⁺_T, P⁻₁…P⁻_T): the power bought and sold at the charger (kW).
+//! With the gains k⁺ = η_c·dt/capacity and k⁻ = dt/(η_d·capacity) (both η·dt/capacity under
+//! the paper's average efficiency), eₜ = e₀ + Σ_{j≤t} (k⁺·P⁺ⱼ − k⁻·P⁻ⱼ) (per unit) and
+//!
+//! ```text
+//! P⁺ₜ ≥ 0,  P⁻ₜ ≥ 0,  P⁺ₜ + P⁻ₜ ≤ p_max,  e_min ≤ eₜ ≤ e_max (t = 1…T),
 //! e_T ∈ [max(e_min, e_des − ε), min(e_max, e_des + ε)].
+//! ```
+//!
+//! All constraints are linear, so Ω is a polytope and J stays convex over it. The net power
+//! is P⁺ − P⁻; both are non-zero in one interval only where that earns money (see
+//! [`Bounds::max_simultaneous_kw`]).
 
 use super::session::Session;
 
@@ -11,8 +20,10 @@ use super::session::Session;
 pub struct Bounds {
     pub steps: usize,
     pub p_max_kw: f64,
-    /// Energy gained per kW over one interval (per unit).
-    pub k: f64,
+    /// Energy stored per kW bought over one interval (per unit): k⁺.
+    pub charge_gain: f64,
+    /// Energy taken per kW sold over one interval (per unit): k⁻.
+    pub discharge_gain: f64,
     pub e0: f64,
     pub e_min: f64,
     pub e_max: f64,
@@ -26,6 +37,8 @@ pub struct Bounds {
 #[error("infeasible session: {reason}")]
 pub struct Infeasible {
     pub reason: String,
+    /// The final energies reachable from e₀, pu (the target window misses them).
+    pub reachable: Option<(f64, f64)>,
 }
 
 impl Bounds {
@@ -34,13 +47,50 @@ impl Bounds {
         Self {
             steps: session.steps,
             p_max_kw: s.p_max_kw,
-            k: session.energy_per_kw(),
+            charge_gain: session.charge_gain(),
+            discharge_gain: session.discharge_gain(),
             e0: s.e0,
             e_min: s.e_min,
             e_max: s.e_max,
             final_lo: s.e_min.max(s.e_des - s.eps),
             final_hi: s.e_max.min(s.e_des + s.eps),
         }
+    }
+
+    /// Length of a schedule x: 2T.
+    pub fn variables(&self) -> usize {
+        2 * self.steps
+    }
+
+    /// P⁺ and P⁻ of a schedule.
+    pub fn split<'a>(&self, x: &'a [f64]) -> (&'a [f64], &'a [f64]) {
+        x.split_at(self.steps)
+    }
+
+    /// The net power P⁺ₜ − P⁻ₜ, kW.
+    pub fn net_power(&self, x: &[f64]) -> Vec<f64> {
+        let (plus, minus) = self.split(x);
+        plus.iter().zip(minus).map(|(p, m)| p - m).collect()
+    }
+
+    /// The energy change of each interval, k⁺·P⁺ₜ − k⁻·P⁻ₜ (per unit).
+    pub fn energy_steps(&self, x: &[f64]) -> Vec<f64> {
+        let (plus, minus) = self.split(x);
+        plus.iter()
+            .zip(minus)
+            .map(|(p, m)| self.charge_gain * p - self.discharge_gain * m)
+            .collect()
+    }
+
+    /// max over t of min(P⁺ₜ, P⁻ₜ): power bought and sold in the same interval, kW. Under
+    /// split losses that burns energy, which only pays when the grid pays for consumption
+    /// (negative import prices) or when average losses make it free.
+    pub fn max_simultaneous_kw(&self, x: &[f64]) -> f64 {
+        let (plus, minus) = self.split(x);
+        plus.iter()
+            .zip(minus)
+            .map(|(p, m)| p.min(*m).max(0.0))
+            .fold(0.0, f64::max)
     }
 
     /// Lower and upper bound of eₜ for t = 1…T (the final window at T).
@@ -53,21 +103,27 @@ impl Bounds {
     }
 
     /// Energy trajectory e₀ … e_T of a schedule (T + 1 values).
-    pub fn energy(&self, power_kw: &[f64]) -> Vec<f64> {
-        let mut e = Vec::with_capacity(power_kw.len() + 1);
+    pub fn energy(&self, x: &[f64]) -> Vec<f64> {
+        let mut e = Vec::with_capacity(self.steps + 1);
         e.push(self.e0);
-        for p in power_kw {
-            e.push(e.last().copied().unwrap_or(self.e0) + self.k * p);
+        let mut level = self.e0;
+        for step in self.energy_steps(x) {
+            level += step;
+            e.push(level);
         }
         e
     }
 
-    /// Largest violation of any constraint of Ω by `power_kw` (0 inside Ω).
-    pub fn violation(&self, power_kw: &[f64]) -> f64 {
-        let energy = self.energy(power_kw);
+    /// Largest violation of any constraint of Ω by `x` (0 inside Ω).
+    pub fn violation(&self, x: &[f64]) -> f64 {
+        let energy = self.energy(x);
+        let (plus, minus) = self.split(x);
         let mut worst: f64 = 0.0;
-        for (t, p) in power_kw.iter().enumerate() {
-            worst = worst.max(p.abs() - self.p_max_kw);
+        for t in 0..self.steps {
+            worst = worst
+                .max(-plus[t])
+                .max(-minus[t])
+                .max(plus[t] + minus[t] - self.p_max_kw);
             let (lo, hi) = self.energy_bounds(t + 1);
             worst = worst.max(lo - energy[t + 1]).max(energy[t + 1] - hi);
         }
@@ -76,53 +132,85 @@ impl Bounds {
 
     /// Decides whether Ω is empty by propagating the reachable energy interval.
     pub fn check(&self) -> Result<(), Infeasible> {
-        let step = self.k * self.p_max_kw;
+        let (up, down) = (
+            self.charge_gain * self.p_max_kw,
+            self.discharge_gain * self.p_max_kw,
+        );
         let (mut lo, mut hi) = (self.e0, self.e0);
         for t in 1..=self.steps {
             let (bound_lo, bound_hi) = self.energy_bounds(t);
-            let (reach_lo, reach_hi) = (lo - step, hi + step);
+            let (reach_lo, reach_hi) = (lo - down, hi + up);
             lo = reach_lo.max(bound_lo);
             hi = reach_hi.min(bound_hi);
             if lo > hi + 1e-12 {
-                let reason = if t == self.steps {
-                    format!(
-                        "the final energy must lie in [{:.3}, {:.3}] pu (e_des ± eps within [e_min, e_max]) but from e0 = {:.3} with p_max_kw = {} the reachable range after {} intervals is [{:.3}, {:.3}] pu; lower e_des, raise eps, p_max_kw or horizon_h",
-                        self.final_lo,
-                        self.final_hi,
-                        self.e0,
-                        self.p_max_kw,
-                        self.steps,
-                        reach_lo.max(self.e_min),
-                        reach_hi.min(self.e_max)
-                    )
+                return Err(if t == self.steps {
+                    let reachable = (reach_lo.max(self.e_min), reach_hi.min(self.e_max));
+                    Infeasible {
+                        reason: format!(
+                            "the final energy must lie in [{:.3}, {:.3}] pu (e_des ± eps within [e_min, e_max]) but from e0 = {:.3} with p_max_kw = {} the reachable range after {} intervals is [{:.3}, {:.3}] pu; lower e_des, raise eps, p_max_kw or horizon_h",
+                            self.final_lo,
+                            self.final_hi,
+                            self.e0,
+                            self.p_max_kw,
+                            self.steps,
+                            reachable.0,
+                            reachable.1
+                        ),
+                        reachable: Some(reachable),
+                    }
                 } else {
-                    format!(
-                        "after interval {t} the energy must lie in [{:.3}, {:.3}] pu but from e0 = {:.3} with p_max_kw = {} only [{:.3}, {:.3}] pu is reachable; check e0 against e_min/e_max or raise p_max_kw",
-                        bound_lo, bound_hi, self.e0, self.p_max_kw, reach_lo, reach_hi
-                    )
-                };
-                return Err(Infeasible { reason });
+                    Infeasible {
+                        reason: format!(
+                            "after interval {t} the energy must lie in [{:.3}, {:.3}] pu but from e0 = {:.3} with p_max_kw = {} only [{:.3}, {:.3}] pu is reachable; check e0 against e_min/e_max or raise p_max_kw",
+                            bound_lo, bound_hi, self.e0, self.p_max_kw, reach_lo, reach_hi
+                        ),
+                        reachable: None,
+                    }
+                });
             }
         }
         Ok(())
     }
 
-    /// The constant power that reaches `e_des` at the end: the solvers' default start, where
-    /// J's curvature is that of moderate use (it is projected onto Ω when outside).
+    /// A schedule x from a net power profile (kW): P⁺ = max(P, 0), P⁻ = max(−P, 0).
+    pub fn from_net(&self, net_kw: &[f64]) -> Vec<f64> {
+        let plus = net_kw.iter().map(|p| p.max(0.0));
+        let minus = net_kw.iter().map(|p| (-p).max(0.0));
+        plus.chain(minus).collect()
+    }
+
+    /// The constant net power that reaches `e_des` at the end: the solvers' default start,
+    /// where J's curvature is that of moderate use (projected onto Ω when outside).
     pub fn even(&self, e_des: f64) -> Vec<f64> {
-        vec![(e_des - self.e0) / (self.k * self.steps as f64); self.steps]
+        let change = (e_des - self.e0) / self.steps as f64;
+        let power = if change >= 0.0 {
+            change / self.charge_gain
+        } else {
+            change / self.discharge_gain
+        };
+        self.from_net(&vec![power; self.steps])
     }
 
     /// Uncontrolled charging: full power from the start until the target e_des is met (the
-    /// last interval at partial power), then idle.
+    /// last interval at partial power), then idle; discharging at full power first when
+    /// e₀ lies above e_des.
     pub fn uncontrolled(&self, e_des: f64) -> Vec<f64> {
         let mut e = self.e0;
-        (0..self.steps)
+        let net: Vec<f64> = (0..self.steps)
             .map(|_| {
-                let p = ((e_des - e) / self.k).clamp(-self.p_max_kw, self.p_max_kw);
-                e += self.k * p;
+                let p = if e_des >= e {
+                    ((e_des - e) / self.charge_gain).min(self.p_max_kw)
+                } else {
+                    -((e - e_des) / self.discharge_gain).min(self.p_max_kw)
+                };
+                e += if p >= 0.0 {
+                    self.charge_gain * p
+                } else {
+                    self.discharge_gain * p
+                };
                 p
             })
-            .collect()
+            .collect();
+        self.from_net(&net)
     }
 }

@@ -21,7 +21,7 @@ use super::{Schedule, Scheduler};
 use crate::model::evaluator::RateEvaluator;
 use crate::model::{FadeModel, FadeNet};
 
-pub const COLUMNS: [&str; 13] = [
+pub const COLUMNS: [&str; 15] = [
     "id",
     "start",
     "arrival",
@@ -35,6 +35,8 @@ pub const COLUMNS: [&str; 13] = [
     "age_days",
     "efc",
     "eta",
+    "eta_charge",
+    "eta_discharge",
 ];
 
 #[derive(Debug, thiserror::Error)]
@@ -188,7 +190,7 @@ impl FleetRow {
                 file.temperature.start = Some(text);
             }
         }
-        let numbers: [(&str, &mut f64); 8] = [
+        let numbers: [(&str, &mut f64); 7] = [
             ("horizon_h", &mut file.horizon_h),
             ("e0", &mut file.e0),
             ("e_des", &mut file.e_des),
@@ -196,15 +198,22 @@ impl FleetRow {
             ("p_max_kw", &mut file.p_max_kw),
             ("rho", &mut file.rho),
             ("age_days", &mut file.age_days),
-            ("eta", &mut file.eta),
         ];
         for (name, slot) in numbers {
             if let Some(v) = self.number(name)? {
                 *slot = v;
             }
         }
-        if let Some(v) = self.number("efc")? {
-            file.efc = Some(v);
+        let optional: [(&str, &mut Option<f64>); 4] = [
+            ("efc", &mut file.efc),
+            ("eta", &mut file.eta),
+            ("eta_charge", &mut file.eta_charge),
+            ("eta_discharge", &mut file.eta_discharge),
+        ];
+        for (name, slot) in optional {
+            if let Some(v) = self.number(name)? {
+                *slot = Some(v);
+            }
         }
         Ok(file)
     }

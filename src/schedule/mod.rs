@@ -58,12 +58,24 @@ pub enum Algorithm {
 pub struct Schedule {
     pub rho: f64,
     pub dt_h: f64,
+    /// Net power at the charger, P⁺ₜ − P⁻ₜ (kW, + = charging).
     pub power_kw: Vec<f64>,
+    /// Power bought, P⁺ₜ ≥ 0 (kW).
+    pub charge_kw: Vec<f64>,
+    /// Power sold, P⁻ₜ ≥ 0 (kW).
+    pub discharge_kw: Vec<f64>,
+    /// maxₜ min(P⁺ₜ, P⁻ₜ): buying and selling in one interval (kW); non-zero only where
+    /// that earns money, i.e. at negative import prices (or under average losses, where it
+    /// costs nothing).
+    pub max_simultaneous_kw: f64,
     /// e₀ … e_T, per unit.
     pub energy_pu: Vec<f64>,
     /// Relative capacity fade of each interval (fraction of Q₀).
     pub fade: Vec<f64>,
+    /// Day-ahead, import and export prices, €/kWh.
     pub tariff_eur_per_kwh: Vec<f64>,
+    pub import_eur_per_kwh: Vec<f64>,
+    pub export_eur_per_kwh: Vec<f64>,
     pub temperature_c: Vec<f64>,
     pub v2g_cost_eur: f64,
     pub degradation_cost_eur: f64,
@@ -73,7 +85,7 @@ pub struct Schedule {
     pub schedule_wear_eur: f64,
     /// Schedule wear per kWh of energy throughput Σ|Pₜ|·dt (NaN/null when nothing flows).
     pub wear_eur_per_kwh: f64,
-    /// Σ|Pₜ|·dt, kWh at the charger.
+    /// Σ(P⁺ₜ + P⁻ₜ)·dt, kWh at the charger.
     pub throughput_kwh: f64,
     pub objective_eur: f64,
     /// The solver that found it.
@@ -90,6 +102,17 @@ pub struct Schedule {
     pub violation: f64,
     /// Session conditions outside the model's training range.
     pub warnings: Vec<String>,
+}
+
+impl Schedule {
+    /// The schedule as the solvers' variable x = (P⁺, P⁻): a warm start.
+    pub fn point(&self) -> Vec<f64> {
+        self.charge_kw
+            .iter()
+            .chain(&self.discharge_kw)
+            .copied()
+            .collect()
+    }
 }
 
 /// Solves sessions with one model; build once, schedule many times.
@@ -172,7 +195,7 @@ impl<'a> Scheduler<'a> {
         };
         let objective = Conditioned::new(&self.evaluator, session);
         let idle_degradation_eur = objective
-            .evaluate(&vec![0.0; session.steps])
+            .evaluate(&vec![0.0; bounds.variables()])
             .0
             .degradation_cost_eur;
         Ok(Prepared {
@@ -215,7 +238,7 @@ impl<'a> Scheduler<'a> {
             } => pgd::solve(&**objective, projector, &start, &self.fista)?,
         };
         let solve_ms = clock.elapsed().as_secs_f64() * 1e3;
-        let mut schedule = describe(prepared, result.power_kw.clone());
+        let mut schedule = describe(prepared, result.power_kw);
         schedule.algorithm = self.algorithm;
         schedule.iterations = result.iterations;
         schedule.converged = result.converged;
@@ -237,16 +260,24 @@ impl<'a> Scheduler<'a> {
 const START_TOLERANCE: f64 = 1e-9;
 
 /// Costs, energy and fade of a given power profile (no optimisation).
-pub fn describe(prepared: &Prepared, power_kw: Vec<f64>) -> Schedule {
+pub fn describe(prepared: &Prepared, x: Vec<f64>) -> Schedule {
     let session = &prepared.session;
-    let (costs, fade): (Costs, Vec<f64>) = prepared.objective.evaluate(&power_kw);
-    let throughput_kwh: f64 = power_kw.iter().map(|p| p.abs() * session.file.dt_h).sum();
+    let bounds = &prepared.bounds;
+    let (costs, fade): (Costs, Vec<f64>) = prepared.objective.evaluate(&x);
+    let throughput_kwh: f64 = x.iter().map(|p| p.abs() * session.file.dt_h).sum();
+    let (charge, discharge) = bounds.split(&x);
     let schedule_wear_eur = costs.degradation_cost_eur - prepared.idle_degradation_eur;
     Schedule {
         rho: session.file.rho,
         dt_h: session.file.dt_h,
-        energy_pu: prepared.bounds.energy(&power_kw),
-        violation: prepared.bounds.violation(&power_kw),
+        energy_pu: bounds.energy(&x),
+        violation: bounds.violation(&x),
+        power_kw: bounds.net_power(&x),
+        charge_kw: charge.to_vec(),
+        discharge_kw: discharge.to_vec(),
+        max_simultaneous_kw: bounds.max_simultaneous_kw(&x),
+        import_eur_per_kwh: session.import_eur_per_kwh.clone(),
+        export_eur_per_kwh: session.export_eur_per_kwh.clone(),
         fade,
         tariff_eur_per_kwh: session.tariff_eur_per_kwh.clone(),
         temperature_c: session.temperature_c.clone(),
@@ -261,7 +292,6 @@ pub fn describe(prepared: &Prepared, power_kw: Vec<f64>) -> Schedule {
         },
         throughput_kwh,
         objective_eur: costs.objective(session.file.rho),
-        power_kw,
         algorithm: Algorithm::default(),
         iterations: 0,
         converged: false,

@@ -16,6 +16,7 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
+use super::conditioned::Curvature;
 use super::feasible::Bounds;
 use super::newton_step::NewtonStep;
 use super::pgd::{SolveResult, Timings, ms};
@@ -54,14 +55,20 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// dᵀHd for H = diag(D) + Mᵀdiag(h)M, with (M·d)ₜ = k·(Σ_{j<t} dⱼ + dₜ/2).
-fn curvature_along(curvature: &super::conditioned::Curvature, k: f64, direction: &[f64]) -> f64 {
+/// dᵀHd for the Hessian in its factors: Σₜ Dₜ·Δdₜ² + hₜ·((Σ_{j<t} Δdⱼ + Σ_{j≤t} Δdⱼ)/2)², with
+/// Δd the energy steps of the direction.
+fn curvature_along(curvature: &Curvature, bounds: &Bounds, direction: &[f64]) -> f64 {
     let mut before = 0.0;
     let mut total = 0.0;
-    for ((d, dj), h) in direction.iter().zip(&curvature.power).zip(&curvature.soc) {
-        let ds = k * (before + 0.5 * d);
-        total += dj * d * d + h * ds * ds;
-        before += d;
+    for ((step, d), h) in bounds
+        .energy_steps(direction)
+        .iter()
+        .zip(&curvature.energy_step)
+        .zip(&curvature.soc)
+    {
+        let ds = before + 0.5 * step;
+        total += d * step * step + h * ds * ds;
+        before += step;
     }
     total
 }
@@ -106,7 +113,7 @@ pub fn solve(
         };
         let direction: Vec<f64> = target.iter().zip(&u).map(|(a, b)| a - b).collect();
         let slope = dot(&gradient, &direction);
-        decrease = -(slope + 0.5 * curvature_along(&curvature, bounds.k, &direction));
+        decrease = -(slope + 0.5 * curvature_along(&curvature, bounds, &direction));
         if decrease <= settings.tolerance * value.abs().max(1e-3) || slope >= 0.0 {
             return Ok(SolveResult::converged(
                 u, value, iteration, decrease, timings,

@@ -1,14 +1,16 @@
-//! The Newton step: the quadratic model of J at uₖ minimised over Ω,
+//! The Newton step: the quadratic model of J at xₖ minimised over Ω,
 //!
 //! ```text
-//! min_{u ∈ Ω}  gᵀ(u − uₖ) + ½·(u − uₖ)ᵀ·D·(u − uₖ) + ½·Σₜ hₜ·(sₜ − sₜ(uₖ))²
+//! min_{x ∈ Ω}  gᵀ(x − xₖ) + ½·Σₜ [Dₜ·(Δeₜ − Δeₜ(xₖ))² + hₜ·(sₜ − sₜ(xₖ))²] + ½·μ·‖x − xₖ‖²
 //! ```
 //!
-//! with g = ∇J(uₖ) and the Hessian in its factors ([`Curvature`]): D on the power and h on
-//! the mean state of charge sₜ = (eₜ₋₁ + eₜ)/2. In the [`OmegaQp`]'s variables (u, e) the
-//! s-term is tridiagonal in e, so P stays sparse (3T entries) and keeps its pattern from
-//! one step to the next. It is the projection onto Ω in the metric of the Hessian of
-//! uₖ − ∇²J⁻¹·g: projected gradient descent with the Newton metric.
+//! with g = ∇J(xₖ) and the Hessian in its factors ([`Curvature`]): D on the energy steps
+//! Δeₜ = eₜ − eₜ₋₁ and h on the mean state of charge sₜ = (eₜ₋₁ + eₜ)/2. In the
+//! [`OmegaQp`]'s variables both are tridiagonal in e, so P stays sparse (2T + 2T − 1 entries:
+//! μ on x, the band on e) and keeps its pattern from one step to the next. μ, a tiny floor,
+//! keeps the step unique where J is linear in a direction (prices alone, or buying and
+//! selling at once under average losses). The minimiser is the projection onto Ω, in the
+//! Hessian's metric, of xₖ − ∇²J⁻¹·g: projected gradient descent in the Newton metric.
 
 #![allow(non_snake_case)] // P: the name of clarabel's problem data
 
@@ -16,10 +18,10 @@ use clarabel::algebra::CscMatrix;
 
 use super::conditioned::Curvature;
 use super::feasible::Bounds;
-use super::omega_qp::{OmegaQp, QpFailed, QpSolution, energy_column, power_column};
+use super::omega::Columns;
+use super::omega_qp::{OmegaQp, QpFailed, QpSolution};
 
-/// Smallest curvature kept, relative to the largest: keeps P's pattern and the step
-/// bounded where J is (nearly) linear.
+/// The floor μ relative to J's largest curvature or slope.
 const CURVATURE_FLOOR: f64 = 1e-9;
 
 /// The reusable Newton-step QP of one session.
@@ -30,8 +32,9 @@ pub struct NewtonStep {
     qp: Option<OmegaQp>,
 }
 
-/// P's values in the pattern's order (column by column: uⱼ; then per eₜ the entry
-/// (eₜ₋₁, eₜ) for t ≥ 1 and the diagonal (eₜ, eₜ)) and q, for the model at `point`.
+/// P's values in the pattern's order (column by column: μ for each of the 2T powers; then
+/// per eₜ the entry (eₜ₋₁, eₜ) for t ≥ 1 and the diagonal (eₜ, eₜ)) and q, for the model
+/// at `point`.
 fn model(
     bounds: &Bounds,
     point: &[f64],
@@ -39,66 +42,72 @@ fn model(
     curvature: &Curvature,
 ) -> (Vec<f64>, Vec<f64>) {
     let steps = bounds.steps;
+    let columns = Columns { steps };
+    let gain = bounds.charge_gain.max(bounds.discharge_gain);
     let largest = curvature
-        .power
+        .energy_step
         .iter()
-        .chain(&curvature.soc)
-        .fold(0.0f64, |m, v| m.max(v.abs()));
-    let scale = gradient.iter().fold(largest, |m, g| m.max(g.abs()));
-    let floor = CURVATURE_FLOOR * scale.max(f64::MIN_POSITIVE);
-    let d: Vec<f64> = curvature.power.iter().map(|v| v.max(floor)).collect();
-    let h: Vec<f64> = curvature.soc.iter().map(|v| v.max(floor)).collect();
-    // The s-term: ½·hₜ·((δeₜ₋₁ + δeₜ)/2)², δe₋₁ = 0.
+        .zip(&curvature.soc)
+        .fold(0.0f64, |m, (d, h)| m.max(d + h))
+        * gain
+        * gain;
+    let slope = gradient.iter().fold(0.0f64, |m, g| m.max(g.abs())) / bounds.p_max_kw;
+    let floor = CURVATURE_FLOOR * largest.max(slope).max(f64::MIN_POSITIVE);
+    // ½·Dₜ·(δeₜ − δeₜ₋₁)² + ½·hₜ·((δeₜ₋₁ + δeₜ)/2)², δe₋₁ = 0.
     let mut diag = vec![0.0; steps];
     let mut upper = vec![0.0; steps]; // (eₜ₋₁, eₜ)
     for t in 0..steps {
-        diag[t] += 0.25 * h[t];
+        let (d, h) = (curvature.energy_step[t], curvature.soc[t]);
+        diag[t] += d + 0.25 * h;
         if t > 0 {
-            diag[t - 1] += 0.25 * h[t];
-            upper[t] = 0.25 * h[t];
+            diag[t - 1] += d + 0.25 * h;
+            upper[t] = 0.25 * h - d;
         }
     }
     let energy = &bounds.energy(point)[1..];
-    let mut values = d.clone();
-    let mut q = vec![0.0; 2 * steps];
+    let mut values = vec![floor; 2 * steps];
+    let mut q = vec![0.0; columns.len()];
+    for (i, (g, x)) in gradient.iter().zip(point).enumerate() {
+        q[i] = g - floor * x;
+    }
     for t in 0..steps {
         if t > 0 {
             values.push(upper[t]);
         }
         values.push(diag[t]);
-        q[power_column(t)] = gradient[t] - d[t] * point[t];
-        // −(P_e·ē)ₜ with the symmetric P_e.
-        let mut pe = diag[t] * energy[t];
+        // −(Q·ē)ₜ with the symmetric band Q.
+        let mut band = diag[t] * energy[t];
         if t > 0 {
-            pe += upper[t] * energy[t - 1];
+            band += upper[t] * energy[t - 1];
         }
         if t + 1 < steps {
-            pe += upper[t + 1] * energy[t + 1];
+            band += upper[t + 1] * energy[t + 1];
         }
-        q[energy_column(steps, t)] = -pe;
+        q[columns.energy(t)] = -band;
     }
     (values, q)
 }
 
 /// P's sparsity pattern with the given values.
 fn pattern(steps: usize, values: Vec<f64>) -> CscMatrix<f64> {
-    let mut colptr = Vec::with_capacity(2 * steps + 1);
-    let mut rowval = Vec::with_capacity(3 * steps);
+    let columns = Columns { steps };
+    let n = columns.len();
+    let mut colptr = Vec::with_capacity(n + 1);
+    let mut rowval = Vec::with_capacity(values.len());
     colptr.push(0);
-    for j in 0..steps {
-        rowval.push(power_column(j));
+    for j in 0..2 * steps {
+        rowval.push(j);
         colptr.push(rowval.len());
     }
     for t in 0..steps {
         if t > 0 {
-            rowval.push(energy_column(steps, t - 1));
+            rowval.push(columns.energy(t - 1));
         }
-        rowval.push(energy_column(steps, t));
+        rowval.push(columns.energy(t));
         colptr.push(rowval.len());
     }
-    CscMatrix::new(2 * steps, 2 * steps, colptr, rowval, values)
+    CscMatrix::new(n, n, colptr, rowval, values)
 }
-
 impl NewtonStep {
     pub fn new(bounds: &Bounds) -> Self {
         Self {

@@ -1,10 +1,12 @@
-//! The user-centric objective J(u) = ρ·θ1(u) + (1 − ρ)·θ2(u), u = P (kW, + = charging).
+//! The user-centric objective J(x) = ρ·θ1(x) + (1 − ρ)·θ2(x) through burn's autodiff: the
+//! reference path (the fast path is [`super::conditioned`], the same J in f64).
 //!
-//! - θ1 = Σₜ αₜ·Pₜ·dt: net charging cost, € (negative = V2G revenue).
-//! - θ2 = γ·capacity·Σₜ r(xₜ, sₜ, Pₜ/capacity)·dt: the capacity lost over the session priced
-//!   at γ €/kWh, with r the model's relative fade rate (per hour), xₜ = (age, Tₜ, efc) and
-//!   sₜ = (eₜ₋₁ + eₜ)/2 = e₀ + k·(Σ_{j<t} Pⱼ + Pₜ/2) the interval's mean state of charge,
-//!   affine in u, so J stays convex. This is the paper's ζ·Σ Q_loss with
+//! - x = (P⁺, P⁻), kW bought and sold; θ1 = dt·Σₜ (α⁺ₜ·P⁺ₜ − α⁻ₜ·P⁻ₜ): net charging cost, €
+//!   (negative = V2G revenue), with the import and export prices α⁺ ≥ α⁻.
+//! - θ2 = γ·capacity·Σₜ r(xₜ, sₜ, cₜ)·dt: the capacity lost over the session priced at γ €/kWh,
+//!   with r the model's relative fade rate (per hour), xₜ = (age, Tₜ, efc), the cell's C-rate
+//!   cₜ = (k⁺·P⁺ₜ − k⁻·P⁻ₜ)/dt and sₜ = (eₜ₋₁ + eₜ)/2 the interval's mean state of charge, both
+//!   affine in x, so J stays convex. This is the paper's ζ·Σ Q_loss with
 //!   ζ = γ·n_series·n_parallel and Q_loss per cell in kWh.
 //!
 //! Value and gradient come from one burn autodiff pass through the loaded network.
@@ -47,15 +49,16 @@ pub struct Objective<'a> {
     x: Tensor<2>,
     /// log A(x), log B(x) per interval: constant over the session.
     scales: StateScales,
-    /// `[T, T]` sₜ − e₀ per kW: k for j < t, k/2 for j = t.
+    /// `[T, 2T]` sₜ − e₀ per kW of P⁺ⱼ and P⁻ⱼ: ±k for j < t, ±k/2 for j = t.
     soc_map: Tensor<2>,
+    /// `[T, 2T]` the C-rate cₜ = Δeₜ/dt per kW.
+    rate_map: Tensor<2>,
     e0: f32,
-    /// `[T, 1]` αₜ·dt.
+    /// `[2T, 1]` α⁺ₜ·dt for P⁺, −α⁻ₜ·dt for P⁻.
     price_dt: Tensor<2>,
     dt_h: f64,
     /// γ·capacity: € per unit of relative fade.
     fade_price_eur: f64,
-    capacity_kwh: f64,
 }
 
 impl<'a> Objective<'a> {
@@ -70,18 +73,25 @@ impl<'a> Objective<'a> {
             soc: vec![0.0; steps],
             c_rate: vec![0.0; steps],
         };
-        let price_dt: Vec<f64> = session
-            .tariff_eur_per_kwh
-            .iter()
-            .map(|a| a * s.dt_h)
-            .collect();
-        let k = session.energy_per_kw() as f32;
-        let mut soc_map = vec![0.0f32; steps * steps];
+        let import = session.import_eur_per_kwh.iter().map(|a| a * s.dt_h);
+        let export = session.export_eur_per_kwh.iter().map(|a| -a * s.dt_h);
+        let price_dt: Vec<f64> = import.chain(export).collect();
+        // Δeⱼ = k⁺·P⁺ⱼ − k⁻·P⁻ⱼ; sₜ − e₀ = Σ_{j<t} Δeⱼ + Δeₜ/2; cₜ = Δeₜ/dt.
+        let gains = [
+            session.charge_gain() as f32,
+            -session.discharge_gain() as f32,
+        ];
+        let n = 2 * steps;
+        let mut soc_map = vec![0.0f32; steps * n];
+        let mut rate_map = vec![0.0f32; steps * n];
         for t in 0..steps {
-            for j in 0..t {
-                soc_map[t * steps + j] = k;
+            for (side, gain) in gains.iter().enumerate() {
+                for j in 0..t {
+                    soc_map[t * n + side * steps + j] = *gain;
+                }
+                soc_map[t * n + side * steps + t] = 0.5 * gain;
+                rate_map[t * n + side * steps + t] = gain / s.dt_h as f32;
             }
-            soc_map[t * steps + t] = 0.5 * k;
         }
         Self {
             model,
@@ -89,23 +99,22 @@ impl<'a> Objective<'a> {
             rho: s.rho,
             x: model.norm.x(&conditions, device),
             scales: model.net.state_scales(model.norm.x(&conditions, device)),
-            soc_map: Tensor::from_data(TensorData::new(soc_map, [steps, steps]), device),
+            soc_map: Tensor::from_data(TensorData::new(soc_map, [steps, n]), device),
+            rate_map: Tensor::from_data(TensorData::new(rate_map, [steps, n]), device),
             e0: s.e0 as f32,
             price_dt: column(price_dt.into_iter(), device),
             dt_h: s.dt_h,
             fade_price_eur: s.gamma_eur_per_kwh * s.capacity_kwh,
-            capacity_kwh: s.capacity_kwh,
         }
     }
 
-    /// θ1 and the fade of each interval (r·dt, `[T, 1]`) as tensors of `u` `[T, 1]`.
-    fn terms(&self, u: Tensor<2>) -> (Tensor<1>, Tensor<2>) {
-        let v2g = (u.clone() * self.price_dt.clone()).sum();
-        let soc = self.soc_map.clone().matmul(u.clone()) + self.e0;
-        let input = self
-            .model
-            .norm
-            .input(self.x.clone(), soc, u / self.capacity_kwh as f32);
+    /// θ1 and the fade of each interval (r·dt, `[T, 1]`) as tensors of the schedule
+    /// x = (P⁺, P⁻) `[2T, 1]`.
+    fn terms(&self, x: Tensor<2>) -> (Tensor<1>, Tensor<2>) {
+        let v2g = (x.clone() * self.price_dt.clone()).sum();
+        let soc = self.soc_map.clone().matmul(x.clone()) + self.e0;
+        let c_rate = self.rate_map.clone().matmul(x);
+        let input = self.model.norm.input(self.x.clone(), soc, c_rate);
         let (calendar, cycling) = self.model.net.parts_at(&self.scales, &input);
         let rate = (calendar + cycling) * self.model.norm.rate_scale_per_h as f32;
         (v2g, rate * self.dt_h as f32)

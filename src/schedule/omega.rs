@@ -1,7 +1,35 @@
-//! The rows of Ω in clarabel's form A·x + s = b, s ∈ K, shared by the projection QP and
-//! the cone program. Variables hold Pₜ and eₜ at caller-chosen columns.
+//! The rows of Ω in clarabel's form A·x + s = b, s ∈ K, shared by the QPs over Ω and the
+//! cone program. The first 3T variables hold P⁺ₜ, P⁻ₜ and eₜ (energy after interval t).
 
 use super::feasible::Bounds;
+
+/// Rows of Ω per interval: one energy balance (ZeroCone), five bounds (NonnegativeCone).
+pub const BOUND_ROWS: usize = 5;
+
+/// Where P⁺ₜ, P⁻ₜ and eₜ (0-based t) sit among the variables: x = (P⁺, P⁻, e, …).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Columns {
+    pub steps: usize,
+}
+
+impl Columns {
+    pub fn plus(&self, t: usize) -> usize {
+        t
+    }
+    pub fn minus(&self, t: usize) -> usize {
+        self.steps + t
+    }
+    pub fn energy(&self, t: usize) -> usize {
+        2 * self.steps + t
+    }
+    /// Number of these variables: 3T.
+    pub fn len(&self) -> usize {
+        3 * self.steps
+    }
+    pub fn is_empty(&self) -> bool {
+        self.steps == 0
+    }
+}
 
 /// Sparse constraint rows under construction (triplets) with their right-hand sides.
 #[derive(Debug, Default)]
@@ -33,35 +61,38 @@ impl Rows {
         self.b.push(rhs);
     }
 
-    /// eₜ − eₜ₋₁ − k·Pₜ = 0 (e₀ given): T rows for a ZeroCone.
-    pub fn energy_balance(
-        &mut self,
-        bounds: &Bounds,
-        u: impl Fn(usize) -> usize,
-        e: impl Fn(usize) -> usize,
-    ) {
+    /// eₜ − eₜ₋₁ − k⁺·P⁺ₜ + k⁻·P⁻ₜ = 0 (e₀ given): T rows for a ZeroCone.
+    pub fn energy_balance(&mut self, bounds: &Bounds, columns: &Columns) {
+        let (k_plus, k_minus) = (bounds.charge_gain, bounds.discharge_gain);
         for t in 0..bounds.steps {
+            let (plus, minus, e) = (columns.plus(t), columns.minus(t), columns.energy(t));
             if t == 0 {
-                self.push(&[(e(t), 1.0), (u(t), -bounds.k)], bounds.e0);
+                self.push(&[(e, 1.0), (plus, -k_plus), (minus, k_minus)], bounds.e0);
             } else {
-                self.push(&[(e(t), 1.0), (e(t - 1), -1.0), (u(t), -bounds.k)], 0.0);
+                self.push(
+                    &[
+                        (e, 1.0),
+                        (columns.energy(t - 1), -1.0),
+                        (plus, -k_plus),
+                        (minus, k_minus),
+                    ],
+                    0.0,
+                );
             }
         }
     }
 
-    /// ±Pₜ ≤ p_max, eₜ ≤ hiₜ, −eₜ ≤ −loₜ: 4T rows for a NonnegativeCone.
-    pub fn bounds(
-        &mut self,
-        bounds: &Bounds,
-        u: impl Fn(usize) -> usize,
-        e: impl Fn(usize) -> usize,
-    ) {
+    /// −P⁺ₜ ≤ 0, −P⁻ₜ ≤ 0, P⁺ₜ + P⁻ₜ ≤ p_max, eₜ ≤ hiₜ, −eₜ ≤ −loₜ: 5T rows for a
+    /// NonnegativeCone.
+    pub fn bounds(&mut self, bounds: &Bounds, columns: &Columns) {
         for t in 0..bounds.steps {
             let (lo, hi) = bounds.energy_bounds(t + 1);
-            self.push(&[(u(t), 1.0)], bounds.p_max_kw);
-            self.push(&[(u(t), -1.0)], bounds.p_max_kw);
-            self.push(&[(e(t), 1.0)], hi);
-            self.push(&[(e(t), -1.0)], -lo);
+            let (plus, minus, e) = (columns.plus(t), columns.minus(t), columns.energy(t));
+            self.push(&[(plus, -1.0)], 0.0);
+            self.push(&[(minus, -1.0)], 0.0);
+            self.push(&[(plus, 1.0), (minus, 1.0)], bounds.p_max_kw);
+            self.push(&[(e, 1.0)], hi);
+            self.push(&[(e, -1.0)], -lo);
         }
     }
 

@@ -1,11 +1,12 @@
 //! A quadratic program over Ω, solved by one reusable clarabel solver.
 //!
-//! Variables x = (u₁…u_T, e₁…e_T): the power and the energy after each interval, with
+//! Variables (P⁺₁…P⁺_T, P⁻₁…P⁻_T, e₁…e_T): the power bought and sold and the energy after
+//! each interval ([`Columns`]), with
 //!
 //! ```text
-//! min ½·xᵀPx + qᵀx
-//! e_t − e_{t−1} − k·u_t = 0        (e_0 = e₀)               ZeroCone(T)
-//! ±u_t ≤ p_max,  e_t ≤ hi_t,  −e_t ≤ −lo_t                  NonnegativeCone(4T)
+//! min ½·zᵀPz + qᵀz
+//! e_t − e_{t−1} − k⁺·P⁺_t + k⁻·P⁻_t = 0     (e_0 = e₀)                     ZeroCone(T)
+//! P⁺_t, P⁻_t ≥ 0,  P⁺_t + P⁻_t ≤ p_max,  lo_t ≤ e_t ≤ hi_t                NonnegativeCone(5T)
 //! ```
 //!
 //! The constraints are built once per session; each solve replaces q and, if given, the
@@ -21,7 +22,7 @@ use clarabel::solver::{
 };
 
 use super::feasible::Bounds;
-use super::omega::Rows;
+use super::omega::{BOUND_ROWS, Columns, Rows};
 
 /// A QP over Ω that gave no point; clarabel's status is kept as data.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -38,7 +39,7 @@ pub enum QpFailed {
 /// (`AlmostSolved`), which the caller counts and reports.
 #[derive(Debug, Clone, PartialEq)]
 pub struct QpSolution {
-    /// The power profile u (kW).
+    /// The schedule x = (P⁺, P⁻), kW.
     pub point: Vec<f64>,
     pub exact: bool,
 }
@@ -73,28 +74,19 @@ impl std::fmt::Debug for OmegaQp {
     }
 }
 
-/// Column of uₜ and eₜ (0-based t) in x.
-pub fn power_column(t: usize) -> usize {
-    t
-}
-
-pub fn energy_column(steps: usize, t: usize) -> usize {
-    steps + t
-}
-
 impl OmegaQp {
-    /// The QP with the objective ½·xᵀPx + qᵀx (`P` upper triangular, 2T × 2T); later solves
+    /// The QP with the objective ½·zᵀPz + qᵀz (`P` upper triangular, 3T × 3T); later solves
     /// may change P's values on this pattern.
     pub fn new(bounds: &Bounds, P: CscMatrix<f64>, q: &[f64]) -> Result<Self, QpFailed> {
         let steps = bounds.steps;
+        let columns = Columns { steps };
         let mut rows = Rows::default();
-        let e = |t| energy_column(steps, t);
-        rows.energy_balance(bounds, power_column, e);
-        rows.bounds(bounds, power_column, e);
-        let A = rows.matrix(2 * steps);
+        rows.energy_balance(bounds, &columns);
+        rows.bounds(bounds, &columns);
+        let A = rows.matrix(columns.len());
         let cones = [
             SupportedConeT::ZeroConeT(steps),
-            SupportedConeT::NonnegativeConeT(4 * steps),
+            SupportedConeT::NonnegativeConeT(BOUND_ROWS * steps),
         ];
         let solver = DefaultSolver::new(&P, q, &A, &rows.b, &cones, settings())
             .map_err(|e| QpFailed::Setup(e.to_string()))?;
@@ -135,7 +127,7 @@ impl OmegaQp {
         }
         match self.solver.solution.status {
             status @ (SolverStatus::Solved | SolverStatus::AlmostSolved) => Ok(QpSolution {
-                point: self.solver.solution.x[..self.steps].to_vec(),
+                point: self.solver.solution.x[..2 * self.steps].to_vec(),
                 exact: status == SolverStatus::Solved,
             }),
             status => Err(QpFailed::Status(status)),

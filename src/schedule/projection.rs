@@ -1,5 +1,5 @@
-//! Euclidean projection onto Ω: the [`OmegaQp`] min ½‖u − v‖² over Ω, i.e.
-//! P = diag(I_T, 0) and q = (−v, 0). Each projection replaces q only. An interior-point gap ε
+//! Euclidean projection onto Ω: the [`OmegaQp`] min ½‖x − v‖² over Ω for a schedule
+//! x = (P⁺, P⁻), i.e. P = diag(I_2T, 0) and q = (−v, 0). Each projection replaces q only. An interior-point gap ε
 //! leaves a distance of order √ε: the result lies within ~1e-5 kW of the exact projection.
 
 use clarabel::algebra::CscMatrix;
@@ -16,15 +16,10 @@ pub struct Projector {
 
 impl Projector {
     pub fn new(bounds: &Bounds) -> Result<Self, QpFailed> {
-        let steps = bounds.steps;
-        let identity = CscMatrix::new_from_triplets(
-            2 * steps,
-            2 * steps,
-            (0..steps).collect(),
-            (0..steps).collect(),
-            vec![1.0; steps],
-        );
-        let q = vec![0.0; 2 * steps];
+        let (n, x) = (3 * bounds.steps, bounds.variables());
+        let identity =
+            CscMatrix::new_from_triplets(n, n, (0..x).collect(), (0..x).collect(), vec![1.0; x]);
+        let q = vec![0.0; n];
         Ok(Self {
             qp: OmegaQp::new(bounds, identity, &q)?,
             q,

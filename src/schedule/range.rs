@@ -83,7 +83,7 @@ pub fn state_warnings(
 }
 
 /// One warning per session condition outside the model's training range. The C-rate and
-/// state of charge are checked over what the session allows (±p_max/capacity, [e_min, e_max]).
+/// state of charge are checked over what the session allows (the cell side of ±p_max, [e_min, e_max]).
 pub fn warnings(norm: &Normalization, session: &Session) -> Vec<String> {
     let s = &session.file;
     let temperatures = session
@@ -93,8 +93,12 @@ pub fn warnings(norm: &Normalization, session: &Session) -> Vec<String> {
             (lo.min(t), hi.max(t))
         });
     let mut out = state_range_warnings(norm, s.age_days, temperatures, s.efc);
-    let c_max = s.p_max_kw / s.capacity_kwh;
-    out.extend(outside("C-rate", " /h", -c_max, c_max, &norm.c_rate));
+    // The cell's C-rate Δe/dt at full power in either direction.
+    let (up, down) = (
+        session.charge_gain() * s.p_max_kw / s.dt_h,
+        session.discharge_gain() * s.p_max_kw / s.dt_h,
+    );
+    out.extend(outside("C-rate", " /h", -down, up, &norm.c_rate));
     if let Some(range) = &norm.soc {
         out.extend(outside("state of charge", " pu", s.e_min, s.e_max, range));
     }

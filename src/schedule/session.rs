@@ -3,6 +3,11 @@
 //!
 //! Energies are per unit of `capacity_kwh`; power P is positive when charging. File paths
 //! are relative to the current folder.
+//!
+//! Losses: with `efficiency = "split"` (default) charging P⁺ at the charger stores η_c·P⁺
+//! and discharging P⁻ to the grid takes P⁻/η_d from the battery, so a round trip returns
+//! η_c·η_d of the energy bought; with `efficiency = "average"` (the paper's model) both
+//! directions move η·P. The battery sees the stored power: its C-rate is Δe/dt.
 
 use std::path::{Path, PathBuf};
 
@@ -24,9 +29,14 @@ pub struct SessionFile {
     pub e_des: f64,
     pub eps: f64,
     pub p_max_kw: f64,
-    /// Average charge/discharge efficiency: 0.9, the three-phase on-board charger efficiency
-    /// at mid-range currents in the EV specifications shipped in `data/ev/`.
-    pub eta: f64,
+    /// How charging and discharging lose energy.
+    pub efficiency: Efficiency,
+    /// `average`: one efficiency for both directions (paper: 0.9).
+    pub eta: Option<f64>,
+    /// `split`: charging efficiency (default 0.90, below).
+    pub eta_charge: Option<f64>,
+    /// `split`: discharging efficiency (default 0.90, below).
+    pub eta_discharge: Option<f64>,
     /// Effective capacity cost γ, €/kWh (paper: (207 − 0.7·45)/0.3 = 585).
     pub gamma_eur_per_kwh: f64,
     pub n_series: u32,
@@ -55,7 +65,10 @@ impl Default for SessionFile {
             e_des: 0.7,
             eps: 0.02,
             p_max_kw: 22.0,
-            eta: 0.9,
+            efficiency: Efficiency::Split,
+            eta: None,
+            eta_charge: None,
+            eta_discharge: None,
             gamma_eur_per_kwh: 585.0,
             n_series: 83,
             n_parallel: 94,
@@ -76,23 +89,54 @@ impl Default for SessionFile {
     }
 }
 
+/// The loss model of charging and discharging.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Efficiency {
+    /// η_c on charging, 1/η_d on discharging.
+    #[default]
+    Split,
+    /// The paper's single η for both directions.
+    Average,
+}
+
+/// Default η_c and η_d: the Tesla Model 3's three-phase on-board charger efficiency at 16 A
+/// (11 kW), 90 %, in `data/ev/ev_specs_v2g_enabled2024.json` (EV2Gym). The file has no
+/// discharge curve, so discharging takes the same value: the bidirectional converter run
+/// backwards; a round trip then returns 81 %.
+pub const DEFAULT_EFFICIENCY: f64 = 0.9;
+
 /// `[tariff]`: inline prices, or an hourly day-ahead file (€/MWh) read from `start`.
 /// Without a `[tariff]` table: the shipped Dutch day-ahead prices from 2024-06-14 08:00 UTC.
+///
+/// What the owner pays per kWh bought is (α + import markup)·import VAT factor, and earns
+/// per kWh sold α − export markup; both markups default to 0 and the factor to 1 (the
+/// paper's single price).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TariffSource {
-    /// One price per interval, €/kWh (net cost of charging; negative = paid to charge).
+    /// One day-ahead price per interval, €/kWh (negative = paid to charge).
     pub values_eur_per_kwh: Option<Vec<f64>>,
     pub file: Option<PathBuf>,
     pub start: Option<String>,
     pub time_column: String,
     /// Price column, €/MWh.
     pub value_column: String,
+    /// Added to the day-ahead price of energy bought (energy tax, grid fee, supplier
+    /// margin), €/kWh.
+    pub import_markup_eur_per_kwh: f64,
+    /// Subtracted from the day-ahead price of energy sold, €/kWh.
+    pub export_markup_eur_per_kwh: f64,
+    /// Multiplies the import price after its markup (e.g. 1.21 for Dutch VAT).
+    pub import_vat_factor: f64,
 }
 
 impl Default for TariffSource {
     fn default() -> Self {
         Self {
+            import_markup_eur_per_kwh: 0.0,
+            export_markup_eur_per_kwh: 0.0,
+            import_vat_factor: 1.0,
             values_eur_per_kwh: None,
             file: None,
             start: None,
@@ -135,8 +179,15 @@ pub struct Session {
     pub file: SessionFile,
     /// T = horizon_h / dt_h.
     pub steps: usize,
-    /// αₜ, €/kWh.
+    /// Day-ahead αₜ, €/kWh.
     pub tariff_eur_per_kwh: Vec<f64>,
+    /// What a kWh bought costs, (αₜ + import markup)·VAT factor, €/kWh.
+    pub import_eur_per_kwh: Vec<f64>,
+    /// What a kWh sold earns, αₜ − export markup, €/kWh (never above the import price).
+    pub export_eur_per_kwh: Vec<f64>,
+    /// η_c and η_d (both η under `average`).
+    pub eta_charge: f64,
+    pub eta_discharge: f64,
     /// Cell temperature forecast, °C.
     pub temperature_c: Vec<f64>,
 }
@@ -228,9 +279,7 @@ impl Session {
             )
             .into());
         }
-        if !(file.eta.is_finite() && file.eta > 0.0 && file.eta <= 1.0) {
-            return Err(invalid("eta", file.eta.to_string(), "an efficiency in (0, 1]").into());
-        }
+        let (eta_charge, eta_discharge) = efficiencies(&file, path)?;
         if !(file.gamma_eur_per_kwh.is_finite() && file.gamma_eur_per_kwh >= 0.0) {
             return Err(invalid(
                 "gamma_eur_per_kwh",
@@ -264,18 +313,33 @@ impl Session {
         }
         check_rho(file.rho).map_err(|fix| invalid("rho", file.rho.to_string(), fix))?;
         let tariff = resolve_tariff(&file.tariff, file.dt_h, steps, path, cache)?;
+        let (import, export) = tariff_prices(&file.tariff, &tariff, file.dt_h, path)?;
         let temperature = resolve_temperature(&file.temperature, file.dt_h, steps, path, cache)?;
         Ok(Self {
             file,
             steps,
             tariff_eur_per_kwh: tariff,
+            import_eur_per_kwh: import,
+            export_eur_per_kwh: export,
+            eta_charge,
+            eta_discharge,
             temperature_c: temperature,
         })
     }
 
-    /// k = η·dt/capacity: energy (per unit) gained per kW over one interval.
-    pub fn energy_per_kw(&self) -> f64 {
-        self.file.eta * self.file.dt_h / self.file.capacity_kwh
+    /// Energy (per unit) stored per kW charged over one interval: η_c·dt/capacity.
+    pub fn charge_gain(&self) -> f64 {
+        self.eta_charge * self.file.dt_h / self.file.capacity_kwh
+    }
+
+    /// Energy (per unit) taken per kW discharged over one interval: dt/(η_d·capacity), or
+    /// η·dt/capacity under `average`.
+    pub fn discharge_gain(&self) -> f64 {
+        let factor = match self.file.efficiency {
+            Efficiency::Split => 1.0 / self.eta_discharge,
+            Efficiency::Average => self.eta_discharge,
+        };
+        factor * self.file.dt_h / self.file.capacity_kwh
     }
 
     /// The same session with another preference ρ.
@@ -290,6 +354,116 @@ impl Session {
         session.file.rho = rho;
         Ok(session)
     }
+}
+
+/// η_c and η_d from the keys of the chosen loss model; a key of the other model is refused.
+fn efficiencies(file: &SessionFile, path: &Path) -> Result<(f64, f64), ConfigError> {
+    let invalid = |key: &str, value: f64, fix: &str| ConfigError::Invalid {
+        path: path.to_path_buf(),
+        key: key.to_string(),
+        value: value.to_string(),
+        fix: fix.to_string(),
+    };
+    let check = |key: &str, value: Option<f64>| match value {
+        Some(v) if !(v.is_finite() && v > 0.0 && v <= 1.0) => {
+            Err(invalid(key, v, "an efficiency in (0, 1]"))
+        }
+        v => Ok(v.unwrap_or(DEFAULT_EFFICIENCY)),
+    };
+    match file.efficiency {
+        Efficiency::Split => {
+            if let Some(eta) = file.eta {
+                return Err(invalid(
+                    "eta",
+                    eta,
+                    "eta belongs to efficiency = \"average\"; with the default efficiency = \"split\" give eta_charge and eta_discharge",
+                ));
+            }
+            Ok((
+                check("eta_charge", file.eta_charge)?,
+                check("eta_discharge", file.eta_discharge)?,
+            ))
+        }
+        Efficiency::Average => {
+            for (key, value) in [
+                ("eta_charge", file.eta_charge),
+                ("eta_discharge", file.eta_discharge),
+            ] {
+                if let Some(v) = value {
+                    return Err(invalid(
+                        key,
+                        v,
+                        "eta_charge and eta_discharge belong to efficiency = \"split\"; with efficiency = \"average\" give eta",
+                    ));
+                }
+            }
+            let eta = check("eta", file.eta)?;
+            Ok((eta, eta))
+        }
+    }
+}
+
+/// Import and export prices per interval; the import price must never be below the export
+/// price, or J would not be convex (selling and buying at once would pay).
+fn tariff_prices(
+    t: &TariffSource,
+    day_ahead: &[f64],
+    dt_h: f64,
+    path: &Path,
+) -> Result<(Vec<f64>, Vec<f64>), ConfigError> {
+    let invalid = |key: &str, value: String, fix: String| ConfigError::Invalid {
+        path: path.to_path_buf(),
+        key: key.to_string(),
+        value,
+        fix,
+    };
+    for (key, value) in [
+        (
+            "tariff.import_markup_eur_per_kwh",
+            t.import_markup_eur_per_kwh,
+        ),
+        (
+            "tariff.export_markup_eur_per_kwh",
+            t.export_markup_eur_per_kwh,
+        ),
+    ] {
+        if !value.is_finite() {
+            return Err(invalid(
+                key,
+                value.to_string(),
+                "a finite price in €/kWh".into(),
+            ));
+        }
+    }
+    if !(t.import_vat_factor.is_finite() && t.import_vat_factor > 0.0) {
+        return Err(invalid(
+            "tariff.import_vat_factor",
+            t.import_vat_factor.to_string(),
+            "a factor > 0 (1.21 for 21 % VAT)".into(),
+        ));
+    }
+    let import: Vec<f64> = day_ahead
+        .iter()
+        .map(|a| (a + t.import_markup_eur_per_kwh) * t.import_vat_factor)
+        .collect();
+    let export: Vec<f64> = day_ahead
+        .iter()
+        .map(|a| a - t.export_markup_eur_per_kwh)
+        .collect();
+    if let Some(i) = (0..import.len()).find(|&i| import[i] < export[i] - 1e-12) {
+        return Err(invalid(
+            "tariff",
+            format!(
+                "import {:.4} €/kWh below export {:.4} €/kWh in interval {i} (day-ahead {:.4} €/kWh, {:.2} h after the start)",
+                import[i],
+                export[i],
+                day_ahead[i],
+                i as f64 * dt_h
+            ),
+            "the import price must be at least the export price in every interval: raise import_markup_eur_per_kwh or export_markup_eur_per_kwh (a VAT factor above 1 lowers negative import prices)".into(),
+        ));
+    }
+    Ok((import, export))
 }
 
 fn check_rho(rho: f64) -> Result<(), &'static str> {
