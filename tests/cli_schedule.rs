@@ -75,7 +75,7 @@ fn schedule_json_and_outputs() {
     let csv = std::fs::read_to_string(dir.path().join("out/schedule.csv")).unwrap();
     assert_eq!(
         csv.lines().next().unwrap(),
-        "t,start_h,tariff_eur_per_kwh,temperature_c,power_kw,energy_pu,fade"
+        "t,start_h,tariff_eur_per_kwh,import_eur_per_kwh,export_eur_per_kwh,temperature_c,power_kw,charge_kw,discharge_kw,energy_pu,fade"
     );
     assert_eq!(csv.lines().count(), 49);
     assert!(

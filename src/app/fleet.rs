@@ -58,6 +58,7 @@ fn results_table(results: &[FleetResult], totals: &Totals) -> PolarsResult<DataF
     let mut idle = pick(&|s| s.idle_degradation_eur);
     let mut wear = pick(&|s| s.schedule_wear_eur);
     let wear_per_kwh = pick(&|s| s.wear_eur_per_kwh);
+    let simultaneous = pick(&|s| s.max_simultaneous_kw);
     let warnings: Vec<String> = results
         .iter()
         .map(|r| {
@@ -96,6 +97,7 @@ fn results_table(results: &[FleetResult], totals: &Totals) -> PolarsResult<DataF
         "idle_degradation_eur" => idle,
         "schedule_wear_eur" => wear,
         "wear_eur_per_kwh" => pad(wear_per_kwh),
+        "max_simultaneous_kw" => pad(simultaneous),
         "objective_eur" => objective,
         "final_energy_pu" => pad(final_energy),
         "iterations" => pad(iterations),
@@ -181,6 +183,7 @@ pub fn run(
             idle_degradation_eur: Option<f64>,
             schedule_wear_eur: Option<f64>,
             wear_eur_per_kwh: Option<f64>,
+            max_simultaneous_kw: Option<f64>,
             objective_eur: Option<f64>,
             warnings: Vec<String>,
         }
@@ -193,6 +196,7 @@ pub fn run(
                 idle_degradation_eur: r.schedule.as_ref().map(|s| s.idle_degradation_eur),
                 schedule_wear_eur: r.schedule.as_ref().map(|s| s.schedule_wear_eur),
                 wear_eur_per_kwh: r.schedule.as_ref().map(|s| s.wear_eur_per_kwh),
+                max_simultaneous_kw: r.schedule.as_ref().map(|s| s.max_simultaneous_kw),
                 objective_eur: r.schedule.as_ref().map(|s| s.objective_eur),
                 warnings: r
                     .schedule

@@ -41,8 +41,12 @@ fn schedule_table(s: &Schedule) -> PolarsResult<DataFrame> {
         "t" => (0..steps as u32).collect::<Vec<_>>(),
         "start_h" => (0..steps).map(|t| t as f64 * s.dt_h).collect::<Vec<_>>(),
         "tariff_eur_per_kwh" => s.tariff_eur_per_kwh.clone(),
+        "import_eur_per_kwh" => s.import_eur_per_kwh.clone(),
+        "export_eur_per_kwh" => s.export_eur_per_kwh.clone(),
         "temperature_c" => s.temperature_c.clone(),
         "power_kw" => s.power_kw.clone(),
+        "charge_kw" => s.charge_kw.clone(),
+        "discharge_kw" => s.discharge_kw.clone(),
         "energy_pu" => s.energy_pu[1..].to_vec(),
         "fade" => s.fade.clone(),
     )
@@ -106,13 +110,14 @@ pub fn warn(warnings: &[String], strict: bool) -> Result<()> {
 /// The costs, the wear split and the final energy of a schedule, however it was found.
 fn outcome(s: &Schedule) -> String {
     format!(
-        "ρ = {:.3}: V2G cost {:.4} €, degradation cost {:.4} €, objective {:.4} €\n{}\nfinal energy {:.4} pu",
+        "ρ = {:.3}: V2G cost {:.4} €, degradation cost {:.4} €, objective {:.4} €\n{}\nfinal energy {:.4} pu, bought and sold at once at most {:.2} kW",
         s.rho,
         s.v2g_cost_eur,
         s.degradation_cost_eur,
         s.objective_eur,
         wear_line(s),
         s.energy_pu.last().copied().unwrap_or(f64::NAN),
+        s.max_simultaneous_kw,
     )
 }
 

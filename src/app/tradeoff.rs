@@ -25,6 +25,7 @@ pub struct TradeoffRow {
     pub idle_degradation_eur: f64,
     pub schedule_wear_eur: f64,
     pub wear_eur_per_kwh: f64,
+    pub max_simultaneous_kw: f64,
     /// J at the row's ρ (curve) or at the session's ρ (references).
     pub objective_eur: f64,
     pub iterations: usize,
@@ -42,6 +43,7 @@ impl TradeoffRow {
             idle_degradation_eur: s.idle_degradation_eur,
             schedule_wear_eur: s.schedule_wear_eur,
             wear_eur_per_kwh: s.wear_eur_per_kwh,
+            max_simultaneous_kw: s.max_simultaneous_kw,
             objective_eur: s.objective_eur,
             iterations: s.iterations,
             converged: s.converged,
@@ -128,6 +130,7 @@ fn table(rows: &[&TradeoffRow]) -> PolarsResult<DataFrame> {
         "idle_degradation_eur" => rows.iter().map(|r| r.idle_degradation_eur).collect::<Vec<_>>(),
         "schedule_wear_eur" => rows.iter().map(|r| r.schedule_wear_eur).collect::<Vec<_>>(),
         "wear_eur_per_kwh" => rows.iter().map(|r| r.wear_eur_per_kwh).collect::<Vec<_>>(),
+        "max_simultaneous_kw" => rows.iter().map(|r| r.max_simultaneous_kw).collect::<Vec<_>>(),
         "objective_eur" => rows.iter().map(|r| r.objective_eur).collect::<Vec<_>>(),
         "iterations" => rows.iter().map(|r| r.iterations as u32).collect::<Vec<_>>(),
         "converged" => rows.iter().map(|r| r.converged).collect::<Vec<_>>(),
