@@ -17,6 +17,7 @@ pub mod model;
 pub mod plot;
 pub mod report;
 pub mod schedule;
+pub mod simulate;
 pub mod training;
 
 /// Whether an error was caused by the user's input (files, configuration, arguments) rather

@@ -127,6 +127,28 @@ enum Command {
         #[arg(long, default_value = "weights.json")]
         out: PathBuf,
     },
+    /// A year of V2G for one car: every day scheduled under each policy, the battery ageing
+    /// day by day.
+    Simulate {
+        #[arg(long, default_value = "checkpoints/picnn")]
+        checkpoint: PathBuf,
+        /// Driver profile: the car, plug-in times, driving, target, tariff, temperature.
+        #[arg(long, default_value = "configs/commuter.toml")]
+        profile: PathBuf,
+        /// Calendar year of the prices (the shipped file covers 2015–2024 in full).
+        #[arg(long, default_value_t = 2024)]
+        year: i32,
+        /// Policies, comma-separated: uncontrolled, smart, v2g:ρ, price-only (default:
+        /// uncontrolled, smart, v2g:ρ for each of the profile's ρ, price-only).
+        #[arg(long, value_delimiter = ',')]
+        policies: Vec<String>,
+        /// Output folder for days.csv, months.csv, year-cost.png, year-health.png.
+        #[arg(long, default_value = "out/year")]
+        out: PathBuf,
+        /// Print exactly one JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
     /// Schedule many EV sessions (one per row of a CSV) in parallel.
     Fleet {
         #[arg(long, default_value = "checkpoints/picnn")]
@@ -224,6 +246,14 @@ fn run(cli: Cli) -> Result<()> {
             json,
         ),
         Command::Export { checkpoint, out } => app::export::run(&checkpoint, &out),
+        Command::Simulate {
+            checkpoint,
+            profile,
+            year,
+            policies,
+            out,
+            json,
+        } => app::simulate::run(&checkpoint, &profile, year, &policies, &out, json),
         Command::Fleet {
             checkpoint,
             sessions,

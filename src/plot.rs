@@ -390,3 +390,40 @@ pub fn rates(path: &Path, title: &str, curves: &[RateCurve]) -> Result<()> {
         Ok(())
     })
 }
+
+/// One named series over the days of a year.
+pub struct YearSeries {
+    pub label: String,
+    pub values: Vec<f64>,
+}
+
+/// Daily series over a year (x: day of the year), one line per series.
+pub fn year_lines(path: &Path, title: &str, y_desc: &str, series: &[YearSeries]) -> Result<()> {
+    png(path, |root| {
+        let days = series.iter().map(|s| s.values.len()).max().unwrap_or(1) as f64;
+        let (y0, y1) = padded_range(series.iter().flat_map(|s| s.values.iter().copied()));
+        let mut chart = drawing(builder(root, title).build_cartesian_2d(0.0..days, y0..y1))?;
+        drawing(
+            chart
+                .configure_mesh()
+                .x_desc("day of the year")
+                .y_desc(y_desc)
+                .draw(),
+        )?;
+        let colors = [BLACK, BLUE, RED, GREEN, MAGENTA, CYAN];
+        for (s, color) in series.iter().zip(colors.iter().cycle()) {
+            let points: Vec<(f64, f64)> = s
+                .values
+                .iter()
+                .enumerate()
+                .map(|(d, v)| (d as f64 + 1.0, *v))
+                .collect();
+            let style = color.stroke_width(2);
+            drawing(chart.draw_series(LineSeries::new(points, style)))?
+                .label(s.label.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+        }
+        legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
+        Ok(())
+    })
+}

@@ -6,5 +6,6 @@ pub mod fleet;
 pub mod prepare;
 pub mod rates;
 pub mod schedule;
+pub mod simulate;
 pub mod tradeoff;
 pub mod train;

@@ -5,10 +5,11 @@
 //! the paper's average efficiency), eₜ = e₀ + Σ_{j≤t} (k⁺·P⁺ⱼ − k⁻·P⁻ⱼ) (per unit) and
 //!
 //! ```text
-//! P⁺ₜ ≥ 0,  P⁻ₜ ≥ 0,  P⁺ₜ + P⁻ₜ ≤ p_max,  e_min ≤ eₜ ≤ e_max (t = 1…T),
+//! P⁺ₜ ≥ 0,  0 ≤ P⁻ₜ ≤ d_max,  P⁺ₜ + P⁻ₜ ≤ p_max,  e_min ≤ eₜ ≤ e_max (t = 1…T),
 //! e_T ∈ [max(e_min, e_des − ε), min(e_max, e_des + ε)].
 //! ```
 //!
+//! with d_max = p_max, or 0 for a car that may not feed the grid (`allow_discharge = false`).
 //! All constraints are linear, so Ω is a polytope and J stays convex over it. The net power
 //! is P⁺ − P⁻; both are non-zero in one interval only where that earns money (see
 //! [`Bounds::max_simultaneous_kw`]).
@@ -20,6 +21,8 @@ use super::session::Session;
 pub struct Bounds {
     pub steps: usize,
     pub p_max_kw: f64,
+    /// Largest power sold: p_max, or 0 without V2G.
+    pub discharge_max_kw: f64,
     /// Energy stored per kW bought over one interval (per unit): k⁺.
     pub charge_gain: f64,
     /// Energy taken per kW sold over one interval (per unit): k⁻.
@@ -47,6 +50,7 @@ impl Bounds {
         Self {
             steps: session.steps,
             p_max_kw: s.p_max_kw,
+            discharge_max_kw: if s.allow_discharge { s.p_max_kw } else { 0.0 },
             charge_gain: session.charge_gain(),
             discharge_gain: session.discharge_gain(),
             e0: s.e0,
@@ -123,6 +127,7 @@ impl Bounds {
             worst = worst
                 .max(-plus[t])
                 .max(-minus[t])
+                .max(minus[t] - self.discharge_max_kw)
                 .max(plus[t] + minus[t] - self.p_max_kw);
             let (lo, hi) = self.energy_bounds(t + 1);
             worst = worst.max(lo - energy[t + 1]).max(energy[t + 1] - hi);
@@ -134,7 +139,7 @@ impl Bounds {
     pub fn check(&self) -> Result<(), Infeasible> {
         let (up, down) = (
             self.charge_gain * self.p_max_kw,
-            self.discharge_gain * self.p_max_kw,
+            self.discharge_gain * self.discharge_max_kw,
         );
         let (mut lo, mut hi) = (self.e0, self.e0);
         for t in 1..=self.steps {
@@ -201,7 +206,7 @@ impl Bounds {
                 let p = if e_des >= e {
                     ((e_des - e) / self.charge_gain).min(self.p_max_kw)
                 } else {
-                    -((e - e_des) / self.discharge_gain).min(self.p_max_kw)
+                    -((e - e_des) / self.discharge_gain).min(self.discharge_max_kw)
                 };
                 e += if p >= 0.0 {
                     self.charge_gain * p

@@ -6,7 +6,7 @@
 //! ```text
 //! min ½·zᵀPz + qᵀz
 //! e_t − e_{t−1} − k⁺·P⁺_t + k⁻·P⁻_t = 0     (e_0 = e₀)                     ZeroCone(T)
-//! P⁺_t, P⁻_t ≥ 0,  P⁺_t + P⁻_t ≤ p_max,  lo_t ≤ e_t ≤ hi_t                NonnegativeCone(5T)
+//! P⁺_t ≥ 0,  0 ≤ P⁻_t ≤ d_max,  P⁺_t + P⁻_t ≤ p_max,  lo_t ≤ e_t ≤ hi_t   NonnegativeCone(6T)
 //! ```
 //!
 //! The constraints are built once per session; each solve replaces q and, if given, the

@@ -7,7 +7,7 @@
 
 use std::path::{Path, PathBuf};
 
-use chrono::{DateTime, Duration, FixedOffset};
+use chrono::{DateTime, FixedOffset};
 use polars::prelude::*;
 
 #[derive(Debug, thiserror::Error)]
@@ -51,7 +51,7 @@ pub enum SeriesError {
         available: usize,
     },
     #[error(
-        "{}: row {row}: hour missing, {found} follows {previous} (v2g does not fill gaps; choose another `start`)",
+        "{}: row {row}: hours missing, {found} follows {previous} (longer than the gap [tariff] fill_gaps_h allows, default 0: raise it to interpolate, or choose another `start`)",
         path.display()
     )]
     Gap {
@@ -89,6 +89,11 @@ pub struct HourlySeries {
 }
 
 impl HourlySeries {
+    /// The first timestamp and the number of rows.
+    pub fn span(&self) -> Option<(DateTime<FixedOffset>, usize)> {
+        Some((*self.times.first()?, self.times.len()))
+    }
+
     pub fn read(path: &Path, columns: &Columns) -> Result<Self, SeriesError> {
         if !path.is_file() {
             return Err(SeriesError::Missing {
@@ -158,8 +163,9 @@ impl HourlySeries {
         })
     }
 
-    /// `hours` consecutive hourly values from `start` on.
-    pub fn window(&self, start: &str, hours: usize) -> Result<Vec<f64>, SeriesError> {
+    /// `hours` consecutive hourly values from `start` on. A gap of up to `fill_h` missing
+    /// hours between two rows is filled by linear interpolation; a longer one is an error.
+    pub fn window(&self, start: &str, hours: usize, fill_h: u32) -> Result<Vec<f64>, SeriesError> {
         let path = || self.path.clone();
         let start_time = parse_timestamp(start).ok_or_else(|| SeriesError::BadStart {
             start: start.to_string(),
@@ -184,17 +190,32 @@ impl HourlySeries {
         if first >= n || self.times[first] != start_time {
             return Err(outside());
         }
-        if first + hours > n {
-            return Err(SeriesError::TooShort {
-                path: path(),
-                start: start.to_string(),
-                needed: hours,
-                available: n - first,
-            });
-        }
+        let value = |i: usize| {
+            self.values[i]
+                .as_deref()
+                .and_then(|v| v.trim().parse::<f64>().ok())
+                .filter(|v| v.is_finite())
+                .ok_or(SeriesError::BadValue {
+                    path: path(),
+                    row: i + 2,
+                })
+        };
         let mut window = Vec::with_capacity(hours);
-        for i in first..first + hours {
-            if i > first && self.times[i] - self.times[i - 1] != Duration::hours(1) {
+        window.push(value(first)?);
+        let mut i = first;
+        while window.len() < hours {
+            i += 1;
+            if i >= n {
+                return Err(SeriesError::TooShort {
+                    path: path(),
+                    start: start.to_string(),
+                    needed: hours,
+                    available: window.len(),
+                });
+            }
+            let step = (self.times[i] - self.times[i - 1]).num_minutes();
+            let missing = step / 60 - 1;
+            if step % 60 != 0 || missing < 0 || missing > i64::from(fill_h) {
                 return Err(SeriesError::Gap {
                     path: path(),
                     row: i + 2,
@@ -202,15 +223,14 @@ impl HourlySeries {
                     found: self.times[i].to_rfc3339(),
                 });
             }
-            let value = self.values[i]
-                .as_deref()
-                .and_then(|v| v.trim().parse::<f64>().ok())
-                .filter(|v| v.is_finite());
-            window.push(value.ok_or(SeriesError::BadValue {
-                path: path(),
-                row: i + 2,
-            })?);
+            let (before, after) = (value(i - 1)?, value(i)?);
+            for k in 1..=missing {
+                let w = k as f64 / (missing + 1) as f64;
+                window.push(before + w * (after - before));
+            }
+            window.push(after);
         }
+        window.truncate(hours);
         Ok(window)
     }
 }

@@ -29,6 +29,8 @@ pub struct SessionFile {
     pub e_des: f64,
     pub eps: f64,
     pub p_max_kw: f64,
+    /// May the car feed the grid? `false`: charging only (V1G, smart charging).
+    pub allow_discharge: bool,
     /// How charging and discharging lose energy.
     pub efficiency: Efficiency,
     /// `average`: one efficiency for both directions (paper: 0.9).
@@ -65,6 +67,7 @@ impl Default for SessionFile {
             e_des: 0.7,
             eps: 0.02,
             p_max_kw: 22.0,
+            allow_discharge: true,
             efficiency: Efficiency::Split,
             eta: None,
             eta_charge: None,
@@ -129,6 +132,9 @@ pub struct TariffSource {
     pub export_markup_eur_per_kwh: f64,
     /// Multiplies the import price after its markup (e.g. 1.21 for Dutch VAT).
     pub import_vat_factor: f64,
+    /// Longest run of missing hours in the price file filled by linear interpolation
+    /// (default 0: a gap is an error).
+    pub fill_gaps_h: u32,
 }
 
 impl Default for TariffSource {
@@ -137,6 +143,7 @@ impl Default for TariffSource {
             import_markup_eur_per_kwh: 0.0,
             export_markup_eur_per_kwh: 0.0,
             import_vat_factor: 1.0,
+            fill_gaps_h: 0,
             values_eur_per_kwh: None,
             file: None,
             start: None,
@@ -525,6 +532,8 @@ struct FileSource<'a> {
     start: &'a Option<String>,
     time_column: &'a str,
     value_column: &'a str,
+    /// Longest run of missing hours filled by interpolation.
+    fill_h: u32,
 }
 
 fn from_file(
@@ -540,6 +549,7 @@ fn from_file(
         start,
         time_column,
         value_column,
+        fill_h,
     } = source;
     let file = file.as_ref().expect("checked by exactly_one");
     let start = start.as_deref().ok_or_else(|| ConfigError::Invalid {
@@ -563,7 +573,7 @@ fn from_file(
     };
     let hourly = cache
         .get(file, &columns)?
-        .window(start, hours_needed(dt_h, steps))?;
+        .window(start, hours_needed(dt_h, steps), fill_h)?;
     Ok(per_interval(&hourly, dt_h, steps))
 }
 
@@ -593,6 +603,7 @@ fn resolve_tariff(
                     start: &t.start,
                     time_column: &t.time_column,
                     value_column: &t.value_column,
+                    fill_h: t.fill_gaps_h,
                 },
                 dt_h,
                 steps,
@@ -633,6 +644,7 @@ fn resolve_temperature(
             start: &t.start,
             time_column: &t.time_column,
             value_column: &t.value_column,
+            fill_h: 0,
         },
         dt_h,
         steps,

@@ -1,0 +1,184 @@
+//! `v2g simulate`: a year of one car under several policies.
+
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::Result;
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
+
+use super::schedule::load_model;
+use crate::config::read_toml;
+use crate::data::tables::write_csv;
+use crate::plot::{self, YearSeries};
+use crate::simulate::profile::Profile;
+use crate::simulate::summary::{PolicyYear, annual, days_table, months_table};
+use crate::simulate::year::{Day, Policy, simulate};
+
+/// The `--json` document.
+#[derive(Serialize)]
+struct Report<'a> {
+    year: i32,
+    days: usize,
+    seconds: f64,
+    policies: &'a [PolicyYear],
+    warnings: Vec<String>,
+}
+
+fn cumulative(days: &[Day]) -> Vec<f64> {
+    days.iter()
+        .scan(0.0, |sum, d| {
+            *sum += d.net_cost_eur;
+            Some(*sum)
+        })
+        .collect()
+}
+
+pub fn run(
+    checkpoint: &Path,
+    profile_path: &Path,
+    year: i32,
+    policies: &[String],
+    out: &Path,
+    json: bool,
+) -> Result<()> {
+    let profile: Profile = read_toml(profile_path)?;
+    let profile = profile.check(profile_path)?;
+    let policies: Vec<Policy> = if policies.is_empty() {
+        let mut p = vec![Policy::Uncontrolled, Policy::Smart];
+        p.extend(profile.file.rho.iter().map(|&r| Policy::V2g(r)));
+        p.push(Policy::PriceOnly);
+        p
+    } else {
+        policies
+            .iter()
+            .flat_map(|s| s.split(','))
+            .map(Policy::parse)
+            .collect::<Result<_, _>>()?
+    };
+    let (model, device) = load_model(checkpoint)?;
+    let days_in_year = chrono::NaiveDate::from_ymd_opt(year, 12, 31)
+        .map(|d| chrono::Datelike::ordinal(&d) as usize)
+        .unwrap_or(365);
+    let bar = if json {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new((days_in_year * policies.len()) as u64)
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} days [{elapsed_precise}<{eta_precise}]")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let clock = Instant::now();
+    let results = simulate(
+        &model,
+        &device,
+        &profile,
+        profile_path,
+        year,
+        &policies,
+        &|| bar.inc(1),
+    );
+    let seconds = clock.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    let days: Vec<Vec<Day>> = results?;
+    let table = annual(&days, profile.file.state_of_health);
+
+    let mut notes = Vec::new();
+    if let Some(file) = &profile.file.temperature.file {
+        notes.push(format!(
+            "temperatures: {} stands in for {year} by day of year and hour (clock UTC{:+})",
+            file.display(),
+            profile.file.utc_offset_h
+        ));
+    }
+    let mut warnings: Vec<String> = days
+        .iter()
+        .flatten()
+        .flat_map(|d| d.warnings.iter().cloned())
+        .collect();
+    warnings.sort();
+    warnings.dedup();
+    warnings.splice(0..0, notes);
+
+    std::fs::create_dir_all(out)?;
+    let mut frame = days_table(&days)?;
+    write_csv(&out.join("days.csv"), &mut frame)?;
+    write_csv(&out.join("months.csv"), &mut months_table(&frame)?)?;
+    let series = |f: fn(&[Day]) -> Vec<f64>| -> Vec<YearSeries> {
+        days.iter()
+            .filter_map(|d| {
+                Some(YearSeries {
+                    label: d.first()?.policy.clone(),
+                    values: f(d),
+                })
+            })
+            .collect()
+    };
+    plot::year_lines(
+        &out.join("year-cost.png"),
+        &format!("{year}: cumulative net charging cost (simulated cell model)"),
+        "net cost so far (€, − = earned)",
+        &series(cumulative),
+    )?;
+    plot::year_lines(
+        &out.join("year-health.png"),
+        &format!("{year}: state of health (simulated cell model)"),
+        "capacity / nominal capacity",
+        &series(|d| d.iter().map(|d| d.state_of_health).collect()),
+    )?;
+    if json {
+        let report = Report {
+            year,
+            days: days_in_year,
+            seconds,
+            policies: &table,
+            warnings,
+        };
+        println!("{}", serde_json::to_string(&report)?);
+        return Ok(());
+    }
+    for w in &warnings {
+        eprintln!("note: {w}");
+    }
+    println!(
+        "{year}, {days_in_year} days, {} policies in {seconds:.1} s (wear from a model trained on simulated cells)",
+        policies.len()
+    );
+    println!(
+        "{:<14} {:>10} {:>10} {:>9} {:>9} {:>9} {:>10} {:>9} {:>11} {:>10} {:>10}",
+        "policy",
+        "net €",
+        "revenue €",
+        "wear €",
+        "idle €",
+        "sched. €",
+        "unplug. €",
+        "lost %",
+        "through kWh",
+        "flagged d",
+        "vs unc. €"
+    );
+    for p in &table {
+        println!(
+            "{:<14} {:>10.2} {:>10.2} {:>9.2} {:>9.2} {:>9.2} {:>10.2} {:>9.3} {:>11.0} {:>10} {:>10}",
+            p.name,
+            p.net_cost_eur,
+            p.v2g_revenue_eur,
+            p.wear_eur,
+            p.idle_degradation_eur,
+            p.schedule_wear_eur,
+            p.unplugged_wear_eur,
+            p.capacity_lost_pct,
+            p.throughput_kwh,
+            p.infeasible_days,
+            p.vs_uncontrolled_eur
+                .map_or("—".to_string(), |v| format!("{v:.2}"))
+        );
+    }
+    println!(
+        "days.csv, months.csv, year-cost.png, year-health.png in {}",
+        out.display()
+    );
+    Ok(())
+}
