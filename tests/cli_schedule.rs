@@ -329,7 +329,7 @@ fn tariff_file_with_a_missing_hour() {
     let session = tariff_file(dir.path(), &csv, "2024-06-14T00:00:00Z");
     assert_input_error(
         &schedule(dir.path(), &session, &[]),
-        &["prices.csv", "hour missing", "06:00"],
+        &["prices.csv", "hours missing", "06:00"],
     );
 }
 
@@ -340,7 +340,7 @@ fn shipped_price_gap_is_detected() {
     let session = session_with(dir.path(), "2024-06-14T08:00:00Z", "2023-12-30T18:00:00Z");
     assert_input_error(
         &schedule(dir.path(), &session, &[]),
-        &["nl_day_ahead_hourly_utc.csv", "hour missing"],
+        &["nl_day_ahead_hourly_utc.csv", "hours missing"],
     );
 }
 
@@ -512,4 +512,29 @@ fn eta_under_split_losses_is_rejected() {
         "efficiency = \"split\"\neta = 0.9",
         &["`eta` = 0.9", "efficiency = \"average\"", "eta_charge"],
     );
+}
+
+#[test]
+fn fill_gaps_h_interpolates_the_shipped_price_gap() {
+    // 23:00 UTC on 2023-12-30 is missing: with fill_gaps_h = 1 it is the mean of 22:00 and
+    // 00:00, held for the four intervals of that hour (20–23 from an 18:00 start).
+    let dir = tempfile::tempdir().unwrap();
+    let session = session_with(
+        dir.path(),
+        "start = \"2024-06-14T08:00:00Z\"",
+        "start = \"2023-12-30T18:00:00Z\"\nfill_gaps_h = 1",
+    );
+    let out = schedule(dir.path(), &session, &["--json"]);
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let s: serde_json::Value = serde_json::from_str(common::stdout(&out).trim()).unwrap();
+    let tariff: Vec<f64> = s["tariff_eur_per_kwh"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let (before, after) = (tariff[16], tariff[24]);
+    for t in 20..24 {
+        assert!((tariff[t] - 0.5 * (before + after)).abs() < 1e-12, "{t}: {}", tariff[t]);
+    }
 }
