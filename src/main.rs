@@ -138,6 +138,9 @@ enum Command {
         /// Calendar year of the prices (the shipped file covers 2015–2024 in full).
         #[arg(long, default_value_t = 2024)]
         year: i32,
+        /// Only the first N days of the year.
+        #[arg(long)]
+        days: Option<usize>,
         /// Policies, comma-separated: uncontrolled, smart, v2g:ρ, price-only (default:
         /// uncontrolled, smart, v2g:ρ for each of the profile's ρ, price-only).
         #[arg(long, value_delimiter = ',')]
@@ -250,10 +253,11 @@ fn run(cli: Cli) -> Result<()> {
             checkpoint,
             profile,
             year,
+            days,
             policies,
             out,
             json,
-        } => app::simulate::run(&checkpoint, &profile, year, &policies, &out, json),
+        } => app::simulate::run(&checkpoint, &profile, year, days, &policies, &out, json),
         Command::Fleet {
             checkpoint,
             sessions,

@@ -535,6 +535,10 @@ fn fill_gaps_h_interpolates_the_shipped_price_gap() {
         .collect();
     let (before, after) = (tariff[16], tariff[24]);
     for t in 20..24 {
-        assert!((tariff[t] - 0.5 * (before + after)).abs() < 1e-12, "{t}: {}", tariff[t]);
+        assert!(
+            (tariff[t] - 0.5 * (before + after)).abs() < 1e-12,
+            "{t}: {}",
+            tariff[t]
+        );
     }
 }

@@ -38,10 +38,20 @@ pub fn run(
     checkpoint: &Path,
     profile_path: &Path,
     year: i32,
+    days: Option<usize>,
     policies: &[String],
     out: &Path,
     json: bool,
 ) -> Result<()> {
+    if days == Some(0) {
+        return Err(crate::config::ConfigError::Invalid {
+            path: "--days".into(),
+            key: "days".to_string(),
+            value: "0".to_string(),
+            fix: "simulate at least one day".to_string(),
+        }
+        .into());
+    }
     let profile: Profile = read_toml(profile_path)?;
     let profile = profile.check(profile_path)?;
     let policies: Vec<Policy> = if policies.is_empty() {
@@ -59,7 +69,8 @@ pub fn run(
     let (model, device) = load_model(checkpoint)?;
     let days_in_year = chrono::NaiveDate::from_ymd_opt(year, 12, 31)
         .map(|d| chrono::Datelike::ordinal(&d) as usize)
-        .unwrap_or(365);
+        .unwrap_or(365)
+        .min(days.unwrap_or(usize::MAX));
     let bar = if json {
         ProgressBar::hidden()
     } else {
@@ -76,6 +87,7 @@ pub fn run(
         &profile,
         profile_path,
         year,
+        days,
         &policies,
         &|| bar.inc(1),
     );
@@ -92,14 +104,19 @@ pub fn run(
             profile.file.utc_offset_h
         ));
     }
-    let mut warnings: Vec<String> = days
-        .iter()
-        .flatten()
-        .flat_map(|d| d.warnings.iter().cloned())
-        .collect();
-    warnings.sort();
-    warnings.dedup();
-    warnings.splice(0..0, notes);
+    // One line per kind of warning (the condition named before " = "), with its count.
+    let mut kinds: Vec<(String, usize, String)> = Vec::new();
+    for w in days.iter().flatten().flat_map(|d| &d.warnings) {
+        let kind = w.split(" = ").next().unwrap_or(w).to_string();
+        match kinds.iter_mut().find(|(k, _, _)| *k == kind) {
+            Some((_, n, _)) => *n += 1,
+            None => kinds.push((kind, 1, w.clone())),
+        }
+    }
+    let mut warnings = notes;
+    warnings.extend(kinds.into_iter().map(|(_, n, first)| {
+        format!("{n} session-days with a condition outside the training range, first: {first}")
+    }));
 
     std::fs::create_dir_all(out)?;
     let mut frame = days_table(&days)?;

@@ -238,7 +238,13 @@ impl<'a> Scheduler<'a> {
             } => pgd::solve(&**objective, projector, &start, &self.fista)?,
         };
         let solve_ms = clock.elapsed().as_secs_f64() * 1e3;
-        let mut schedule = describe(prepared, result.power_kw);
+        // Interior-point residue (|P| < 1e-9 kW) is no power at all.
+        let x = result
+            .power_kw
+            .iter()
+            .map(|p| if p.abs() < 1e-9 { 0.0 } else { *p })
+            .collect();
+        let mut schedule = describe(prepared, x);
         schedule.algorithm = self.algorithm;
         schedule.iterations = result.iterations;
         schedule.converged = result.converged;

@@ -115,6 +115,9 @@ pub struct Day {
     pub efc: f64,
     pub age_days: f64,
     pub warnings: Vec<String>,
+    /// The battery at the start of the day.
+    #[serde(skip)]
+    pub before: Battery,
 }
 
 fn iso_date<S: serde::Serializer>(date: &NaiveDate, out: S) -> Result<S::Ok, S::Error> {
@@ -122,13 +125,32 @@ fn iso_date<S: serde::Serializer>(date: &NaiveDate, out: S) -> Result<S::Ok, S::
 }
 
 /// The battery carried from one day to the next.
-#[derive(Debug, Clone, Copy)]
-struct Battery {
-    age_days: f64,
-    efc: f64,
-    state_of_health: f64,
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Battery {
+    pub age_days: f64,
+    pub efc: f64,
+    pub state_of_health: f64,
     /// Energy at the last departure, kWh.
-    energy_kwh: f64,
+    pub energy_kwh: f64,
+}
+
+impl Battery {
+    /// The battery on 1 January, full to the departure target.
+    pub fn at_start(profile: &CheckedProfile) -> Self {
+        let f = &profile.file;
+        Self {
+            age_days: f.age_days,
+            efc: f.efc,
+            state_of_health: f.state_of_health,
+            energy_kwh: f.target.e_des * f.state_of_health * f.capacity_kwh,
+        }
+    }
+
+    /// Energy on arrival after the driving of `date`, pu of the day's capacity (≥ 0).
+    pub fn arrival_energy(&self, profile: &CheckedProfile, date: NaiveDate) -> f64 {
+        let capacity = self.state_of_health * profile.file.capacity_kwh;
+        ((self.energy_kwh - profile.driven_kwh(date)) / capacity).max(0.0)
+    }
 }
 
 /// Hourly temperatures of one year, looked up by day of year and hour of the profile's clock.
@@ -180,7 +202,60 @@ impl YearClimate {
     }
 }
 
-/// Runs `policies` over every day of `year`; `progress` is called once per day and policy.
+/// The session of `date` under `policy` for a car in state `battery` (plugged-in days only):
+/// the day's prices from plug-in, its temperatures, the battery's age, efc and capacity,
+/// and e_min lowered to the arrival energy when the car arrives below it.
+pub fn day_session(
+    profile: &CheckedProfile,
+    climate: &YearClimate,
+    policy: Policy,
+    date: NaiveDate,
+    battery: &Battery,
+) -> Option<SessionFile> {
+    if !profile.plugs_in(date) {
+        return None;
+    }
+    let f = &profile.file;
+    let e0 = battery.arrival_energy(profile, date);
+    let (rho, allow_discharge) = policy.session();
+    let steps = (profile.plugged_h / f.dt_h).round() as usize;
+    let arrival = date.and_time(profile.arrive);
+    let utc_start = arrival - Duration::minutes((f.utc_offset_h * 60.0).round() as i64);
+    let mut tariff = f.tariff.clone();
+    tariff.start = Some(format!("{}Z", utc_start.format("%Y-%m-%dT%H:%M:%S")));
+    let temperatures = (0..steps)
+        .map(|t| climate.at(arrival + Duration::minutes((t as f64 * f.dt_h * 60.0) as i64)))
+        .collect();
+    Some(SessionFile {
+        horizon_h: profile.plugged_h,
+        dt_h: f.dt_h,
+        capacity_kwh: battery.state_of_health * f.capacity_kwh,
+        e_min: f.e_min.min(e0),
+        e_max: f.e_max,
+        e0,
+        e_des: f.target.e_des,
+        eps: f.target.eps,
+        p_max_kw: f.p_max_kw,
+        allow_discharge,
+        efficiency: f.efficiency,
+        eta: f.eta,
+        eta_charge: f.eta_charge,
+        eta_discharge: f.eta_discharge,
+        gamma_eur_per_kwh: f.gamma_eur_per_kwh,
+        age_days: battery.age_days,
+        efc: Some(battery.efc),
+        rho,
+        tariff,
+        temperature: TemperatureSource {
+            values_c: Some(temperatures),
+            ..TemperatureSource::default()
+        },
+        ..SessionFile::default()
+    })
+}
+
+/// Runs `policies` over the first `days` days (default all) of `year`; `progress` is called
+/// once per day and policy.
 /// Policies run in parallel, each with its own copy of the model; the days of one policy are
 /// chained.
 pub fn simulate(
@@ -189,6 +264,7 @@ pub fn simulate(
     profile: &CheckedProfile,
     path: &std::path::Path,
     year: i32,
+    days: Option<usize>,
     policies: &[Policy],
     progress: &(dyn Fn() + Sync),
 ) -> anyhow::Result<Vec<Vec<Day>>> {
@@ -200,20 +276,18 @@ pub fn simulate(
         value: year.to_string(),
         fix: "a calendar year, e.g. 2024".to_string(),
     })?;
-    let days: Vec<NaiveDate> = first.iter_days().take_while(|d| d.year() == year).collect();
+    let days: Vec<NaiveDate> = first
+        .iter_days()
+        .take_while(|d| d.year() == year)
+        .take(days.unwrap_or(usize::MAX))
+        .collect();
     policies
         .par_iter()
         .map(|policy| {
             let model = model.clone();
             let scheduler = Scheduler::new(&model, device.clone())?;
             let evaluator = RateEvaluator::new(&model)?;
-            let f = &profile.file;
-            let mut battery = Battery {
-                age_days: f.age_days,
-                efc: f.efc,
-                state_of_health: f.state_of_health,
-                energy_kwh: f.target.e_des * f.state_of_health * f.capacity_kwh,
-            };
+            let mut battery = Battery::at_start(profile);
             days.iter()
                 .map(|&date| {
                     let day = run_day(
@@ -249,10 +323,11 @@ fn run_day(
     battery: &mut Battery,
 ) -> anyhow::Result<Day> {
     let f = &profile.file;
+    let before = *battery;
     let capacity = battery.state_of_health * f.capacity_kwh;
     let driven = profile.driven_kwh(date);
     let departure_level = battery.energy_kwh / capacity;
-    let e0 = ((battery.energy_kwh - driven) / capacity).max(0.0);
+    let e0 = battery.arrival_energy(profile, date);
     let plugged = profile.plugs_in(date);
     let arrival = date.and_time(profile.arrive);
     let mut day = Day {
@@ -275,48 +350,11 @@ fn run_day(
         efc: battery.efc,
         age_days: battery.age_days,
         warnings: Vec::new(),
+        before,
     };
     let mut session_fade = 0.0;
     let mut moved_kwh = driven;
-    if plugged {
-        let (rho, allow_discharge) = policy.session();
-        let steps = (profile.plugged_h / f.dt_h).round() as usize;
-        let utc_start = arrival - Duration::minutes((f.utc_offset_h * 60.0).round() as i64);
-        let mut tariff = f.tariff.clone();
-        tariff.start = Some(format!("{}Z", utc_start.format("%Y-%m-%dT%H:%M:%S")));
-        let mut file = SessionFile {
-            horizon_h: profile.plugged_h,
-            dt_h: f.dt_h,
-            capacity_kwh: capacity,
-            e_min: f.e_min.min(e0),
-            e_max: f.e_max,
-            e0,
-            e_des: f.target.e_des,
-            eps: f.target.eps,
-            p_max_kw: f.p_max_kw,
-            allow_discharge,
-            efficiency: f.efficiency,
-            eta: f.eta,
-            eta_charge: f.eta_charge,
-            eta_discharge: f.eta_discharge,
-            gamma_eur_per_kwh: f.gamma_eur_per_kwh,
-            age_days: battery.age_days,
-            efc: Some(battery.efc),
-            rho,
-            tariff,
-            temperature: TemperatureSource {
-                values_c: Some(
-                    (0..steps)
-                        .map(|t| {
-                            climate
-                                .at(arrival + Duration::minutes((t as f64 * f.dt_h * 60.0) as i64))
-                        })
-                        .collect(),
-                ),
-                ..TemperatureSource::default()
-            },
-            ..SessionFile::default()
-        };
+    if let Some(mut file) = day_session(profile, climate, policy, date, battery) {
         if e0 < f.e_min {
             day.flagged = Some(format!(
                 "arrived at {e0:.3} pu, below e_min = {}: e_min lowered for the day",
