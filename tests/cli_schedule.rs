@@ -534,11 +534,10 @@ fn fill_gaps_h_interpolates_the_shipped_price_gap() {
         .map(|v| v.as_f64().unwrap())
         .collect();
     let (before, after) = (tariff[16], tariff[24]);
-    for t in 20..24 {
+    for (t, price) in tariff.iter().enumerate().take(24).skip(20) {
         assert!(
-            (tariff[t] - 0.5 * (before + after)).abs() < 1e-12,
-            "{t}: {}",
-            tariff[t]
+            (price - 0.5 * (before + after)).abs() < 1e-12,
+            "{t}: {price}"
         );
     }
 }

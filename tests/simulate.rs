@@ -12,7 +12,7 @@ use v2g::schedule::describe;
 use v2g::schedule::series::SeriesCache;
 use v2g::schedule::session::Session;
 use v2g::simulate::profile::{CheckedProfile, Profile};
-use v2g::simulate::year::{Battery, Day, Policy, YearClimate, day_session, simulate};
+use v2g::simulate::year::{Battery, Day, Policy, Span, YearClimate, day_session, simulate};
 
 fn profile() -> CheckedProfile {
     let path = common::repo().join("configs/commuter.toml");
@@ -37,8 +37,10 @@ fn week(profile: &CheckedProfile) -> Vec<Vec<Day>> {
         &device,
         profile,
         Path::new("commuter.toml"),
-        2024,
-        Some(7),
+        Span {
+            year: 2024,
+            days: Some(7),
+        },
         &POLICIES,
         &|| {},
     )

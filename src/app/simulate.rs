@@ -13,7 +13,7 @@ use crate::data::tables::write_csv;
 use crate::plot::{self, YearSeries};
 use crate::simulate::profile::Profile;
 use crate::simulate::summary::{PolicyYear, annual, days_table, months_table};
-use crate::simulate::year::{Day, Policy, simulate};
+use crate::simulate::year::{Day, Policy, Span, simulate};
 
 /// The `--json` document.
 #[derive(Serialize)]
@@ -86,8 +86,7 @@ pub fn run(
         &device,
         &profile,
         profile_path,
-        year,
-        days,
+        Span { year, days },
         &policies,
         &|| bar.inc(1),
     );

@@ -254,7 +254,14 @@ pub fn day_session(
     })
 }
 
-/// Runs `policies` over the first `days` days (default all) of `year`; `progress` is called
+/// Which days to simulate: the first `days` (default all) of `year`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Span {
+    pub year: i32,
+    pub days: Option<usize>,
+}
+
+/// Runs `policies` over the days of `span`; `progress` is called
 /// once per day and policy.
 /// Policies run in parallel, each with its own copy of the model; the days of one policy are
 /// chained.
@@ -263,11 +270,11 @@ pub fn simulate(
     device: &burn::tensor::Device,
     profile: &CheckedProfile,
     path: &std::path::Path,
-    year: i32,
-    days: Option<usize>,
+    span: Span,
     policies: &[Policy],
     progress: &(dyn Fn() + Sync),
 ) -> anyhow::Result<Vec<Vec<Day>>> {
+    let Span { year, days } = span;
     let cache = SeriesCache::default();
     let climate = YearClimate::load(profile, &cache)?;
     let first = NaiveDate::from_ymd_opt(year, 1, 1).ok_or_else(|| ConfigError::Invalid {
