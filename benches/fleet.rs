@@ -5,12 +5,11 @@
 use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use indicatif::ProgressBar;
 
 use v2g::app::schedule::load_model;
 use v2g::config::read_toml;
 use v2g::schedule::Algorithm;
-use v2g::schedule::fleet::{read_rows, schedule_fleet};
+use v2g::schedule::fleet::{FleetStatus, read_rows, schedule_fleet};
 use v2g::schedule::session::SessionFile;
 
 /// 1000 sessions: the default one with e0, e_des, ρ and the arrival hour varied.
@@ -38,7 +37,6 @@ fn fleet(c: &mut Criterion) {
     let path = dir.path().join("sessions.csv");
     sessions_csv(&path);
     let rows = read_rows(&path).expect("rows");
-    let bar = ProgressBar::hidden();
     let run = |algorithm| {
         schedule_fleet(
             &model,
@@ -47,14 +45,17 @@ fn fleet(c: &mut Criterion) {
             &base,
             Path::new("configs/session.toml"),
             &rows,
-            &bar,
+            &|| {},
         )
     };
     for algorithm in [Algorithm::Newton, Algorithm::Fista] {
         let start = std::time::Instant::now();
         let results = run(algorithm);
         let seconds = start.elapsed().as_secs_f64();
-        let ok = results.iter().filter(|r| r.status == "ok").count();
+        let ok = results
+            .iter()
+            .filter(|r| r.status == FleetStatus::Ok)
+            .count();
         println!(
             "1000 sessions, {algorithm:?}: {ok} ok in {seconds:.2} s = {:.0} sessions/s on {} threads",
             1000.0 / seconds,

@@ -273,3 +273,30 @@ fn an_export_markup_above_the_spread_stops_discharging() {
     assert!((s.import_eur_per_kwh[0] - 0.22 * 1.21).abs() < 1e-12);
     assert!((s.export_eur_per_kwh[0] - 0.10).abs() < 1e-12);
 }
+
+#[test]
+fn intervals_take_the_duration_weighted_mean_of_the_hours_they_span() {
+    use v2g::schedule::series::{hours_needed, per_interval};
+    let hourly = [10.0, 20.0, 30.0, 40.0];
+    // dt = 0.4 h: [0.8, 1.2) is 0.2 h of hour 0 and 0.2 h of hour 1.
+    let short = per_interval(&hourly, 0.4, 5);
+    for (got, want) in short.iter().zip([10.0, 10.0, 15.0, 20.0, 20.0]) {
+        assert!((got - want).abs() < 1e-12, "{short:?}");
+    }
+    // dt = 1.5 h: [0, 1.5) = (10 + 0.5·20)/1.5, [1.5, 3) = (0.5·20 + 30)/1.5.
+    let long = per_interval(&hourly, 1.5, 2);
+    assert!((long[0] - 20.0 / 1.5).abs() < 1e-12 && (long[1] - 40.0 / 1.5).abs() < 1e-12);
+    // An hour's own value when dt divides it.
+    assert_eq!(
+        per_interval(&hourly, 0.25, 8),
+        [10.0, 10.0, 10.0, 10.0, 20.0, 20.0, 20.0, 20.0]
+    );
+    assert_eq!(
+        (
+            hours_needed(1.5, 2),
+            hours_needed(0.4, 5),
+            hours_needed(0.25, 48)
+        ),
+        (3, 2, 12)
+    );
+}

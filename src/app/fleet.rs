@@ -51,7 +51,7 @@ fn results_table(results: &[FleetResult], totals: &Totals) -> PolarsResult<DataF
         results.iter().map(|r| r.schedule.as_ref().map(f)).collect()
     };
     let mut id: Vec<String> = results.iter().map(|r| r.id.clone()).collect();
-    let mut status: Vec<String> = results.iter().map(|r| r.status.clone()).collect();
+    let mut status: Vec<String> = results.iter().map(|r| r.status.to_string()).collect();
     let mut reason: Vec<String> = results.iter().map(|r| r.reason.clone()).collect();
     let mut v2g = pick(&|s| s.v2g_cost_eur);
     let mut degradation = pick(&|s| s.degradation_cost_eur);
@@ -162,7 +162,9 @@ pub fn run(
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let clock = Instant::now();
-    let results = schedule_fleet(&model, &device, algorithm, &base, session, &rows, &bar);
+    let results = schedule_fleet(&model, &device, algorithm, &base, session, &rows, &|| {
+        bar.inc(1)
+    });
     let seconds = clock.elapsed().as_secs_f64();
     bar.finish_and_clear();
     let totals = totals(&results, seconds);

@@ -10,7 +10,6 @@
 use std::path::{Path, PathBuf};
 
 use chrono::{DateTime, FixedOffset};
-use indicatif::ProgressBar;
 use polars::prelude::*;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -219,19 +218,58 @@ impl FleetRow {
     }
 }
 
+/// How one row ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum FleetStatus {
+    /// Scheduled, and the solver converged.
+    #[serde(rename = "ok")]
+    Ok,
+    /// Scheduled, but the solver stopped early (the reason says why); the schedule is the
+    /// best point of Ω it found.
+    #[serde(rename = "not converged")]
+    NotConverged,
+    /// Ω is empty: the target cannot be reached (the reason gives the reachable range).
+    #[serde(rename = "infeasible")]
+    Infeasible,
+    /// A value of the row is invalid, or a required one (`efc`) is missing.
+    #[serde(rename = "invalid")]
+    Invalid,
+    /// Anything else: a solver or model failure.
+    #[serde(rename = "error")]
+    Error,
+}
+
+impl FleetStatus {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Ok => "ok",
+            Self::NotConverged => "not converged",
+            Self::Infeasible => "infeasible",
+            Self::Invalid => "invalid",
+            Self::Error => "error",
+        }
+    }
+}
+
+impl std::fmt::Display for FleetStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// What became of one EV.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FleetResult {
     pub id: String,
     pub row: usize,
-    /// `ok`, `infeasible` or `invalid`.
-    pub status: String,
+    pub status: FleetStatus,
     pub reason: String,
     #[serde(skip)]
     pub schedule: Option<Schedule>,
 }
 
 /// Schedules every row, in parallel over the cores; each worker has its own model copy.
+/// `progress` is called once per row as it finishes.
 pub fn schedule_fleet(
     model: &FadeModel<FadeNet>,
     device: &burn::tensor::Device,
@@ -239,7 +277,7 @@ pub fn schedule_fleet(
     base: &SessionFile,
     base_path: &Path,
     rows: &[FleetRow],
-    bar: &ProgressBar,
+    progress: &(dyn Fn() + Sync),
 ) -> Vec<FleetResult> {
     let cache = SeriesCache::default();
     // Read the shared series files once, before the workers start (errors surface per row).
@@ -261,7 +299,7 @@ pub fn schedule_fleet(
                         return FleetResult {
                             id: row.id.clone(),
                             row: row.row,
-                            status: "error".to_string(),
+                            status: FleetStatus::Error,
                             reason: e.to_string(),
                             schedule: None,
                         };
@@ -275,43 +313,42 @@ pub fn schedule_fleet(
                 ));
                 let outcome = row
                     .session_file(base)
-                    .map_err(|e| ("invalid", format!("{}: {e}", label.display())))
+                    .map_err(|e| (FleetStatus::Invalid, format!("{}: {e}", label.display())))
                     .and_then(|file| {
                         Session::resolve(file, &label, &cache)
-                            .map_err(|e| ("invalid", format!("{e:#}")))
+                            .map_err(|e| (FleetStatus::Invalid, format!("{e:#}")))
                     })
                     .and_then(|session| {
                         scheduler
                             .schedule(&session, &label.display().to_string())
                             .map_err(|e| {
                                 let kind = if e.is::<super::feasible::Infeasible>() {
-                                    "infeasible"
+                                    FleetStatus::Infeasible
                                 } else if e.is::<super::range::MissingEfc>() {
-                                    "invalid"
+                                    FleetStatus::Invalid
                                 } else {
-                                    "error"
+                                    FleetStatus::Error
                                 };
                                 (kind, format!("{e:#}"))
                             })
                     });
-                bar.inc(1);
+                progress();
                 match outcome {
                     Ok(schedule) => FleetResult {
                         id: row.id.clone(),
                         row: row.row,
                         status: if schedule.converged {
-                            "ok"
+                            FleetStatus::Ok
                         } else {
-                            "not converged"
-                        }
-                        .to_string(),
+                            FleetStatus::NotConverged
+                        },
                         reason: schedule.stopped_by.clone().unwrap_or_default(),
                         schedule: Some(schedule),
                     },
                     Err((kind, reason)) => FleetResult {
                         id: row.id.clone(),
                         row: row.row,
-                        status: kind.to_string(),
+                        status: kind,
                         reason,
                         schedule: None,
                     },

@@ -269,14 +269,28 @@ impl SeriesCache {
     }
 }
 
-/// Holds hourly values constant within each hour: the value of interval t (length `dt_h`).
+/// The value of each interval t (length `dt_h`): the duration-weighted mean of the hourly
+/// values over [t·dt, (t + 1)·dt), so an interval that spans parts of several hours (dt_h not
+/// a divisor of one hour, or longer than an hour) gets each hour's share; with dt_h dividing
+/// an hour it is that hour's value.
 pub fn per_interval(hourly: &[f64], dt_h: f64, steps: usize) -> Vec<f64> {
     (0..steps)
-        .map(|t| hourly[((t as f64 * dt_h) + 1e-9).floor() as usize])
+        .map(|t| {
+            let (start, end) = (t as f64 * dt_h, (t + 1) as f64 * dt_h);
+            let first = (start + 1e-9).floor() as usize;
+            let last = ((end - 1e-9).ceil() as usize).max(first + 1);
+            let weighted: f64 = (first..last)
+                .map(|h| {
+                    let overlap = (end.min(h as f64 + 1.0) - start.max(h as f64)).max(0.0);
+                    hourly[h.min(hourly.len() - 1)] * overlap
+                })
+                .sum();
+            weighted / dt_h
+        })
         .collect()
 }
 
 /// Number of hourly rows a horizon of `steps` intervals of `dt_h` hours touches.
 pub fn hours_needed(dt_h: f64, steps: usize) -> usize {
-    (((steps - 1) as f64 * dt_h) + 1e-9).floor() as usize + 1
+    ((steps as f64 * dt_h) - 1e-9).ceil().max(1.0) as usize
 }

@@ -41,9 +41,6 @@ pub struct SessionFile {
     pub eta_discharge: Option<f64>,
     /// Effective capacity cost γ, €/kWh (paper: (207 − 0.7·45)/0.3 = 585).
     pub gamma_eur_per_kwh: f64,
-    pub n_series: u32,
-    pub n_parallel: u32,
-    pub v_pack: f64,
     /// Battery age in days since its first capacity check (model input).
     pub age_days: f64,
     /// Equivalent full cycles the battery has done (model input of a checkpoint trained with
@@ -73,9 +70,6 @@ impl Default for SessionFile {
             eta_charge: None,
             eta_discharge: None,
             gamma_eur_per_kwh: 585.0,
-            n_series: 83,
-            n_parallel: 94,
-            v_pack: 350.0,
             age_days: 0.0,
             efc: None,
             rho: 0.5,
@@ -224,7 +218,6 @@ impl Session {
             ("dt_h", file.dt_h),
             ("capacity_kwh", file.capacity_kwh),
             ("p_max_kw", file.p_max_kw),
-            ("v_pack", file.v_pack),
         ];
         for (key, value) in positive {
             if !(value.is_finite() && value > 0.0) {
@@ -292,14 +285,6 @@ impl Session {
                 "gamma_eur_per_kwh",
                 file.gamma_eur_per_kwh.to_string(),
                 "a cost ≥ 0 in €/kWh",
-            )
-            .into());
-        }
-        if file.n_series == 0 || file.n_parallel == 0 {
-            return Err(invalid(
-                "n_series",
-                format!("{} × {}", file.n_series, file.n_parallel),
-                "cell counts must be ≥ 1",
             )
             .into());
         }

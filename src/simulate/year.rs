@@ -250,7 +250,6 @@ pub fn day_session(
             values_c: Some(temperatures),
             ..TemperatureSource::default()
         },
-        ..SessionFile::default()
     })
 }
 
