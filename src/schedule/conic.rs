@@ -35,7 +35,7 @@ use clarabel::solver::{
 use serde::Serialize;
 
 use super::feasible::Bounds;
-use super::omega::{BOUND_ROWS, Columns, Rows};
+use super::omega::{Columns, Rows, bound_rows};
 use super::session::Session;
 use crate::model::evaluator::{CellState, RateEvaluator};
 use crate::model::weights::PicnnWeights;
@@ -312,7 +312,7 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
     let units = exp_rows.len();
     let mut cones = vec![
         SupportedConeT::ZeroConeT(steps),
-        SupportedConeT::NonnegativeConeT(BOUND_ROWS * steps + units),
+        SupportedConeT::NonnegativeConeT(bound_rows(&bounds) * steps + units),
     ];
     cones.extend(std::iter::repeat_n(
         SupportedConeT::ExponentialConeT(),

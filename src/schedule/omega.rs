@@ -3,8 +3,11 @@
 
 use super::feasible::Bounds;
 
-/// Rows of Ω per interval: one energy balance (ZeroCone), six bounds (NonnegativeCone).
-pub const BOUND_ROWS: usize = 6;
+/// Bound rows of Ω per interval (NonnegativeCone): five, plus P⁻ ≤ d_max when discharging
+/// is restricted below p_max.
+pub fn bound_rows(bounds: &Bounds) -> usize {
+    if bounds.discharge_max_kw < bounds.p_max_kw { 6 } else { 5 }
+}
 
 /// Where P⁺ₜ, P⁻ₜ and eₜ (0-based t) sit among the variables: x = (P⁺, P⁻, e, …).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -82,15 +85,19 @@ impl Rows {
         }
     }
 
-    /// −P⁺ₜ ≤ 0, −P⁻ₜ ≤ 0, P⁻ₜ ≤ d_max, P⁺ₜ + P⁻ₜ ≤ p_max, eₜ ≤ hiₜ, −eₜ ≤ −loₜ: 6T rows for
-    /// a NonnegativeCone.
+    /// −P⁺ₜ ≤ 0, −P⁻ₜ ≤ 0, (P⁻ₜ ≤ d_max,) P⁺ₜ + P⁻ₜ ≤ p_max, eₜ ≤ hiₜ, −eₜ ≤ −loₜ:
+    /// [`bound_rows`]·T rows for a NonnegativeCone.
     pub fn bounds(&mut self, bounds: &Bounds, columns: &Columns) {
+        // P⁻ ≤ d_max follows from P⁺ ≥ 0 and P⁺ + P⁻ ≤ p_max unless d_max < p_max.
+        let restricted = bounds.discharge_max_kw < bounds.p_max_kw;
         for t in 0..bounds.steps {
             let (lo, hi) = bounds.energy_bounds(t + 1);
             let (plus, minus, e) = (columns.plus(t), columns.minus(t), columns.energy(t));
             self.push(&[(plus, -1.0)], 0.0);
             self.push(&[(minus, -1.0)], 0.0);
-            self.push(&[(minus, 1.0)], bounds.discharge_max_kw);
+            if restricted {
+                self.push(&[(minus, 1.0)], bounds.discharge_max_kw);
+            }
             self.push(&[(plus, 1.0), (minus, 1.0)], bounds.p_max_kw);
             self.push(&[(e, 1.0)], hi);
             self.push(&[(e, -1.0)], -lo);

@@ -22,7 +22,7 @@ use clarabel::solver::{
 };
 
 use super::feasible::Bounds;
-use super::omega::{BOUND_ROWS, Columns, Rows};
+use super::omega::{Columns, Rows, bound_rows};
 
 /// A QP over Ω that gave no point; clarabel's status is kept as data.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -86,7 +86,7 @@ impl OmegaQp {
         let A = rows.matrix(columns.len());
         let cones = [
             SupportedConeT::ZeroConeT(steps),
-            SupportedConeT::NonnegativeConeT(BOUND_ROWS * steps),
+            SupportedConeT::NonnegativeConeT(bound_rows(bounds) * steps),
         ];
         let solver = DefaultSolver::new(&P, q, &A, &rows.b, &cones, settings())
             .map_err(|e| QpFailed::Setup(e.to_string()))?;
