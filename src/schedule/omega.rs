@@ -6,7 +6,11 @@ use super::feasible::Bounds;
 /// Bound rows of Ω per interval (NonnegativeCone): five, plus P⁻ ≤ d_max when discharging
 /// is restricted below p_max.
 pub fn bound_rows(bounds: &Bounds) -> usize {
-    if bounds.discharge_max_kw < bounds.p_max_kw { 6 } else { 5 }
+    if bounds.discharge_max_kw < bounds.p_max_kw {
+        6
+    } else {
+        5
+    }
 }
 
 /// Where P⁺ₜ, P⁻ₜ and eₜ (0-based t) sit among the variables: x = (P⁺, P⁻, e, …).
