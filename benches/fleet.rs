@@ -6,7 +6,7 @@ use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 
-use v2g::app::schedule::load_model;
+use v2g::checkpoint::load_model;
 use v2g::config::read_toml;
 use v2g::schedule::Algorithm;
 use v2g::schedule::fleet::{FleetStatus, read_rows, schedule_fleet};

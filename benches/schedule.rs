@@ -9,10 +9,11 @@ use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 
-use v2g::app::schedule::{load_model, load_session, summary};
-use v2g::app::tradeoff::tradeoff;
+use v2g::app::schedule::summary;
+use v2g::checkpoint::load_model;
 use v2g::schedule::series::SeriesCache;
 use v2g::schedule::session::Session;
+use v2g::schedule::tradeoff::tradeoff;
 use v2g::schedule::{Algorithm, Scheduler, conic};
 
 const PATH: &str = "configs/session.toml";
@@ -20,7 +21,9 @@ const PATH: &str = "configs/session.toml";
 fn schedule(c: &mut Criterion) {
     let (model, device) = load_model(Path::new("checkpoints/picnn"))
         .expect("train the default checkpoint first: v2g train");
-    let session = load_session(Path::new(PATH), Some(0.5)).expect(PATH);
+    let session = Session::load(Path::new(PATH))
+        .and_then(|s| Ok(s.with_rho(0.5)?))
+        .expect(PATH);
     for algorithm in [Algorithm::Newton, Algorithm::Fista] {
         let scheduler = Scheduler::new(&model, device.clone())
             .expect("weights")
@@ -69,7 +72,7 @@ fn schedule(c: &mut Criterion) {
         }
     }
     group.bench_function("tradeoff 11 points T=48", |b| {
-        b.iter(|| tradeoff(&scheduler, &session, PATH, 11, false).expect("tradeoff"))
+        b.iter(|| tradeoff(&scheduler, &session, PATH, 11, &|_| {}).expect("tradeoff"))
     });
     group.finish();
 }

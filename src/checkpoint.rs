@@ -233,3 +233,14 @@ impl Checkpoint {
         ))
     }
 }
+
+/// The checkpoint's model with constant weights on the autodiff device (∇ w.r.t. inputs only).
+pub fn load_model(checkpoint: &Path) -> Result<(FadeModel<FadeNet>, Device)> {
+    let device = crate::device::cpu_autodiff(0);
+    let checkpoint = Checkpoint::load(checkpoint, &device)?;
+    let model = FadeModel {
+        net: checkpoint.model.net.valid(),
+        norm: checkpoint.model.norm,
+    };
+    Ok((model, device))
+}

@@ -59,7 +59,7 @@ enum Command {
         /// pgd (projected descent, see --algorithm), conic (exact cone program with dual
         /// bound) or both.
         #[arg(long, value_enum, default_value = "pgd")]
-        method: app::schedule::Method,
+        method: v2g::schedule::certify::Method,
         /// newton (fast: projected Newton on J in f64) or fista (the reference path: burn
         /// autodiff gradients, accelerated projected gradient).
         #[arg(long, value_enum, default_value = "newton")]

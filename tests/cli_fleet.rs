@@ -160,3 +160,46 @@ fn fleet_refuses_a_bad_base_session_before_any_row() {
     common::assert_input_error(&out, &["session.toml", "`rho` = 1.5"]);
     assert!(!results.exists());
 }
+
+#[test]
+fn ev_01_is_the_default_session_and_gets_the_same_schedule() {
+    let dir = tempfile::tempdir().unwrap();
+    let session = common::session_with(dir.path(), "", "");
+    let sessions = common::repo().join("configs/fleet-sessions.csv");
+    let results = dir.path().join("results.csv");
+    let out = fleet(
+        dir.path(),
+        &sessions,
+        &["--out", results.to_str().unwrap(), "--json"],
+    );
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let report: serde_json::Value = serde_json::from_str(common::stdout(&out).trim()).unwrap();
+    let row = report["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["id"] == "ev-01")
+        .unwrap()
+        .clone();
+    let single = common::v2g(
+        dir.path(),
+        &[
+            "schedule",
+            "--checkpoint",
+            common::shared_checkpoint().to_str().unwrap(),
+            "--session",
+            session.to_str().unwrap(),
+            "--json",
+        ],
+    );
+    assert!(single.status.success(), "{}", common::stderr(&single));
+    let s: serde_json::Value = serde_json::from_str(common::stdout(&single).trim()).unwrap();
+    for key in [
+        "objective_eur",
+        "v2g_cost_eur",
+        "degradation_cost_eur",
+        "idle_degradation_eur",
+    ] {
+        assert_eq!(row[key], s[key], "{key}");
+    }
+}

@@ -3,7 +3,9 @@
 
 mod common;
 
-use v2g::app::schedule::{Method, load_model, load_session, solve};
+use v2g::checkpoint::load_model;
+use v2g::schedule::certify::{Method, solve};
+use v2g::schedule::session::Session;
 use v2g::schedule::{Algorithm, Scheduler};
 
 #[test]
@@ -21,7 +23,7 @@ fn conic_certifies_both_algorithms_on_the_default_session_for_every_rho() {
 
 fn certified(scheduler: &Scheduler, session_path: &std::path::Path, tolerance: f64) {
     for rho in [0.0, 0.25, 0.5, 0.75, 1.0] {
-        let session = load_session(session_path, Some(rho)).unwrap();
+        let session = Session::load(session_path).unwrap().with_rho(rho).unwrap();
         let report = solve(scheduler, &session, "session.toml", Method::Both).unwrap();
         let gap = report.gap_rel.unwrap();
         let diff = report.pgd_vs_conic_rel.unwrap();
@@ -44,7 +46,7 @@ fn certified(scheduler: &Scheduler, session_path: &std::path::Path, tolerance: f
 #[test]
 fn conic_schedule_is_feasible_and_matches_its_own_objective() {
     let dir = tempfile::tempdir().unwrap();
-    let session = load_session(&common::session_with(dir.path(), "", ""), None).unwrap();
+    let session = Session::load(&common::session_with(dir.path(), "", "")).unwrap();
     let (model, device) = load_model(common::shared_checkpoint()).unwrap();
     let scheduler = Scheduler::new(&model, device).unwrap();
     let report = solve(&scheduler, &session, "session.toml", Method::Conic).unwrap();

@@ -8,7 +8,7 @@ use std::path::Path;
 
 use proptest::prelude::*;
 
-use v2g::app::schedule::load_model;
+use v2g::checkpoint::load_model;
 use v2g::model::evaluator::RateEvaluator;
 use v2g::schedule::conditioned::Conditioned;
 use v2g::schedule::feasible::Bounds;

@@ -7,13 +7,13 @@ use std::path::Path;
 
 use proptest::prelude::*;
 
-use v2g::app::schedule::load_model;
-use v2g::app::tradeoff::tradeoff;
+use v2g::checkpoint::load_model;
 use v2g::schedule::feasible::Bounds;
 use v2g::schedule::problem::Project;
 use v2g::schedule::projection::Projector;
 use v2g::schedule::series::SeriesCache;
 use v2g::schedule::session::{Efficiency, Session, SessionFile, TariffSource, TemperatureSource};
+use v2g::schedule::tradeoff::tradeoff;
 use v2g::schedule::{Algorithm, Scheduler, describe};
 
 fn session(edit: impl FnOnce(&mut SessionFile)) -> Session {
@@ -166,7 +166,7 @@ fn beats_random_points(scheduler: Scheduler) {
 fn tradeoff_is_monotone_in_rho() {
     let (model, device) = load_model(common::shared_checkpoint()).unwrap();
     let scheduler = Scheduler::new(&model, device).unwrap();
-    let result = tradeoff(&scheduler, &session(|_| {}), "test-session", 11, false).unwrap();
+    let result = tradeoff(&scheduler, &session(|_| {}), "test-session", 11, &|_| {}).unwrap();
     assert_eq!(result.curve.len(), 11);
     for w in result.curve.windows(2) {
         let tol = 1e-4;
@@ -299,4 +299,29 @@ fn intervals_take_the_duration_weighted_mean_of_the_hours_they_span() {
         ),
         (3, 2, 12)
     );
+}
+
+#[test]
+fn the_feasibility_check_and_the_projector_agree_at_the_boundary() {
+    // From 0.5 the final window starts at 0.68: 0.18 pu in 48 intervals of
+    // k⁺ = 0.9·0.25/50 pu/kW needs exactly 0.18/(48·0.0045) = 0.8333 kW.
+    let needed = 0.18 / (48.0 * 0.0045);
+    let just = session(|f| f.p_max_kw = needed * (1.0 + 1e-6));
+    let bounds = Bounds::of(&just);
+    assert!(bounds.check().is_ok());
+    let point = Projector::new(&bounds)
+        .unwrap()
+        .project(&vec![0.0; 96])
+        .unwrap()
+        .point;
+    assert!(
+        bounds.violation(&point) <= 1e-7,
+        "violation {}",
+        bounds.violation(&point)
+    );
+    let short = session(|f| f.p_max_kw = needed * (1.0 - 1e-3));
+    let err = Bounds::of(&short).check().unwrap_err();
+    assert!(err.reason.contains("reachable range"), "{}", err.reason);
+    let (_, hi) = err.reachable.unwrap();
+    assert!((hi - (0.5 + 0.18 * (1.0 - 1e-3))).abs() < 1e-9, "{hi}");
 }

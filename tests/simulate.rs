@@ -5,7 +5,7 @@ mod common;
 
 use std::path::Path;
 
-use v2g::app::schedule::load_model;
+use v2g::checkpoint::load_model;
 use v2g::config::read_toml;
 use v2g::schedule::Scheduler;
 use v2g::schedule::describe;

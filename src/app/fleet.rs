@@ -8,7 +8,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use polars::prelude::*;
 use serde::Serialize;
 
-use super::schedule::load_model;
+use crate::checkpoint::load_model;
 use crate::config::read_toml;
 use crate::data::tables::write_csv;
 use crate::schedule::Algorithm;

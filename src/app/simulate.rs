@@ -7,7 +7,7 @@ use anyhow::Result;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
-use super::schedule::load_model;
+use crate::checkpoint::load_model;
 use crate::config::read_toml;
 use crate::data::tables::write_csv;
 use crate::plot::{self, YearSeries};

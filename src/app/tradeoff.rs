@@ -5,121 +5,13 @@ use std::path::Path;
 use anyhow::Result;
 use indicatif::{ProgressBar, ProgressStyle};
 use polars::prelude::*;
-use serde::Serialize;
 
-use super::schedule::{load_model, load_session, warn};
-use crate::config::ConfigError;
+use super::schedule::{load_session, warn};
+use crate::checkpoint::load_model;
 use crate::data::tables::write_csv;
 use crate::plot::{self, TradeoffPoint};
-use crate::schedule::session::Session;
-use crate::schedule::{Algorithm, Schedule, Scheduler, describe};
-
-/// One row of the trade-off table.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct TradeoffRow {
-    /// `rho=0.30`, `uncontrolled` or `price-only`.
-    pub label: String,
-    pub rho: f64,
-    pub v2g_cost_eur: f64,
-    pub degradation_cost_eur: f64,
-    pub idle_degradation_eur: f64,
-    pub schedule_wear_eur: f64,
-    pub wear_eur_per_kwh: f64,
-    pub max_simultaneous_kw: f64,
-    /// J at the row's ρ (curve) or at the session's ρ (references).
-    pub objective_eur: f64,
-    pub iterations: usize,
-    pub converged: bool,
-    pub solve_ms: f64,
-}
-
-impl TradeoffRow {
-    fn of(label: String, s: &Schedule) -> Self {
-        Self {
-            label,
-            rho: s.rho,
-            v2g_cost_eur: s.v2g_cost_eur,
-            degradation_cost_eur: s.degradation_cost_eur,
-            idle_degradation_eur: s.idle_degradation_eur,
-            schedule_wear_eur: s.schedule_wear_eur,
-            wear_eur_per_kwh: s.wear_eur_per_kwh,
-            max_simultaneous_kw: s.max_simultaneous_kw,
-            objective_eur: s.objective_eur,
-            iterations: s.iterations,
-            converged: s.converged,
-            solve_ms: s.solve_ms,
-        }
-    }
-}
-
-/// The curve (one row per ρ, increasing) and the references (uncontrolled, price-only).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Tradeoff {
-    pub curve: Vec<TradeoffRow>,
-    pub references: Vec<TradeoffRow>,
-    /// Session conditions outside the model's training range.
-    pub warnings: Vec<String>,
-}
-
-/// Solves `session` for `points` values of ρ from 0 to 1, each warm-started from the last.
-pub fn tradeoff(
-    scheduler: &Scheduler,
-    session: &Session,
-    path: &str,
-    points: usize,
-    progress: bool,
-) -> Result<Tradeoff> {
-    if points < 2 {
-        return Err(ConfigError::Invalid {
-            path: "--points".into(),
-            key: "points".to_string(),
-            value: points.to_string(),
-            fix: "at least 2 points (ρ = 0 and ρ = 1) are needed".to_string(),
-        }
-        .into());
-    }
-    let bar = if progress {
-        ProgressBar::new(points as u64)
-    } else {
-        ProgressBar::hidden()
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} ρ {pos}/{len} {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    let mut curve = Vec::with_capacity(points);
-    let mut warm: Option<Vec<f64>> = None;
-    let mut last: Option<Schedule> = None;
-    for i in 0..points {
-        let rho = i as f64 / (points - 1) as f64;
-        let mut prepared = scheduler.prepare(&session.with_rho(rho)?, path)?;
-        let schedule = scheduler.solve(&mut prepared, warm.as_deref())?;
-        bar.set_message(format!("ρ = {rho:.2}: {} iterations", schedule.iterations));
-        bar.inc(1);
-        curve.push(TradeoffRow::of(format!("rho={rho:.2}"), &schedule));
-        warm = Some(schedule.point());
-        last = Some(schedule);
-    }
-    bar.finish_and_clear();
-    let prepared = scheduler.prepare(session, path)?;
-    let uncontrolled = describe(&prepared, prepared.bounds.uncontrolled(session.file.e_des));
-    let mut references = vec![TradeoffRow::of("uncontrolled".to_string(), &uncontrolled)];
-    if let Some(price_only) = last {
-        let mut row = TradeoffRow::of("price-only".to_string(), &price_only);
-        row.rho = session.file.rho;
-        row.objective_eur = prepared
-            .objective
-            .evaluate(&price_only.point())
-            .0
-            .objective(session.file.rho);
-        references.push(row);
-    }
-    Ok(Tradeoff {
-        curve,
-        references,
-        warnings: prepared.warnings.clone(),
-    })
-}
+use crate::schedule::tradeoff::{TradeoffRow, tradeoff};
+use crate::schedule::{Algorithm, Scheduler};
 
 fn table(rows: &[&TradeoffRow]) -> PolarsResult<DataFrame> {
     df!(
@@ -159,7 +51,21 @@ pub fn run(
     let path = session.display().to_string();
     let session = load_session(session, None)?;
     let scheduler = Scheduler::new(&model, device)?.with_algorithm(algorithm);
-    let result = tradeoff(&scheduler, &session, &path, points, !json)?;
+    let bar = if json {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(points as u64)
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} ρ {pos}/{len} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let result = tradeoff(&scheduler, &session, &path, points, &|s| {
+        bar.set_message(format!("ρ = {:.2}: {} iterations", s.rho, s.iterations));
+        bar.inc(1);
+    });
+    bar.finish_and_clear();
+    let result = result?;
     warn(&result.warnings, strict)?;
     std::fs::create_dir_all(out)?;
     let rows: Vec<&TradeoffRow> = result.curve.iter().chain(&result.references).collect();

@@ -8,6 +8,7 @@
 //!   projection; hundreds of iterations where Newton takes a handful.
 //! - [`conic`]: the exact cone program, which certifies either.
 
+pub mod certify;
 pub mod conditioned;
 pub mod conic;
 pub mod feasible;
@@ -23,6 +24,7 @@ pub mod projection;
 pub mod range;
 pub mod series;
 pub mod session;
+pub mod tradeoff;
 
 use std::time::Instant;
 
