@@ -12,7 +12,7 @@
 //! The constraints are built once per session; each solve replaces q and, if given, the
 //! values of P on its fixed sparsity pattern, so one solver (presolve off, as data updates
 //! require) serves every iteration. Tolerances (gap 1e-12, feasibility 1e-11) put the
-//! result inside Ω to ~1e-9.
+//! result inside Ω to ~1e-9; iterative refinement of the KKT solves is off.
 
 #![allow(non_snake_case)] // P, A, b: the names of clarabel's problem data
 
@@ -51,6 +51,9 @@ fn settings() -> DefaultSettings<f64> {
         .tol_gap_abs(1e-12)
         .tol_gap_rel(1e-12)
         .tol_feas(1e-11)
+        // The KKT systems of these small, well-scaled QPs are solved accurately enough
+        // without refinement; it halves the solve time (same optimum to 1e-9, tested).
+        .iterative_refinement_enable(false)
         .build()
         .expect("valid clarabel settings")
 }
