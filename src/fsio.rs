@@ -50,9 +50,32 @@ pub fn write_atomic_with(
     result.with_context(|| format!("cannot write {}", path.display()))
 }
 
-/// Replaces the folder `dest` by `staged` (a fully written sibling folder) with renames only,
-/// so that at every instant `dest` is either the old complete folder or the new one.
+/// Replaces the folder `dest` by `staged` (a fully written sibling folder). On Linux the two
+/// are exchanged by one renameat2(RENAME_EXCHANGE), so at every instant `dest` is either the
+/// old complete folder or the new one; elsewhere the old folder is renamed aside first, which
+/// leaves a moment without `dest` (never a partial one).
 pub fn replace_dir(staged: &Path, dest: &Path) -> Result<()> {
+    if dest.exists() {
+        swap_into_place(staged, dest)
+    } else {
+        fs::rename(staged, dest)
+            .with_context(|| format!("cannot move {} into place", dest.display()))
+    }
+}
+
+/// Exchanges `staged` and `dest` atomically, then removes the old folder (now at `staged`).
+#[cfg(target_os = "linux")]
+fn swap_into_place(staged: &Path, dest: &Path) -> Result<()> {
+    use rustix::fs::{CWD, RenameFlags, renameat_with};
+    renameat_with(CWD, staged, CWD, dest, RenameFlags::EXCHANGE)
+        .with_context(|| format!("cannot exchange {} with its new version", dest.display()))?;
+    fs::remove_dir_all(staged)
+        .with_context(|| format!("cannot remove the previous {}", staged.display()))
+}
+
+/// Renames the old folder aside, moves `staged` in, then removes the old one.
+#[cfg(not(target_os = "linux"))]
+fn swap_into_place(staged: &Path, dest: &Path) -> Result<()> {
     let old = dest.with_file_name(format!(
         ".{}.old-{}",
         dest.file_name()
@@ -60,20 +83,13 @@ pub fn replace_dir(staged: &Path, dest: &Path) -> Result<()> {
             .unwrap_or_default(),
         std::process::id()
     ));
-    if dest.exists() {
-        fs::rename(dest, &old)
-            .with_context(|| format!("cannot move the previous {} aside", dest.display()))?;
-    }
+    fs::rename(dest, &old)
+        .with_context(|| format!("cannot move the previous {} aside", dest.display()))?;
     if let Err(err) = fs::rename(staged, dest) {
-        if old.exists() {
-            let _ = fs::rename(&old, dest);
-        }
+        let _ = fs::rename(&old, dest);
         return Err(err).with_context(|| format!("cannot move {} into place", dest.display()));
     }
-    if old.exists() {
-        fs::remove_dir_all(&old).with_context(|| format!("cannot remove {}", old.display()))?;
-    }
-    Ok(())
+    fs::remove_dir_all(&old).with_context(|| format!("cannot remove {}", old.display()))
 }
 
 /// A fresh staging folder beside `dest`, removed again if it is dropped before [`replace_dir`].
