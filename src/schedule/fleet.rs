@@ -78,12 +78,26 @@ pub fn read_rows(path: &Path) -> Result<Vec<FleetRow>, FleetError> {
     if !path.is_file() {
         return Err(unreadable("file not found".to_string()));
     }
-    let frame = CsvReadOptions::default()
-        .with_has_header(true)
-        .with_infer_schema_length(Some(0))
-        .try_into_reader_with_file_path(Some(path.to_path_buf()))
-        .and_then(|r| r.finish())
-        .map_err(|e| unreadable(e.to_string()))?;
+    let bytes = std::fs::read(path).map_err(|e| unreadable(e.to_string()))?;
+    parse_rows(path, bytes)
+}
+
+/// Parses the CSV `bytes` of a sessions table (named `path` in errors). The CSV reader runs
+/// inside the panic guard: malformed bytes become an error, never a crash.
+pub fn parse_rows(path: &Path, bytes: Vec<u8>) -> Result<Vec<FleetRow>, FleetError> {
+    let unreadable = |reason: String| FleetError::Unreadable {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let frame = crate::foreign::contain(|| {
+        CsvReadOptions::default()
+            .with_has_header(true)
+            .with_infer_schema_length(Some(0))
+            .into_reader_with_file_handle(std::io::Cursor::new(bytes))
+            .finish()
+    })
+    .map_err(unreadable)?
+    .map_err(|e| unreadable(e.to_string()))?;
     let names: Vec<String> = frame
         .get_column_names()
         .iter()
