@@ -4,6 +4,7 @@ use std::path::Path;
 
 use anyhow::Result;
 use burn::module::Module;
+use indicatif::{ProgressBar, ProgressStyle};
 use polars::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -66,13 +67,26 @@ pub fn train_from_config(config: &TrainConfig, progress: bool) -> Result<TrainMe
         inputs: config.model.optional_inputs(),
         restarts: t.restarts,
         restart_epochs: t.restart_epochs,
-        progress,
+    };
+    let bar = if progress {
+        ProgressBar::new((settings.epochs + settings.race_epochs()) as u64)
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{bar:30} epoch {pos}/{len} {msg} [{elapsed_precise}<{eta_precise}]",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let report = |e: &crate::training::EpochLoss| {
+        bar.set_message(format!(
+            "train {:.3e} val {:.3e} lr {:.2e}",
+            e.train, e.validation, e.learning_rate
+        ));
+        bar.inc(1);
     };
     // The model and its MLP baseline train side by side, one core each.
-    let quiet = TrainSettings {
-        progress: false,
-        ..settings.clone()
-    };
     let (picnn, baseline) = rayon::join(
         || {
             train(
@@ -80,6 +94,7 @@ pub fn train_from_config(config: &TrainConfig, progress: bool) -> Result<TrainMe
                 &train_set,
                 &validate_set,
                 &settings,
+                &report,
             )
         },
         || {
@@ -87,10 +102,12 @@ pub fn train_from_config(config: &TrainConfig, progress: bool) -> Result<TrainMe
                 |d, n_x| mlp(mlp_inputs(n_x), &config.model.hidden, d),
                 &train_set,
                 &validate_set,
-                &quiet,
+                &settings,
+                &|_| {},
             )
         },
     );
+    bar.finish_and_clear();
     let (picnn, baseline) = (picnn?, baseline?);
     let constant = constant_rate(&train_set);
 

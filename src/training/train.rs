@@ -12,7 +12,6 @@ use anyhow::{Result, anyhow};
 use burn::lr_scheduler::exponential::ExponentialLrSchedulerConfig;
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::tensor::Device;
-use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 
 use super::dataset::FadeTargets;
@@ -35,8 +34,6 @@ pub struct TrainSettings {
     pub restarts: usize,
     /// Epochs each start runs before the best one continues.
     pub restart_epochs: usize,
-    /// Draw a progress bar on stderr (when it is a terminal).
-    pub progress: bool,
 }
 
 /// Loss of one epoch.
@@ -60,7 +57,7 @@ pub struct Trained<N> {
 
 impl TrainSettings {
     /// Epochs spent on the starts that lost the race.
-    fn race_epochs(&self) -> usize {
+    pub fn race_epochs(&self) -> usize {
         if self.restarts > 1 {
             (self.restarts - 1) * self.restart_epochs.min(self.epochs)
         } else {
@@ -83,12 +80,14 @@ pub fn total_fade(cells: &[&PreparedCell]) -> f64 {
 /// With `restarts` = K > 1, K networks (seeds seed, seed + 1, …) each run the first
 /// `restart_epochs` epochs; the one with the lowest training loss continues to the end. The
 /// loss surface has poor basins that some initial weights fall into; a short race between
-/// starts avoids them at a fraction of the cost of full runs.
+/// starts avoids them at a fraction of the cost of full runs. `progress` is called after
+/// every epoch ([`TrainSettings::race_epochs`] + `epochs` calls in all).
 pub fn train<N: RateNet>(
     init: impl Fn(&Device, usize) -> N,
     train: &[&PreparedCell],
     validation: &[&PreparedCell],
     settings: &TrainSettings,
+    progress: &(dyn Fn(&EpochLoss) + Sync),
 ) -> Result<Trained<N>> {
     let start = Instant::now();
     let norm = Normalization::fit(
@@ -105,17 +104,6 @@ pub fn train<N: RateNet>(
     } else {
         1.0
     };
-    let bar = if settings.progress {
-        ProgressBar::new((settings.epochs + settings.race_epochs()) as u64)
-    } else {
-        ProgressBar::hidden()
-    };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{bar:30} epoch {pos}/{len} {msg} [{elapsed_precise}<{eta_precise}]",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
     let run_epochs = |run: &mut Run<N>, epochs: std::ops::Range<usize>| -> Result<()> {
         for epoch in epochs {
             let lr = run.schedule.step();
@@ -144,11 +132,9 @@ pub fn train<N: RateNet>(
                 train: train_loss,
                 validation: validation_loss,
             });
-            bar.set_message(format!(
-                "train {train_loss:.3e} val {validation_loss:.3e} lr {:.2e}",
-                lr.base()
-            ));
-            bar.inc(1);
+            if let Some(last) = run.history.last() {
+                progress(last);
+            }
         }
         Ok(())
     };
@@ -193,7 +179,6 @@ pub fn train<N: RateNet>(
     if settings.restarts > 1 {
         run_epochs(&mut run, head..settings.epochs)?;
     }
-    bar.finish_and_clear();
     Ok(Trained {
         model: run.model,
         history: run.history,
