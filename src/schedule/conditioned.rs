@@ -166,11 +166,17 @@ impl<'a> Conditioned<'a> {
     /// θ1, θ2 and the fade of each interval (fraction of Q₀).
     pub fn evaluate(&self, x: &[f64]) -> (Costs, Vec<f64>) {
         let (c_rate, calendar) = self.path(x);
-        let fade: Vec<f64> = c_rate
+        let cycling: Vec<f64> = c_rate.iter().map(|&c| self.shape(c).0).collect();
+        self.costs(x, &calendar, &cycling)
+    }
+
+    /// θ1, θ2 and the fade per interval from calₜ and g(cₜ).
+    fn costs(&self, x: &[f64], calendar: &[f64], cycling: &[f64]) -> (Costs, Vec<f64>) {
+        let fade: Vec<f64> = calendar
             .iter()
-            .zip(&calendar)
+            .zip(cycling)
             .zip(&self.cycling_scale)
-            .map(|((&c, cal), b)| self.fade_per_output * (cal + b * self.shape(c).0))
+            .map(|((cal, g), b)| self.fade_per_output * (cal + b * g))
             .collect();
         let (plus, minus) = self.bounds.split(x);
         let bought: f64 = plus.iter().zip(&self.import_dt).map(|(p, a)| p * a).sum();
@@ -211,15 +217,18 @@ impl SmoothObjective for Conditioned<'_> {
         let steps = c_rate.len();
         let mut later = 0.0; // Σ_{t>j} calₜ
         let mut gradient = vec![0.0; 2 * steps];
+        let mut cycling = vec![0.0; steps];
         for j in (0..steps).rev() {
-            let (_, dg, _) = self.shape(c_rate[j]);
+            let (g, dg, _) = self.shape(c_rate[j]);
+            cycling[j] = g;
             let step = w
                 * (self.cycling_scale[j] * dg / self.dt_h + soc_gain * (0.5 * calendar[j] + later));
             gradient[j] = self.rho * self.import_dt[j] + self.bounds.charge_gain * step;
             gradient[steps + j] = -self.rho * self.export_dt[j] - self.bounds.discharge_gain * step;
             later += calendar[j];
         }
-        Ok((self.value(x)?, gradient))
+        let value = self.costs(x, &calendar, &cycling).0.objective(self.rho);
+        Ok((value, gradient))
     }
 }
 
