@@ -239,7 +239,7 @@ fn run(cli: Cli) -> Result<()> {
             json,
         } => app::rates::run(
             &checkpoint,
-            &app::rates::RatesQuery {
+            &v2g::model::rate_query::RateQuery {
                 age_days,
                 efc,
                 celsius,

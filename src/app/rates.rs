@@ -7,18 +7,10 @@ use anyhow::Result;
 use serde::Serialize;
 
 use crate::checkpoint::Checkpoint;
-use crate::config::ConfigError;
 use crate::model::evaluator::{CellState, RateEvaluator, RateParts};
+use crate::model::rate_query::RateQuery;
 use crate::plot::{self, RateCurve};
 use crate::{device, report};
-
-/// The state the rates are shown at, as given on the command line.
-pub struct RatesQuery {
-    pub age_days: f64,
-    pub efc: Option<f64>,
-    pub celsius: f64,
-    pub soc: Option<f64>,
-}
 
 #[derive(Debug, Clone, Serialize)]
 struct Row {
@@ -33,75 +25,12 @@ fn c_grid() -> Vec<f64> {
     (-15..=15).map(|i| i as f64 / 10.0).collect()
 }
 
-fn flag(key: &str, value: String, fix: &str) -> ConfigError {
-    ConfigError::Invalid {
-        path: format!("--{key}").into(),
-        key: key.to_string(),
-        value,
-        fix: fix.to_string(),
-    }
-}
-
-pub fn run(checkpoint: &Path, query: &RatesQuery, out: &Path, json: bool) -> Result<()> {
+pub fn run(checkpoint: &Path, query: &RateQuery, out: &Path, json: bool) -> Result<()> {
     let checkpoint = Checkpoint::load(checkpoint, &device::cpu())?;
     let model = RateEvaluator::new(&checkpoint.model)?;
     let norm = &model.norm;
-    let efc = match (norm.efc.is_some(), query.efc) {
-        (true, Some(efc)) if efc.is_finite() && efc >= 0.0 => efc,
-        (true, Some(efc)) => {
-            return Err(flag("efc", efc.to_string(), "equivalent full cycles ≥ 0").into());
-        }
-        (true, None) => {
-            return Err(flag(
-                "efc",
-                "nothing".into(),
-                "this checkpoint uses throughput: give the equivalent full cycles, e.g. kilometres × kWh per km ÷ (2 × capacity)",
-            )
-            .into());
-        }
-        (false, Some(efc)) => {
-            return Err(flag(
-                "efc",
-                efc.to_string(),
-                "this checkpoint has no throughput input; leave it out",
-            )
-            .into());
-        }
-        (false, None) => 0.0,
-    };
-    let soc = match (norm.soc.is_some(), query.soc) {
-        (true, Some(s)) if (0.0..=1.0).contains(&s) => s,
-        (true, Some(s)) => {
-            return Err(flag("soc", s.to_string(), "a state of charge in [0, 1]").into());
-        }
-        (true, None) => 0.5,
-        (false, Some(s)) => {
-            return Err(flag(
-                "soc",
-                s.to_string(),
-                "this checkpoint has no state-of-charge input; leave it out",
-            )
-            .into());
-        }
-        (false, None) => 0.5,
-    };
-    for (key, v, ok) in [
-        (
-            "age-days",
-            query.age_days,
-            query.age_days.is_finite() && query.age_days >= 0.0,
-        ),
-        ("celsius", query.celsius, query.celsius.is_finite()),
-    ] {
-        if !ok {
-            return Err(flag(key, v.to_string(), "a finite number (age ≥ 0)").into());
-        }
-    }
-    let state = CellState {
-        age_days: query.age_days,
-        temperature_c: query.celsius,
-        efc,
-    };
+    let (state, soc) = query.resolve(norm, &|key| format!("--{}", key.replace('_', "-")))?;
+    let efc = state.efc;
     let rows: Vec<Row> = c_grid()
         .into_iter()
         .map(|c| {

@@ -8,6 +8,7 @@ pub mod ids;
 pub mod mlp;
 pub mod normalization;
 pub mod picnn;
+pub mod rate_query;
 pub mod scale;
 pub mod weights;
 

@@ -13,6 +13,7 @@ pub mod conditioned;
 pub mod conic;
 pub mod feasible;
 pub mod fleet;
+pub mod fleet_results;
 pub mod newton;
 pub mod newton_step;
 pub mod objective;

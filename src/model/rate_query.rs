@@ -1,0 +1,98 @@
+//! One cell state at which to read a model's fade rate, checked against the model's inputs:
+//! throughput is required exactly when the model has it, the state of charge is optional
+//! (0.5) and refused by a model without it.
+
+use std::path::PathBuf;
+
+use super::evaluator::CellState;
+use super::normalization::Normalization;
+use crate::config::ConfigError;
+
+/// The state of charge the calendar part is read at when none is given.
+pub const DEFAULT_SOC: f64 = 0.5;
+
+/// A cell state as a caller gives it, before it is checked.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RateQuery {
+    pub age_days: f64,
+    pub efc: Option<f64>,
+    pub celsius: f64,
+    pub soc: Option<f64>,
+}
+
+impl RateQuery {
+    /// The checked state and state of charge. `name` turns an input (`age_days`, `celsius`,
+    /// `efc`, `soc`) into the caller's name for it, used in errors (a flag, a keyword).
+    pub fn resolve(
+        &self,
+        norm: &Normalization,
+        name: &dyn Fn(&str) -> String,
+    ) -> Result<(CellState, f64), ConfigError> {
+        let invalid = |key: &str, value: String, fix: &str| ConfigError::Invalid {
+            path: PathBuf::from(name(key)),
+            key: name(key).trim_start_matches('-').to_string(),
+            value,
+            fix: fix.to_string(),
+        };
+        let efc = match (norm.efc.is_some(), self.efc) {
+            (true, Some(efc)) if efc.is_finite() && efc >= 0.0 => efc,
+            (true, Some(efc)) => {
+                return Err(invalid(
+                    "efc",
+                    efc.to_string(),
+                    "equivalent full cycles ≥ 0",
+                ));
+            }
+            (true, None) => {
+                return Err(invalid(
+                    "efc",
+                    "nothing".into(),
+                    "this checkpoint uses throughput: give the equivalent full cycles, e.g. kilometres × kWh per km ÷ (2 × capacity)",
+                ));
+            }
+            (false, Some(efc)) => {
+                return Err(invalid(
+                    "efc",
+                    efc.to_string(),
+                    "this checkpoint has no throughput input; leave it out",
+                ));
+            }
+            (false, None) => 0.0,
+        };
+        let soc = match (norm.soc.is_some(), self.soc) {
+            (true, Some(s)) if (0.0..=1.0).contains(&s) => s,
+            (true, Some(s)) => {
+                return Err(invalid("soc", s.to_string(), "a state of charge in [0, 1]"));
+            }
+            (true, None) => DEFAULT_SOC,
+            (false, Some(s)) => {
+                return Err(invalid(
+                    "soc",
+                    s.to_string(),
+                    "this checkpoint has no state-of-charge input; leave it out",
+                ));
+            }
+            (false, None) => DEFAULT_SOC,
+        };
+        if !(self.age_days.is_finite() && self.age_days >= 0.0) {
+            return Err(invalid(
+                "age_days",
+                self.age_days.to_string(),
+                "an age in days ≥ 0",
+            ));
+        }
+        if !self.celsius.is_finite() {
+            return Err(invalid(
+                "celsius",
+                self.celsius.to_string(),
+                "a finite temperature in °C",
+            ));
+        }
+        let state = CellState {
+            age_days: self.age_days,
+            temperature_c: self.celsius,
+            efc,
+        };
+        Ok((state, soc))
+    }
+}
