@@ -4,7 +4,8 @@
 //! <checkpoint>/
 //!   model.bpk           burn record (burnpack) of the calendar and cycling PICNNs
 //!   baseline-mlp.bpk    burn record of the unconstrained MLP baseline
-//!   config.toml         the resolved training configuration (architecture, data, seed)
+//!   config.toml         the resolved training configuration (architecture, data, seed),
+//!                       its data paths relative to the checkpoint folder
 //!   normalization.json  input statistics and output scale, from the training cells
 //!   baselines.json      the constant-rate baseline
 //!   metrics.json        R², RMSE per validation cell, baselines, epochs, seconds
@@ -89,12 +90,34 @@ pub fn write(dir: &Path, contents: CheckpointContents) -> Result<()> {
     contents.mlp.clone().save_file(at(MLP_WEIGHTS))?;
     fsio::write_atomic(
         &at(CONFIG),
-        toml::to_string_pretty(contents.config)?.as_bytes(),
+        toml::to_string_pretty(&TrainConfig {
+            data: contents.config.data.relative_to(dir),
+            ..contents.config.clone()
+        })?
+        .as_bytes(),
     )?;
     fsio::write_json(&at(NORMALIZATION), &contents.model.norm)?;
     fsio::write_json(&at(BASELINES), &contents.baselines)?;
     (contents.extra)(staging.path())?;
+    pause_before_commit(staging.path());
     staging.commit(dir)
+}
+
+/// Test hook: with `V2G_TEST_PAUSE_BEFORE_COMMIT_MS` set, announce the fully staged checkpoint
+/// (a file `<staging>.paused` beside it) and wait that long before committing, so that a test
+/// can kill `train` inside the commit window.
+fn pause_before_commit(staging: &Path) {
+    let Some(ms) = std::env::var("V2G_TEST_PAUSE_BEFORE_COMMIT_MS")
+        .ok()
+        .and_then(|v| v.parse::<u64>().ok())
+    else {
+        return;
+    };
+    let mut marker = staging.as_os_str().to_owned();
+    marker.push(".paused");
+    let _ = std::fs::write(&marker, b"");
+    std::thread::sleep(std::time::Duration::from_millis(ms));
+    let _ = std::fs::remove_file(&marker);
 }
 
 fn read(path: &Path) -> Result<String, CheckpointError> {
@@ -176,11 +199,13 @@ impl Checkpoint {
             });
         }
         let config_path = dir.join(CONFIG);
-        let config: TrainConfig =
+        let mut config: TrainConfig =
             toml::from_str(&read(&config_path)?).map_err(|e| CheckpointError::Corrupt {
                 path: config_path.clone(),
                 reason: e.message().to_string(),
             })?;
+        // Stored relative to the checkpoint folder: usable from any working folder.
+        config.data = config.data.resolved_from(dir);
         config
             .validate(&config_path)
             .map_err(|e| CheckpointError::Corrupt {

@@ -94,6 +94,41 @@ pub struct DataConfig {
     pub soc_bin: f64,
 }
 
+impl DataConfig {
+    fn map_paths(&self, f: impl Fn(&Path) -> PathBuf) -> Self {
+        let all = |paths: &[PathBuf]| paths.iter().map(|p| f(p)).collect();
+        Self {
+            train: all(&self.train),
+            validate: all(&self.validate),
+            real: all(&self.real),
+            processed: f(&self.processed),
+            ..self.clone()
+        }
+    }
+
+    /// The paths (relative to the working folder) made relative to `folder`, as a checkpoint
+    /// stores them: it can then be read from any working folder, and moves with its repository.
+    pub fn relative_to(&self, folder: &Path) -> Self {
+        let folder = std::path::absolute(folder).unwrap_or_else(|_| folder.to_path_buf());
+        self.map_paths(|p| {
+            let absolute = std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+            pathdiff::diff_paths(&absolute, &folder).unwrap_or(absolute)
+        })
+    }
+
+    /// The paths of a checkpoint's configuration (relative to its `folder`) as paths usable
+    /// from the working folder.
+    pub fn resolved_from(&self, folder: &Path) -> Self {
+        self.map_paths(|p| {
+            if p.is_absolute() {
+                p.to_path_buf()
+            } else {
+                folder.join(p)
+            }
+        })
+    }
+}
+
 fn default_real() -> Vec<PathBuf> {
     vec![PathBuf::from("data/nasa/RW26.mat")]
 }

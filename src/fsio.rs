@@ -5,16 +5,21 @@
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use anyhow::{Context, Result};
 
-/// A temporary path in the same folder as `path` (same file system, so `rename` is atomic).
+/// A temporary path in the same folder as `path` (same file system, so `rename` is atomic),
+/// ending in `path`'s own name so that writers which go by the extension (PNG) still can.
 fn temp_sibling(path: &Path) -> PathBuf {
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "output".to_string());
-    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+    // Unique per write: the pid tells processes apart, the counter the threads of one.
+    static WRITES: AtomicU64 = AtomicU64::new(0);
+    let n = WRITES.fetch_add(1, Ordering::Relaxed);
+    path.with_file_name(format!(".tmp-{}-{n}.{name}", std::process::id()))
 }
 
 /// Writes `bytes` to `path` atomically (temp file in the same folder, fsync, rename).
@@ -32,15 +37,23 @@ pub fn write_atomic_with(
     path: &Path,
     fill: impl FnOnce(&mut fs::File) -> Result<()>,
 ) -> Result<()> {
+    write_atomic_at(path, |tmp| {
+        let mut file = fs::File::create(tmp)?;
+        fill(&mut file)
+    })
+}
+
+/// Like [`write_atomic`], with `fill` creating the temp file at the path it is given (for
+/// writers that open their own file); the file is then synced and renamed to `path`.
+pub fn write_atomic_at(path: &Path, fill: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
     if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
         fs::create_dir_all(parent)
             .with_context(|| format!("cannot create folder {}", parent.display()))?;
     }
     let tmp = temp_sibling(path);
     let result = (|| -> Result<()> {
-        let mut file = fs::File::create(&tmp)?;
-        fill(&mut file)?;
-        file.sync_all()?;
+        fill(&tmp)?;
+        fs::File::open(&tmp)?.sync_all()?;
         fs::rename(&tmp, path)?;
         Ok(())
     })();

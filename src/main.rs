@@ -156,7 +156,9 @@ enum Command {
     Fleet {
         #[arg(long, default_value = "checkpoints/picnn")]
         checkpoint: PathBuf,
-        /// One row per EV: id, start (or arrival, departure), horizon_h, e0, e_des, capacity_kwh, p_max_kw, rho, age_days, efc, eta.
+        /// One row per EV: id, start (or arrival, departure), horizon_h, e0, e_des, capacity_kwh, p_max_kw, rho, age_days, efc, eta (average losses) or eta_charge and eta_discharge (split losses); empty cells take the base session's values.
+        ///
+        /// Each row gets a status: ok, "not converged" (scheduled; the solver stopped early), infeasible (the reachable range is given), invalid (a bad or missing value) or error (a solver or model failure). Exit code 0 when at least one row was scheduled, 2 when none was (the statuses are still written).
         #[arg(long)]
         sessions: PathBuf,
         /// Base session: defaults and the shared tariff and temperature sources.
@@ -180,22 +182,10 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
-            let chain: Vec<String> = err.chain().map(ToString::to_string).collect();
-            eprintln!("error: {}", one_line(&chain));
+            eprintln!("error: {err:#}");
             ExitCode::from(if v2g::is_input_error(&err) { 2 } else { 1 })
         }
     }
-}
-
-/// Joins an error chain into one line, dropping causes their parent already quotes.
-fn one_line(chain: &[String]) -> String {
-    let mut parts: Vec<&str> = Vec::new();
-    for message in chain {
-        if !parts.last().is_some_and(|p| p.contains(message.as_str())) {
-            parts.push(message);
-        }
-    }
-    parts.join(": ").replace('\n', " ")
 }
 
 fn run(cli: Cli) -> Result<()> {

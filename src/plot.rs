@@ -1,6 +1,6 @@
 //! PNG figures (plotters, bitmap backend; text in the bundled DejaVu Sans).
 //!
-//! Each figure is drawn into a temporary sibling file and renamed into place.
+//! Each figure is drawn into a temporary sibling file, synced and renamed into place.
 
 use std::path::Path;
 use std::sync::Once;
@@ -27,24 +27,14 @@ pub fn png(
     draw: impl FnOnce(&DrawingArea<BitMapBackend, plotters::coord::Shift>) -> Result<()>,
 ) -> Result<()> {
     register_font();
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.{}.tmp.png", std::process::id()));
-    let result = (|| -> Result<()> {
-        let root = BitMapBackend::new(&tmp, SIZE).into_drawing_area();
+    crate::fsio::write_atomic_at(path, |tmp| {
+        let root = BitMapBackend::new(tmp, SIZE).into_drawing_area();
         root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
         draw(&root)?;
         root.present().map_err(|e| anyhow!("{e}"))?;
-        drop(root);
-        std::fs::rename(&tmp, path)?;
         Ok(())
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result.with_context(|| format!("cannot draw {}", path.display()))
+    })
+    .with_context(|| format!("cannot draw {}", path.display()))
 }
 
 /// Converts a plotters drawing error into an anyhow error.

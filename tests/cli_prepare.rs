@@ -6,6 +6,22 @@ use std::path::Path;
 
 use common::{SynthStep, assert_input_error, synthetic_steps, v2g, write_cell, write_config};
 
+/// The one table folder of the cell named `stem` under `dir/processed` (`<stem>-<digest>`).
+fn tables(dir: &Path, stem: &str) -> std::path::PathBuf {
+    let found: Vec<_> = std::fs::read_dir(dir.join("processed"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| {
+            p.file_name()
+                .unwrap()
+                .to_string_lossy()
+                .starts_with(&format!("{stem}-"))
+        })
+        .collect();
+    assert_eq!(found.len(), 1, "{found:?}");
+    found[0].clone()
+}
+
 fn prepare(dir: &Path, cell: &Path) -> std::process::Output {
     let config = write_config(dir, &[cell], &[&dir.join("other.mat")], "");
     write_cell(&dir.join("other.mat"), &synthetic_steps(4));
@@ -25,12 +41,9 @@ fn prepare_writes_tables_and_summary() {
         "{stdout}"
     );
     for file in ["steps.csv", "references.csv", "usage.csv", "manifest.json"] {
-        assert!(
-            dir.path().join("processed/good").join(file).is_file(),
-            "{file}"
-        );
+        assert!(tables(dir.path(), "good").join(file).is_file(), "{file}");
     }
-    let refs = std::fs::read_to_string(dir.path().join("processed/good/references.csv")).unwrap();
+    let refs = std::fs::read_to_string(tables(dir.path(), "good").join("references.csv")).unwrap();
     assert_eq!(
         refs.lines().next().unwrap(),
         "reference,step,time_s,age_days,capacity_ah,relative_capacity"
@@ -38,7 +51,7 @@ fn prepare_writes_tables_and_summary() {
     assert_eq!(refs.lines().count(), 5);
 
     // Up-to-date tables are reused: the manifest is not rewritten.
-    let manifest = dir.path().join("processed/good/manifest.json");
+    let manifest = tables(dir.path(), "good").join("manifest.json");
     let before = std::fs::metadata(&manifest).unwrap().modified().unwrap();
     let again = prepare(dir.path(), &cell);
     assert!(again.status.success());
@@ -51,8 +64,33 @@ fn prepare_writes_tables_and_summary() {
     write_cell(&cell, &synthetic_steps(5));
     let third = prepare(dir.path(), &cell);
     assert!(third.status.success());
-    let refs = std::fs::read_to_string(dir.path().join("processed/good/references.csv")).unwrap();
+    let refs = std::fs::read_to_string(tables(dir.path(), "good").join("references.csv")).unwrap();
     assert_eq!(refs.lines().count(), 6);
+}
+
+#[test]
+fn cells_of_one_name_in_two_folders_keep_their_own_tables() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a/cell.mat"), dir.path().join("b/cell.mat"));
+    for (path, references) in [(&a, 4), (&b, 6)] {
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        write_cell(path, &synthetic_steps(references));
+    }
+    let config = write_config(dir.path(), &[&a], &[&b], "");
+    let out = v2g(
+        dir.path(),
+        &["prepare", "--config", config.to_str().unwrap()],
+    );
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let mut counts: Vec<usize> = std::fs::read_dir(dir.path().join("processed"))
+        .unwrap()
+        .map(|e| {
+            let refs = std::fs::read_to_string(e.unwrap().path().join("references.csv")).unwrap();
+            refs.lines().count() - 1
+        })
+        .collect();
+    counts.sort();
+    assert_eq!(counts, [4, 6]);
 }
 
 #[test]

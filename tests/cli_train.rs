@@ -153,18 +153,33 @@ fn killed_training_leaves_the_previous_checkpoint_loadable() {
     copy_dir(trained(), &ckpt);
     let before = std::fs::read(ckpt.join("model.bpk")).unwrap();
     let config = test_config(dir.path());
-    let long = std::fs::read_to_string(&config)
+    let short = std::fs::read_to_string(&config)
         .unwrap()
-        .replace("epochs = 120", "epochs = 100000");
-    std::fs::write(&config, long).unwrap();
+        .replace("epochs = 120", "epochs = 3");
+    std::fs::write(&config, short).unwrap();
+    // The new checkpoint is staged in full, then `train` waits before the commit: kill it there.
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_v2g"))
         .current_dir(dir.path())
+        .env("V2G_TEST_PAUSE_BEFORE_COMMIT_MS", "120000")
         .args(["train", "--config", config.to_str().unwrap(), "--quiet"])
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_millis(2500));
+    let staging = dir.path().join(".ckpt.staging");
+    let paused = dir.path().join(".ckpt.staging.paused");
+    let deadline = std::time::Instant::now() + Duration::from_secs(300);
+    while !paused.exists() {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "train ended before its commit window"
+        );
+        assert!(std::time::Instant::now() < deadline, "no commit window");
+        std::thread::sleep(Duration::from_millis(20));
+    }
     child.kill().unwrap();
     child.wait().unwrap();
+    // Killed inside the window: the new checkpoint was complete but never replaced the old one.
+    assert!(staging.join("model.bpk").is_file() && staging.join("metrics.json").is_file());
+    assert_ne!(std::fs::read(staging.join("model.bpk")).unwrap(), before);
     assert_eq!(std::fs::read(ckpt.join("model.bpk")).unwrap(), before);
     let out = eval(
         dir.path(),
@@ -228,5 +243,31 @@ fn checkpoint_from_an_incompatible_model_config() {
     assert_input_error(
         &eval(dir.path(), &ckpt, &[]),
         &["model.bpk", "[16, 4, 1]", "incompatible"],
+    );
+}
+
+#[test]
+fn a_checkpoint_trained_with_relative_paths_evaluates_from_any_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let project = dir.path().join("project");
+    std::fs::create_dir_all(project.join("cells")).unwrap();
+    common::write_cell(&project.join("cells/a.mat"), &common::synthetic_steps(5));
+    common::write_cell(&project.join("cells/b.mat"), &common::synthetic_steps(4));
+    std::fs::write(
+        project.join("config.toml"),
+        "[data]\ntrain = [\"cells/a.mat\"]\nvalidate = [\"cells/b.mat\"]\nreal = []\nprocessed = \"processed\"\n\n[training]\nseed = 1\nepochs = 5\n\n[output]\ncheckpoint = \"checkpoints/relative\"\n",
+    )
+    .unwrap();
+    let trained = v2g(&project, &["train", "--config", "config.toml", "--quiet"]);
+    assert!(trained.status.success(), "{}", common::stderr(&trained));
+    let elsewhere = dir.path().join("elsewhere");
+    std::fs::create_dir_all(&elsewhere).unwrap();
+    let ckpt = project.join("checkpoints/relative");
+    let out = eval(&elsewhere, &ckpt, &["--json", "--out", "."]);
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    assert!(
+        common::stdout(&out).contains("\"b\""),
+        "{}",
+        common::stdout(&out)
     );
 }

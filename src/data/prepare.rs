@@ -15,8 +15,10 @@ use serde::{Deserialize, Serialize};
 use super::error::DataError;
 use super::mat::load_cell;
 use super::reference::CapacityCurve;
-use super::tables::{curve_from_table, read_csv, reference_table, step_table, write_csv};
-use super::usage::{Binning, UsageTable, pieces};
+use super::tables::{
+    REFERENCES_SCHEMA, curve_from_table, read_csv, reference_table, step_table, write_csv,
+};
+use super::usage::{Binning, USAGE_SCHEMA, UsageTable, pieces};
 use crate::fsio;
 
 /// Version of the table layout; bump when the derived tables change meaning.
@@ -84,13 +86,17 @@ pub struct PreparedCell {
     pub usage: UsageTable,
 }
 
-/// Folder of a cell's tables.
+/// Folder of a cell's tables: `<stem>-<digest>`, the digest a CRC-32 of the cell's absolute
+/// path, so two cells of the same name in different folders (prepared in parallel) never
+/// share a folder, and the same file reached by another relative path reuses its tables.
 pub fn cell_dir(processed: &Path, source: &Path) -> PathBuf {
     let name = source
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    processed.join(name)
+    let absolute = std::path::absolute(source).unwrap_or_else(|_| source.to_path_buf());
+    let digest = crc32fast::hash(absolute.as_os_str().as_encoded_bytes());
+    processed.join(format!("{name}-{digest:08x}"))
 }
 
 /// The manifest of `source`'s tables if they are up to date (None: missing or stale).
@@ -155,9 +161,9 @@ pub fn load_prepared(processed: &Path, source: &Path, binning: Binning) -> Resul
         return prepare_cell(processed, source, binning);
     };
     let dir = cell_dir(processed, source);
-    let curve = curve_from_table(&read_csv(&dir.join("references.csv"))?)
+    let curve = curve_from_table(&read_csv(&dir.join("references.csv"), &REFERENCES_SCHEMA)?)
         .with_context(|| format!("{}: malformed references table", dir.display()))?;
-    let usage = UsageTable::from_frame(&read_csv(&dir.join("usage.csv"))?)
+    let usage = UsageTable::from_frame(&read_csv(&dir.join("usage.csv"), &USAGE_SCHEMA)?)
         .with_context(|| format!("{}: malformed usage table", dir.display()))?;
     Ok(PreparedCell {
         summary: manifest.summary,

@@ -92,13 +92,35 @@ pub fn write_csv(path: &Path, frame: &mut DataFrame) -> Result<()> {
     })
 }
 
-/// Reads a CSV with a header row; every column must be free of missing values.
-pub fn read_csv(path: &Path) -> Result<DataFrame> {
+/// Columns and types of `references.csv`.
+pub const REFERENCES_SCHEMA: [(&str, DataType); 6] = [
+    ("reference", DataType::UInt32),
+    ("step", DataType::UInt32),
+    ("time_s", DataType::Float64),
+    ("age_days", DataType::Float64),
+    ("capacity_ah", DataType::Float64),
+    ("relative_capacity", DataType::Float64),
+];
+
+/// Reads a CSV with a header row, parsing the `columns` with their types (a value that does
+/// not parse is an error naming the file); every column must be present and free of
+/// missing values.
+pub fn read_csv(path: &Path, columns: &[(&str, DataType)]) -> Result<DataFrame> {
+    let schema: Schema = columns
+        .iter()
+        .map(|(name, dtype)| Field::new((*name).into(), dtype.clone()))
+        .collect();
     let frame = CsvReadOptions::default()
         .with_has_header(true)
+        .with_schema_overwrite(Some(std::sync::Arc::new(schema)))
         .try_into_reader_with_file_path(Some(path.to_path_buf()))
         .and_then(|reader| reader.finish())
         .with_context(|| format!("cannot read table {}", path.display()))?;
+    for (name, _) in columns {
+        if frame.column(name).is_err() {
+            anyhow::bail!("{}: no column `{name}`", path.display());
+        }
+    }
     if let Some(column) = frame.get_columns().iter().find(|c| c.null_count() > 0) {
         anyhow::bail!(
             "{}: column `{}` has {} missing value(s)",

@@ -132,6 +132,17 @@ pub struct UsageTable {
     pub c_rate: Vec<f64>,
 }
 
+/// Columns and types of `usage.csv`.
+pub const USAGE_SCHEMA: [(&str, DataType); 7] = [
+    ("interval", DataType::UInt32),
+    ("hours", DataType::Float64),
+    ("age_days", DataType::Float64),
+    ("temperature_c", DataType::Float64),
+    ("efc", DataType::Float64),
+    ("soc", DataType::Float64),
+    ("c_rate", DataType::Float64),
+];
+
 impl UsageTable {
     pub const COLUMNS: [&'static str; 7] = [
         "interval",
@@ -241,6 +252,7 @@ impl UsageTable {
         )
     }
 
+    /// Reads the table back from a frame with the columns of [`USAGE_SCHEMA`].
     pub fn from_frame(frame: &DataFrame) -> PolarsResult<Self> {
         let f64s = |name: &str| -> PolarsResult<Vec<f64>> {
             let column = frame.column(name)?.cast(&DataType::Float64)?;
