@@ -1,4 +1,5 @@
-//! Throughput of `fleet`: 1000 default-like sessions scheduled in parallel.
+//! Throughput of `fleet`: 1000 default-like sessions scheduled in parallel, and the agreement
+//! of the fast path (projected Newton) with the plain path (FISTA) and the cone program.
 //!
 //! Needs `checkpoints/picnn` (run `v2g train` first).
 
@@ -6,11 +7,14 @@ use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 
+use rayon::prelude::*;
 use v2g::checkpoint::load_model;
 use v2g::config::read_toml;
-use v2g::schedule::Algorithm;
-use v2g::schedule::fleet::{FleetStatus, read_rows, schedule_fleet};
-use v2g::schedule::session::SessionFile;
+use v2g::model::{FadeModel, FadeNet};
+use v2g::schedule::fleet::{FleetResult, FleetRow, FleetStatus, read_rows, schedule_fleet};
+use v2g::schedule::series::SeriesCache;
+use v2g::schedule::session::{Session, SessionFile};
+use v2g::schedule::{Algorithm, Schedule, conic};
 
 /// 1000 sessions: the default one with e0, e_des, ρ and the arrival hour varied.
 fn sessions_csv(path: &Path) {
@@ -48,6 +52,7 @@ fn fleet(c: &mut Criterion) {
             &|| {},
         )
     };
+    let mut objectives = Vec::new();
     for algorithm in [Algorithm::Newton, Algorithm::Fista] {
         let start = std::time::Instant::now();
         let results = run(algorithm);
@@ -61,13 +66,74 @@ fn fleet(c: &mut Criterion) {
             1000.0 / seconds,
             rayon::current_num_threads()
         );
+        objectives.push(results);
     }
+    agreement(&model, &base, &rows, &objectives[0], &objectives[1]);
     let mut group = c.benchmark_group("fleet");
     group.sample_size(10);
     group.bench_function("1000 sessions (Newton)", |b| {
         b.iter(|| run(Algorithm::Newton))
     });
     group.finish();
+}
+
+/// (J − J_ref)/scale with scale = max(|J_ref|, ρ·|θ1| + (1 − ρ)·|θ2|), as `--method both`.
+fn relative(j: &Schedule, reference: &Schedule) -> f64 {
+    let rho = reference.rho;
+    let scale = reference.objective_eur.abs().max(
+        rho * reference.v2g_cost_eur.abs() + (1.0 - rho) * reference.degradation_cost_eur.abs(),
+    );
+    (j.objective_eur - reference.objective_eur) / scale.max(1e-12)
+}
+
+/// The fast path (Newton on J in f64) against the plain path (FISTA with burn's autodiff) and
+/// against the cone program on every session of the fleet.
+fn agreement(
+    model: &FadeModel<FadeNet>,
+    base: &SessionFile,
+    rows: &[FleetRow],
+    newton: &[FleetResult],
+    fista: &[FleetResult],
+) {
+    let cache = SeriesCache::default();
+    let checks: Vec<(f64, Option<(f64, f64)>)> = rows
+        .par_iter()
+        .zip(newton.par_iter().zip(fista))
+        .filter_map(|(row, (n, f))| {
+            let n = n.schedule.as_ref()?;
+            let vs_plain = f.schedule.as_ref().map_or(f64::NAN, |f| relative(n, f));
+            let session = Session::resolve(
+                row.session_file(base).ok()?,
+                Path::new("configs/session.toml"),
+                &cache,
+            )
+            .ok()?;
+            let exact = conic::solve(model, &session).ok().map(|c| {
+                let mut certified = n.clone();
+                certified.objective_eur = c.objective_eur;
+                (relative(n, &certified), c.gap_rel)
+            });
+            Some((vs_plain, exact))
+        })
+        .collect();
+    let max = |v: &mut dyn Iterator<Item = f64>| v.fold(0.0f64, |m, x| m.max(x.abs()));
+    let within = |v: &mut dyn Iterator<Item = f64>| v.filter(|x| x.abs() <= 1e-6).count();
+    let plain = || checks.iter().map(|c| c.0).filter(|x| x.is_finite());
+    let exact = || checks.iter().filter_map(|c| c.1);
+    println!(
+        "Newton vs FISTA (burn autodiff), {} sessions: max |ΔJ|/scale {:.2e}, {} within 1e-6",
+        plain().count(),
+        max(&mut plain()),
+        within(&mut plain())
+    );
+    println!(
+        "Newton vs cone program, {} sessions: max (J_newton − J_conic)/scale {:.2e}, {} within 1e-6; max gap {:.2e}, {} gaps ≤ 1e-6",
+        exact().count(),
+        max(&mut exact().map(|e| e.0)),
+        within(&mut exact().map(|e| e.0)),
+        max(&mut exact().map(|e| e.1)),
+        exact().filter(|e| e.1 <= 1e-6).count()
+    );
 }
 
 criterion_group!(benches, fleet);

@@ -324,8 +324,6 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
     ));
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
-        .tol_gap_abs(1e-9)
-        .tol_gap_rel(1e-9)
         .build()
         .expect("valid clarabel settings");
     let mut solver = DefaultSolver::new(&P, &q, &A, &rows.b, &cones, settings)
