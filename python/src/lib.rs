@@ -383,5 +383,6 @@ fn column_values(py: Python<'_>, column: &Column) -> PyResult<Py<PyAny>> {
 fn _v2g(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Model>()?;
     m.add("InfeasibleSession", m.py().get_type::<InfeasibleSession>())?;
+    m.add("FLEET_COLUMNS", v2g::schedule::fleet::COLUMNS.to_vec())?;
     Ok(())
 }

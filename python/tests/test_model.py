@@ -115,8 +115,9 @@ def test_bad_input_raises_value_error_with_the_cli_message(model, v2g_bin, check
         model.schedule("configs/session.toml", method="fast")
     with pytest.raises(ValueError, match="no such checkpoint folder"):
         v2g.Model.load(tmp_path / "nowhere")
-    with pytest.raises(ValueError, match="unknown column `colour`"):
+    with pytest.raises(ValueError, match="unknown column `colour`") as raised:
         model.fleet([{"id": "a", "colour": "red"}], "configs/session.toml")
+    assert str(raised.value).endswith(", ".join(v2g.FLEET_COLUMNS))
 
 
 def test_infeasible_session_carries_the_reachable_range(model):

@@ -24,29 +24,14 @@ from typing import Any, Optional, Sequence, Union
 
 import numpy as np
 
+from ._v2g import FLEET_COLUMNS as _FLEET_COLUMNS
 from ._v2g import InfeasibleSession
 from ._v2g import Model as _NativeModel
 
 __all__ = ["Model", "InfeasibleSession", "V2GWarning", "FLEET_COLUMNS"]
 
 #: The columns a fleet's sessions table may have (``id`` is required).
-FLEET_COLUMNS = (
-    "id",
-    "start",
-    "arrival",
-    "departure",
-    "horizon_h",
-    "e0",
-    "e_des",
-    "capacity_kwh",
-    "p_max_kw",
-    "rho",
-    "age_days",
-    "efc",
-    "eta",
-    "eta_charge",
-    "eta_discharge",
-)
+FLEET_COLUMNS: tuple[str, ...] = tuple(_FLEET_COLUMNS)
 
 SessionLike = Union[str, "os.PathLike[str]", Mapping[str, Any]]
 

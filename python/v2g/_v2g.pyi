@@ -3,6 +3,8 @@
 import os
 from typing import Optional, Union
 
+FLEET_COLUMNS: list[str]
+
 class InfeasibleSession(ValueError):
     """No schedule meets the session's target."""
 
