@@ -96,6 +96,9 @@ fn agreement(
     fista: &[FleetResult],
 ) {
     let cache = SeriesCache::default();
+    // Read the series files here, not in the workers: polars' own thread pool inside rayon
+    // workers would nest stolen tasks on their stacks.
+    Session::resolve(base.clone(), Path::new("configs/session.toml"), &cache).expect("base");
     let checks: Vec<(f64, Option<(f64, f64)>)> = rows
         .par_iter()
         .zip(newton.par_iter().zip(fista))

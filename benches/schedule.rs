@@ -42,6 +42,9 @@ fn schedule(c: &mut Criterion) {
     let scheduler = Scheduler::new(&model, device).expect("weights");
     let mut group = c.benchmark_group("horizons");
     group.sample_size(10);
+    group.bench_function("conic T=48", |b| {
+        b.iter(|| conic::solve(&model, &session).expect("conic"))
+    });
     for horizon_h in [24.0, 168.0] {
         let mut file = session.file.clone();
         file.horizon_h = horizon_h;
