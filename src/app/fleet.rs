@@ -4,7 +4,6 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Result;
-use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
 use crate::checkpoint::load_model;
@@ -42,16 +41,10 @@ pub fn run(
         &crate::schedule::series::SeriesCache::default(),
     )?;
     let rows = read_rows(sessions)?;
-    let bar = if json {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(rows.len() as u64)
-    };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{bar:30} {pos}/{len} sessions [{elapsed_precise}<{eta_precise}]",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    let bar = super::progress::bar(
+        rows.len(),
+        "{bar:30} {pos}/{len} sessions [{elapsed_precise}<{eta_precise}]",
+        !json,
     );
     let clock = Instant::now();
     let results = schedule_fleet(&model, &device, algorithm, &base, session, &rows, &|| {

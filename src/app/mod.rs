@@ -4,6 +4,7 @@ pub mod evaluate;
 pub mod export;
 pub mod fleet;
 pub mod prepare;
+pub mod progress;
 pub mod rates;
 pub mod schedule;
 pub mod simulate;

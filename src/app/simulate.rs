@@ -4,7 +4,6 @@ use std::path::Path;
 use std::time::Instant;
 
 use anyhow::Result;
-use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
 use crate::checkpoint::load_model;
@@ -71,14 +70,10 @@ pub fn run(
         .map(|d| chrono::Datelike::ordinal(&d) as usize)
         .unwrap_or(365)
         .min(days.unwrap_or(usize::MAX));
-    let bar = if json {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new((days_in_year * policies.len()) as u64)
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} days [{elapsed_precise}<{eta_precise}]")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    let bar = super::progress::bar(
+        days_in_year * policies.len(),
+        "{bar:30} {pos}/{len} days [{elapsed_precise}<{eta_precise}]",
+        !json,
     );
     let clock = Instant::now();
     let results = simulate(

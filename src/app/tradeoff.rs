@@ -3,7 +3,6 @@
 use std::path::Path;
 
 use anyhow::Result;
-use indicatif::{ProgressBar, ProgressStyle};
 use polars::prelude::*;
 
 use super::schedule::{load_session, warn};
@@ -51,15 +50,7 @@ pub fn run(
     let path = session.display().to_string();
     let session = load_session(session, None)?;
     let scheduler = Scheduler::new(&model, device)?.with_algorithm(algorithm);
-    let bar = if json {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(points as u64)
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} ρ {pos}/{len} {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
+    let bar = super::progress::bar(points, "{bar:30} ρ {pos}/{len} {msg}", !json);
     let result = tradeoff(&scheduler, &session, &path, points, &|s| {
         bar.set_message(format!("ρ = {:.2}: {} iterations", s.rho, s.iterations));
         bar.inc(1);

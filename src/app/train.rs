@@ -4,7 +4,6 @@ use std::path::Path;
 
 use anyhow::Result;
 use burn::module::Module;
-use indicatif::{ProgressBar, ProgressStyle};
 use polars::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -68,16 +67,10 @@ pub fn train_from_config(config: &TrainConfig, progress: bool) -> Result<TrainMe
         restarts: t.restarts,
         restart_epochs: t.restart_epochs,
     };
-    let bar = if progress {
-        ProgressBar::new((settings.epochs + settings.race_epochs()) as u64)
-    } else {
-        ProgressBar::hidden()
-    };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{bar:30} epoch {pos}/{len} {msg} [{elapsed_precise}<{eta_precise}]",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    let bar = super::progress::bar(
+        settings.epochs + settings.race_epochs(),
+        "{bar:30} epoch {pos}/{len} {msg} [{elapsed_precise}<{eta_precise}]",
+        progress,
     );
     let report = |e: &crate::training::EpochLoss| {
         bar.set_message(format!(
