@@ -229,45 +229,50 @@ def main():
                           "--json", "--out", tmp, *extra)
             return json.loads(out)
 
-        newton = [schedule() for _ in range(args.repeats)]
-        fista = [schedule("--algorithm", "fista") for _ in range(max(3, args.repeats // 5))]
-        conic = [schedule("--method", "conic") for _ in range(max(3, args.repeats // 5))]
-    with open(args.session, "rb") as f:
-        session = tomllib.load(f)
-    problem = Problem(weights, session, newton[0])
-    steps = problem.steps
+        first = schedule()
+        with open(args.session, "rb") as f:
+            session = tomllib.load(f)
+        problem = Problem(weights, session, first)
+        steps = problem.steps
 
-    # Same J: v2g's schedule evaluated by the rebuild.
-    x_v2g = np.concatenate([newton[0]["charge_kw"], newton[0]["discharge_kw"]])
-    j = jax.jit(problem.j_jax)
-    value_and_grad = jax.jit(jax.value_and_grad(problem.j_jax))
-    j_rebuilt = float(j(x_v2g))
+        # Same J: v2g's schedule evaluated by the rebuild.
+        x_v2g = np.concatenate([first["charge_kw"], first["discharge_kw"]])
+        j = jax.jit(problem.j_jax)
+        value_and_grad = jax.jit(jax.value_and_grad(problem.j_jax))
+        j_rebuilt = float(j(x_v2g))
 
-    # One projected-gradient iteration in Python: value and gradient, then the projection.
-    target = cp.Parameter(2 * steps)
-    z = cp.Variable(2 * steps)
-    projection = cp.Problem(cp.Minimize(cp.sum_squares(z - target)), problem.omega(z))
-    point = x_v2g + 0.5
+        # One projected-gradient iteration in Python: value and gradient, then the projection.
+        target = cp.Parameter(2 * steps)
+        z = cp.Variable(2 * steps)
+        projection = cp.Problem(cp.Minimize(cp.sum_squares(z - target)), problem.omega(z))
+        point = x_v2g + 0.5
 
-    def python_iteration():
-        value, grad = value_and_grad(point)
-        grad.block_until_ready()
-        target.value = point - 1.0 * np.asarray(grad)
-        projection.solve(solver=cp.CLARABEL)
+        def python_iteration():
+            value, grad = value_and_grad(point)
+            grad.block_until_ready()
+            target.value = point - 1.0 * np.asarray(grad)
+            projection.solve(solver=cp.CLARABEL)
 
-    python_iteration()  # jit compilation and CVXPY's first canonicalisation
-    gradient_ms = median_ms(lambda: value_and_grad(point)[1].block_until_ready(), args.repeats)
-    iteration_ms = median_ms(python_iteration, args.repeats)
+        def cvxpy_exact():
+            program, x = problem.cone_program()
+            program.solve(solver=cp.CLARABEL)
+            return program
 
-    # The exact problem in CVXPY.
-    def cvxpy_exact():
-        program, x = problem.cone_program()
-        program.solve(solver=cp.CLARABEL)
-        return program, x
-
-    program, x_cvx = cvxpy_exact()
-    cvxpy_wall_ms = median_ms(cvxpy_exact, max(3, args.repeats // 5))
-    cvxpy_solver_ms = program.solver_stats.solve_time * 1e3
+        python_iteration()  # jit compilation and CVXPY's first canonicalisation
+        program = cvxpy_exact()
+        # The two sides alternate, so that both see the machine in the same state.
+        newton, fista, conic = [], [], []
+        gradient_ms, iteration_ms, cvxpy_wall_ms, cvxpy_solver_ms = [], [], [], []
+        for round in range(args.repeats):
+            newton.append(schedule())
+            gradient_ms.append(median_ms(lambda: value_and_grad(point)[1].block_until_ready(), 5))
+            iteration_ms.append(median_ms(python_iteration, 3))
+            if round % 5 == 0:
+                fista.append(schedule("--algorithm", "fista"))
+                conic.append(schedule("--method", "conic"))
+                cvxpy_wall_ms.append(median_ms(cvxpy_exact, 1))
+                cvxpy_solver_ms.append(program.solver_stats.solve_time * 1e3)
+                program = cvxpy_exact()
 
     per_iteration = lambda r: r["solve_ms"] / max(r["iterations"], 1)
     figures = {
@@ -276,14 +281,14 @@ def main():
         "j_rebuilt_eur": j_rebuilt,
         "j_conic_v2g_eur": conic[0]["conic_objective_eur"],
         "j_cvxpy_eur": float(program.value),
-        "python_gradient_ms": gradient_ms,
-        "python_iteration_ms": iteration_ms,
+        "python_gradient_ms": statistics.median(gradient_ms),
+        "python_iteration_ms": statistics.median(iteration_ms),
         "v2g_newton_iteration_ms": statistics.median(per_iteration(r) for r in newton),
         "v2g_newton_iterations": newton[0]["iterations"],
         "v2g_newton_solve_ms": statistics.median(r["solve_ms"] for r in newton),
         "v2g_fista_iteration_ms": statistics.median(per_iteration(r) for r in fista),
-        "cvxpy_exact_wall_ms": cvxpy_wall_ms,
-        "cvxpy_exact_solver_ms": cvxpy_solver_ms,
+        "cvxpy_exact_wall_ms": statistics.median(cvxpy_wall_ms),
+        "cvxpy_exact_solver_ms": statistics.median(cvxpy_solver_ms),
         "v2g_conic_solve_ms": statistics.median(r["conic_solve_ms"] for r in conic),
     }
     if args.json:

@@ -10,7 +10,7 @@
 //!
 //! ```text
 //! softplus(a) ≤ s  ⇔  e^{a−s} + e^{−s} ≤ 1
-//!                  ⇔  (a − s, 1, v₁) ∈ K_exp,  (−s, 1, v₂) ∈ K_exp,  v₁ + v₂ ≤ 1
+//!                  ⇔  (a − s, 1, v) ∈ K_exp,  (−s, 1, 1 − v) ∈ K_exp
 //! ```
 //!
 //! with K_exp = {(x, y, z) : y·e^{x/y} ≤ z}. preⱼ = Σₘ W⁽ᶻ⁾ₘⱼ·gateₘ·s_{prev,m} + aⱼ·Pₜ + bⱼ
@@ -89,10 +89,11 @@ fn relu(v: f64) -> f64 {
     v.max(0.0)
 }
 
-/// The exponential-cone rows of the program under construction: one (pre, s, v₁, v₂) per
+/// The exponential-cone rows of the program under construction: one (pre, s, v) per
 /// softplus unit; `next` is the next free variable.
 struct Epigraphs {
-    units: Vec<(Affine, usize, usize, usize)>,
+    /// (pre, s, v) per unit: s ≥ softplus(pre) as (pre − s, 1, v), (−s, 1, 1 − v) ∈ K_exp.
+    units: Vec<(Affine, usize, usize)>,
     next: usize,
 }
 
@@ -127,9 +128,9 @@ impl Epigraphs {
                     terms,
                     constant: u_j + a * y.constant,
                 };
-                let (sv, v1, v2) = (self.next, self.next + 1, self.next + 2);
-                self.next += 3;
-                self.units.push((pre, sv, v1, v2));
+                let (sv, v) = (self.next, self.next + 1);
+                self.next += 2;
+                self.units.push((pre, sv, v));
                 units.push(sv);
             }
             previous = units;
@@ -174,7 +175,7 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
     let price =
         (1.0 - s.rho) * s.gamma_eur_per_kwh * s.capacity_kwh * s.dt_h * norm.rate_scale_per_h;
 
-    // Variables: P⁺ (T), P⁻ (T), e (T), then (s, v1, v2) per unit and interval.
+    // Variables: P⁺ (T), P⁻ (T), e (T), then (s, v) per unit and interval.
     let columns = Columns { steps };
     let e = |t: usize| columns.energy(t);
     let mut epigraphs = Epigraphs {
@@ -269,21 +270,17 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
     let mut rows = Rows::default();
     rows.energy_balance(&bounds, &columns);
     rows.bounds(&bounds, &columns);
-    // v₁ + v₂ ≤ 1 per unit (Nonnegative).
-    for (_, _, v1, v2) in &exp_rows {
-        rows.push(&[(*v1, 1.0), (*v2, 1.0)], 1.0);
-    }
-    // (pre − s, 1, v₁) and (−s, 1, v₂) ∈ K_exp, as slack = b − A·x.
-    for (pre, sv, v1, v2) in &exp_rows {
+    // (pre − s, 1, v) and (−s, 1, 1 − v) ∈ K_exp, as slack = b − A·x.
+    for (pre, sv, v) in &exp_rows {
         let mut first: Vec<(usize, f64)> =
             pre.terms.iter().map(|&(col, coef)| (col, -coef)).collect();
         first.push((*sv, 1.0));
         rows.push(&first, pre.constant);
         rows.push(&[], 1.0);
-        rows.push(&[(*v1, -1.0)], 0.0);
+        rows.push(&[(*v, -1.0)], 0.0);
         rows.push(&[(*sv, 1.0)], 0.0);
         rows.push(&[], 1.0);
-        rows.push(&[(*v2, -1.0)], 0.0);
+        rows.push(&[(*v, 1.0)], 1.0);
     }
     for (exponent, t_cal, _) in &calendar_cones {
         let negated: Vec<(usize, f64)> = exponent
@@ -312,7 +309,7 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
     let units = exp_rows.len();
     let mut cones = vec![
         SupportedConeT::ZeroConeT(steps),
-        SupportedConeT::NonnegativeConeT(bound_rows(&bounds) * steps + units),
+        SupportedConeT::NonnegativeConeT(bound_rows(&bounds) * steps),
     ];
     cones.extend(std::iter::repeat_n(
         SupportedConeT::ExponentialConeT(),
