@@ -4,7 +4,8 @@ The sessions table is split into partitions; each Dask worker process loads the 
 once (a worker plugin) and schedules the partitions it is given with ``Model.fleet``; the
 client gathers the rows in order and writes ``results.parquet`` and ``totals.json``.
 
-Locally (a LocalCluster of worker processes on this machine):
+Needs Python ≥ 3.11 (tomllib) and python/requirements-test.txt (dask[distributed], pandas,
+pyarrow). Locally (a LocalCluster of worker processes on this machine):
 
     python examples/distributed_fleet.py --n 100000 --workers 2
 
