@@ -11,7 +11,9 @@ use rayon::prelude::*;
 use v2g::checkpoint::load_model;
 use v2g::config::read_toml;
 use v2g::model::{FadeModel, FadeNet};
-use v2g::schedule::fleet::{FleetResult, FleetRow, FleetStatus, read_rows, schedule_fleet};
+use v2g::schedule::fleet::{
+    FleetResult, FleetRow, FleetStatus, prepare_base, read_rows, schedule_fleet,
+};
 use v2g::schedule::series::SeriesCache;
 use v2g::schedule::session::{Session, SessionFile};
 use v2g::schedule::{Algorithm, Schedule, conic};
@@ -41,17 +43,8 @@ fn fleet(c: &mut Criterion) {
     let path = dir.path().join("sessions.csv");
     sessions_csv(&path);
     let rows = read_rows(&path).expect("rows");
-    let run = |algorithm| {
-        schedule_fleet(
-            &model,
-            &device,
-            algorithm,
-            &base,
-            Path::new("configs/session.toml"),
-            &rows,
-            &|| {},
-        )
-    };
+    let cache = prepare_base(&base, Path::new("configs/session.toml")).expect("base session");
+    let run = |algorithm| schedule_fleet(&model, &device, algorithm, &base, &cache, &rows, &|| {});
     let mut objectives = Vec::new();
     for algorithm in [Algorithm::Newton, Algorithm::Fista] {
         let start = std::time::Instant::now();
@@ -68,7 +61,7 @@ fn fleet(c: &mut Criterion) {
         );
         objectives.push(results);
     }
-    agreement(&model, &base, &rows, &objectives[0], &objectives[1]);
+    agreement(&model, &base, &cache, &rows, &objectives[0], &objectives[1]);
     let mut group = c.benchmark_group("fleet");
     group.sample_size(10);
     group.bench_function("1000 sessions (Newton)", |b| {
@@ -91,14 +84,11 @@ fn relative(j: &Schedule, reference: &Schedule) -> f64 {
 fn agreement(
     model: &FadeModel<FadeNet>,
     base: &SessionFile,
+    cache: &SeriesCache,
     rows: &[FleetRow],
     newton: &[FleetResult],
     fista: &[FleetResult],
 ) {
-    let cache = SeriesCache::default();
-    // Read the series files here, not in the workers: polars' own thread pool inside rayon
-    // workers would nest stolen tasks on their stacks.
-    Session::resolve(base.clone(), Path::new("configs/session.toml"), &cache).expect("base");
     let checks: Vec<(f64, Option<(f64, f64)>)> = rows
         .par_iter()
         .zip(newton.par_iter().zip(fista))
@@ -108,7 +98,7 @@ fn agreement(
             let session = Session::resolve(
                 row.session_file(base).ok()?,
                 Path::new("configs/session.toml"),
-                &cache,
+                cache,
             )
             .ok()?;
             let exact = conic::solve(model, &session).ok().map(|c| {

@@ -20,7 +20,7 @@ use v2g::model::rate_query::RateQuery;
 use v2g::model::{FadeModel, FadeNet};
 use v2g::schedule::certify::{Method, solve};
 use v2g::schedule::feasible::Infeasible;
-use v2g::schedule::fleet::{parse_rows, schedule_fleet};
+use v2g::schedule::fleet::{parse_rows, prepare_base, schedule_fleet};
 use v2g::schedule::fleet_results::results_frame;
 use v2g::schedule::range::OutOfRange;
 use v2g::schedule::series::SeriesCache;
@@ -301,8 +301,7 @@ impl Model {
         let frame = detached(py, || {
             let algorithm = algorithm(algorithm_name)?;
             let (base, label) = session_file(kind, base_session)?;
-            // A bad base session is reported once, before any row.
-            Session::resolve(base.clone(), &label, &SeriesCache::default())?;
+            let cache = prepare_base(&base, &label)?;
             let rows = parse_rows(Path::new("sessions"), sessions_csv)?;
             let run = || {
                 schedule_fleet(
@@ -310,7 +309,7 @@ impl Model {
                     &self.device,
                     algorithm,
                     &base,
-                    &label,
+                    &cache,
                     &rows,
                     &|| {},
                 )

@@ -10,7 +10,7 @@ use crate::checkpoint::load_model;
 use crate::config::read_toml;
 use crate::data::tables::write_csv;
 use crate::schedule::Algorithm;
-use crate::schedule::fleet::{FleetResult, read_rows, schedule_fleet};
+use crate::schedule::fleet::{FleetResult, prepare_base, read_rows, schedule_fleet};
 use crate::schedule::fleet_results::{Totals, profiles_frame, results_frame};
 use crate::schedule::session::SessionFile;
 
@@ -33,13 +33,7 @@ pub fn run(
 ) -> Result<()> {
     let (model, device) = load_model(checkpoint)?;
     let base: SessionFile = read_toml(session)?;
-    // A bad base session is reported once, before any row, even where rows override the
-    // offending field.
-    crate::schedule::session::Session::resolve(
-        base.clone(),
-        session,
-        &crate::schedule::series::SeriesCache::default(),
-    )?;
+    let cache = prepare_base(&base, session)?;
     let rows = read_rows(sessions)?;
     let bar = super::progress::bar(
         rows.len(),
@@ -47,7 +41,7 @@ pub fn run(
         !json,
     );
     let clock = Instant::now();
-    let results = schedule_fleet(&model, &device, algorithm, &base, session, &rows, &|| {
+    let results = schedule_fleet(&model, &device, algorithm, &base, &cache, &rows, &|| {
         bar.inc(1)
     });
     let seconds = clock.elapsed().as_secs_f64();

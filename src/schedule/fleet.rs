@@ -282,20 +282,28 @@ pub struct FleetResult {
     pub schedule: Option<Schedule>,
 }
 
+/// Validates the base session on its own (named `path` in errors), so that a bad one is
+/// reported once, before any row, even where rows override the offending field; returns its
+/// series files read once, for every row of [`schedule_fleet`] to share.
+pub fn prepare_base(base: &SessionFile, path: &Path) -> anyhow::Result<SeriesCache> {
+    let cache = SeriesCache::default();
+    Session::resolve(base.clone(), path, &cache)?;
+    Ok(cache)
+}
+
 /// Schedules every row, in parallel over the cores; each worker has its own model copy.
-/// `progress` is called once per row as it finishes.
+/// `cache` holds the base session's series ([`prepare_base`]): read before the workers start,
+/// because polars' own thread pool inside rayon workers would nest stolen tasks on their
+/// stacks. `progress` is called once per row as it finishes.
 pub fn schedule_fleet(
     model: &FadeModel<FadeNet>,
     device: &burn::tensor::Device,
     algorithm: super::Algorithm,
     base: &SessionFile,
-    base_path: &Path,
+    cache: &SeriesCache,
     rows: &[FleetRow],
     progress: &(dyn Fn() + Sync),
 ) -> Vec<FleetResult> {
-    let cache = SeriesCache::default();
-    // Read the shared series files once, before the workers start (errors surface per row).
-    let _ = Session::resolve(base.clone(), base_path, &cache);
     rows.par_iter()
         .map_init(
             || {
@@ -329,7 +337,7 @@ pub fn schedule_fleet(
                     .session_file(base)
                     .map_err(|e| (FleetStatus::Invalid, format!("{}: {e}", label.display())))
                     .and_then(|file| {
-                        Session::resolve(file, &label, &cache)
+                        Session::resolve(file, &label, cache)
                             .map_err(|e| (FleetStatus::Invalid, format!("{e:#}")))
                     })
                     .and_then(|session| {
