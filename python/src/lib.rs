@@ -229,13 +229,13 @@ impl Model {
                     } else {
                         key
                     };
-                    format!("rates: {key}[{i}]")
+                    ("rates".to_string(), format!("{key}[{i}]"))
                 };
                 let (state, soc) = query.resolve(&self.evaluator.norm, &name)?;
                 if !c[i].is_finite() {
                     return Err(v2g::config::ConfigError::Invalid {
-                        path: format!("rates: c_rate[{i}]").into(),
-                        key: "c_rate".into(),
+                        path: "rates".into(),
+                        key: format!("c_rate[{i}]"),
                         value: c[i].to_string(),
                         fix: "a finite C-rate, 1/h (+ = charging)".into(),
                     }

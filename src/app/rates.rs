@@ -29,7 +29,10 @@ pub fn run(checkpoint: &Path, query: &RateQuery, out: &Path, json: bool) -> Resu
     let checkpoint = Checkpoint::load(checkpoint, &device::cpu())?;
     let model = RateEvaluator::new(&checkpoint.model)?;
     let norm = &model.norm;
-    let (state, soc) = query.resolve(norm, &|key| format!("--{}", key.replace('_', "-")))?;
+    let (state, soc) = query.resolve(norm, &|key| {
+        let flag = key.replace('_', "-");
+        (format!("--{flag}"), flag)
+    })?;
     let efc = state.efc;
     let rows: Vec<Row> = c_grid()
         .into_iter()

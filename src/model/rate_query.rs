@@ -22,17 +22,21 @@ pub struct RateQuery {
 
 impl RateQuery {
     /// The checked state and state of charge. `name` turns an input (`age_days`, `celsius`,
-    /// `efc`, `soc`) into the caller's name for it, used in errors (a flag, a keyword).
+    /// `efc`, `soc`) into where the caller takes it and the caller's name for it, used in
+    /// errors: (`--age-days`, `age-days`) for a flag, (`rates`, `age_days[3]`) for an array.
     pub fn resolve(
         &self,
         norm: &Normalization,
-        name: &dyn Fn(&str) -> String,
+        name: &dyn Fn(&str) -> (String, String),
     ) -> Result<(CellState, f64), ConfigError> {
-        let invalid = |key: &str, value: String, fix: &str| ConfigError::Invalid {
-            path: PathBuf::from(name(key)),
-            key: name(key).trim_start_matches('-').to_string(),
-            value,
-            fix: fix.to_string(),
+        let invalid = |key: &str, value: String, fix: &str| {
+            let (source, key) = name(key);
+            ConfigError::Invalid {
+                path: PathBuf::from(source),
+                key,
+                value,
+                fix: fix.to_string(),
+            }
         };
         let efc = match (norm.efc.is_some(), self.efc) {
             (true, Some(efc)) if efc.is_finite() && efc >= 0.0 => efc,
