@@ -24,25 +24,37 @@ fn fleet_with(dir: &Path, session: &Path, sessions: &Path, extra: &[&str]) -> st
     common::v2g(dir, &args)
 }
 
-#[test]
-fn fleet_schedules_good_rows_and_reports_bad_ones() {
-    let dir = tempfile::tempdir().unwrap();
+/// `v2g fleet --json` on the shipped `configs/fleet-sessions.csv` in `dir`, results in
+/// `dir/results.csv`: the parsed report.
+fn shipped_fleet_report(dir: &Path) -> serde_json::Value {
     let sessions = common::repo().join("configs/fleet-sessions.csv");
-    let results = dir.path().join("results.csv");
+    let results = dir.join("results.csv");
     let out = fleet(
-        dir.path(),
+        dir,
         &sessions,
         &["--out", results.to_str().unwrap(), "--json"],
     );
     assert!(out.status.success(), "{}", common::stderr(&out));
-    let report: serde_json::Value = serde_json::from_str(common::stdout(&out).trim()).unwrap();
+    serde_json::from_str(common::stdout(&out).trim()).unwrap()
+}
+
+/// The row of `report` with id `id`.
+fn report_row<'a>(report: &'a serde_json::Value, id: &str) -> &'a serde_json::Value {
+    report["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["id"] == id)
+        .unwrap()
+}
+
+#[test]
+fn fleet_schedules_good_rows_and_reports_bad_ones() {
+    let dir = tempfile::tempdir().unwrap();
+    let results = dir.path().join("results.csv");
+    let report = shipped_fleet_report(dir.path());
     let status = |id: &str| {
-        report["rows"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|r| r["id"] == id)
-            .unwrap()["status"]
+        report_row(&report, id)["status"]
             .as_str()
             .unwrap()
             .to_string()
@@ -165,22 +177,8 @@ fn fleet_refuses_a_bad_base_session_before_any_row() {
 fn ev_01_is_the_default_session_and_gets_the_same_schedule() {
     let dir = tempfile::tempdir().unwrap();
     let session = common::session_with(dir.path(), "", "");
-    let sessions = common::repo().join("configs/fleet-sessions.csv");
-    let results = dir.path().join("results.csv");
-    let out = fleet(
-        dir.path(),
-        &sessions,
-        &["--out", results.to_str().unwrap(), "--json"],
-    );
-    assert!(out.status.success(), "{}", common::stderr(&out));
-    let report: serde_json::Value = serde_json::from_str(common::stdout(&out).trim()).unwrap();
-    let row = report["rows"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|r| r["id"] == "ev-01")
-        .unwrap()
-        .clone();
+    let report = shipped_fleet_report(dir.path());
+    let row = report_row(&report, "ev-01").clone();
     let single = common::v2g(
         dir.path(),
         &[
