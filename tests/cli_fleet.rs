@@ -133,22 +133,13 @@ fn fleet_rows_carry_efc() {
     );
     assert!(out.status.success(), "{}", common::stderr(&out));
     let report: serde_json::Value = serde_json::from_str(common::stdout(&out).trim()).unwrap();
-    let row = |id: &str| {
-        report["rows"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|r| r["id"] == id)
-            .unwrap()
-            .clone()
-    };
-    let (young, worn) = (row("young"), row("worn"));
+    let (young, worn) = (report_row(&report, "young"), report_row(&report, "worn"));
     assert_eq!(young["status"], "ok");
     assert_eq!(worn["status"], "ok");
     assert_ne!(young["degradation_cost_eur"], worn["degradation_cost_eur"]);
-    assert_eq!(row("bad")["status"], "invalid");
+    assert_eq!(report_row(&report, "bad")["status"], "invalid");
     assert!(
-        row("bad")["reason"]
+        report_row(&report, "bad")["reason"]
             .as_str()
             .unwrap()
             .contains("`efc` = -1")
