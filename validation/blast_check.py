@@ -12,7 +12,9 @@ cells). For each case this script
    throughput, at the case's session temperature;
 3. replays each schedule's energy_pu (the state of charge) at the session temperature on a
    copy of the aged cell and compares the true capacity fade with v2g's summed `fade`:
-   the fade priced at rho = 0, and the extra wear of rho = 1 over rho = 0.
+   the fade priced at rho = 0, and the extra wear of rho = 1 over rho = 0; with --parts it
+   also splits both sides (the model's idle and schedule parts, the generator's calendar
+   and cycling states) and prints the session's depth of discharge.
 
 Usage (outside CI; needs a release build and a trained checkpoint):
 
@@ -106,12 +108,15 @@ def aged_cell(days, base_c, v2g_hours, seed, reference_tests=False):
 
 
 def true_fade(cell, start_s, energy_pu, dt_h, temperature_c):
+    """The replayed session's capacity fade: (total, calendar part, cycling part)."""
     replay = copy.deepcopy(cell)
-    q0 = replay.outputs["q"][-1]
+    calendar0, cycling0 = replay.states["qLoss_t"][-1], replay.states["qLoss_EFC"][-1]
     t = start_s + np.arange(len(energy_pu)) * dt_h * 3600
     temp = np.interp(np.arange(len(energy_pu)), np.arange(len(temperature_c)) + 0.5, temperature_c)
     replay.update_battery_state(t, np.array(energy_pu), temp)
-    return q0 - replay.outputs["q"][-1]
+    calendar = replay.states["qLoss_t"][-1] - calendar0
+    cycling = replay.states["qLoss_EFC"][-1] - cycling0
+    return calendar + cycling, calendar, cycling
 
 
 def v2g_fade(binary, checkpoint, session_text, rho):
@@ -143,6 +148,9 @@ def main():
     parser.add_argument("--binary", default="target/release/v2g")
     parser.add_argument("--tolerance", type=float, default=0.30)
     parser.add_argument("--json", action="store_true")
+    parser.add_argument("--parts", action="store_true",
+                        help="also print where the fade comes from: the model's idle and schedule parts, "
+                             "the generator's calendar and cycling parts, and the session's depth of discharge")
     parser.add_argument("--reference-tests", action="store_true",
                         help="give the histories a capacity check every 14 days, as the shipped cells have")
     args = parser.parse_args()
@@ -157,12 +165,18 @@ def main():
             f"[temperature]\ncelsius = {session_c}\n"
         )
         start_s = days * DAY + 8 * 3600
-        result = {}
+        result, parts = {}, {}
         for rho in (0.0, 1.0):
             report = v2g_fade(args.binary, args.checkpoint, session, rho)
             energy = report["energy_pu"]
             temps = report["temperature_c"]
-            result[rho] = (sum(report["fade"]), true_fade(cell, start_s, energy, report["dt_h"], temps))
+            fade = sum(report["fade"])
+            # θ2 is γ·capacity·Σ fade, so the idle part in € converts back to fade units.
+            idle = report["idle_degradation_eur"] * fade / report["degradation_cost_eur"]
+            total, calendar, cycling = true_fade(cell, start_s, energy, report["dt_h"], temps)
+            result[rho] = (fade, total)
+            parts[rho] = dict(model_idle=idle, model_schedule=fade - idle, true_calendar=calendar,
+                              true_cycling=cycling, depth=max(energy) - min(energy))
         level = result[0.0][0] / result[0.0][1]
         margin_model = result[1.0][0] - result[0.0][0]
         margin_true = result[1.0][1] - result[0.0][1]
@@ -173,7 +187,8 @@ def main():
                          v2g_h=v2g_h, session_c=session_c,
                          fade_rho0_model=float(result[0.0][0]), fade_rho0_true=float(result[0.0][1]),
                          extra_rho1_model=float(margin_model), extra_rho1_true=float(margin_true),
-                         level_ratio=float(level), margin_ratio=float(margin), passed=passed))
+                         level_ratio=float(level), margin_ratio=float(margin), passed=passed,
+                         parts={str(rho): {k: float(v) for k, v in p.items()} for rho, p in parts.items()}))
     if args.json:
         print(json.dumps(rows))
     else:
@@ -184,6 +199,14 @@ def main():
                   f"{r['fade_rho0_model']:10.3e} {r['fade_rho0_true']:10.3e} {r['level_ratio']:6.2f}  "
                   f"{r['extra_rho1_model']:10.3e} {r['extra_rho1_true']:10.3e} {r['margin_ratio']:6.2f}"
                   f"{'' if r['passed'] else '  OUTSIDE'}")
+        if args.parts:
+            print("\nwhere the fade comes from (model: idle = same session at zero power, schedule = the rest;"
+                  "\ntruth: the generator's calendar and cycling states; depth = max - min state of charge)")
+            print(f"{'case':14} {'rho':>3}  {'idle v2g':>9} {'sched v2g':>10}  {'cal true':>9} {'cyc true':>9}  {'depth':>5}")
+            for r in rows:
+                for rho, p in r["parts"].items():
+                    print(f"{r['case']:14} {float(rho):3.0f}  {p['model_idle']:9.2e} {p['model_schedule']:10.2e}  "
+                          f"{p['true_calendar']:9.2e} {p['true_cycling']:9.2e}  {p['depth']:5.2f}")
     sys.exit(0 if ok else 1)
 
 
