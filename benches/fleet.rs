@@ -92,21 +92,24 @@ fn agreement(
     let checks: Vec<(f64, Option<(f64, f64)>)> = rows
         .par_iter()
         .zip(newton.par_iter().zip(fista))
-        .filter_map(|(row, (n, f))| {
-            let n = n.schedule.as_ref()?;
+        .map(|(row, (n, f))| {
+            let Some(n) = n.schedule.as_ref() else {
+                return (f64::NAN, None);
+            };
             let vs_plain = f.schedule.as_ref().map_or(f64::NAN, |f| relative(n, f));
-            let session = Session::resolve(
-                row.session_file(base).ok()?,
-                Path::new("configs/session.toml"),
-                cache,
-            )
-            .ok()?;
-            let exact = conic::solve(model, &session).ok().map(|c| {
-                let mut certified = n.clone();
-                certified.objective_eur = c.objective_eur;
-                (relative(n, &certified), c.gap_rel)
-            });
-            Some((vs_plain, exact))
+            let exact = row
+                .session_file(base)
+                .ok()
+                .and_then(|file| {
+                    Session::resolve(file, Path::new("configs/session.toml"), cache).ok()
+                })
+                .and_then(|session| conic::solve(model, &session).ok())
+                .map(|c| {
+                    let mut certified = n.clone();
+                    certified.objective_eur = c.objective_eur;
+                    (relative(n, &certified), c.gap_rel)
+                });
+            (vs_plain, exact)
         })
         .collect();
     let max = |v: &mut dyn Iterator<Item = f64>| v.fold(0.0f64, |m, x| m.max(x.abs()));
@@ -119,6 +122,19 @@ fn agreement(
         max(&mut plain()),
         within(&mut plain())
     );
+    let worst = checks
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.0.is_finite())
+        .max_by(|a, b| a.1.0.abs().total_cmp(&b.1.0.abs()));
+    if let Some((i, c)) = worst
+        && let Some(f) = fista[i].schedule.as_ref()
+    {
+        println!(
+            "  largest difference {:.2e} at {}: FISTA {} iterations, converged {}, stopped by {:?}",
+            c.0, rows[i].id, f.iterations, f.converged, f.stopped_by
+        );
+    }
     println!(
         "Newton vs cone program, {} sessions: max (J_newton − J_conic)/scale {:.2e}, {} within 1e-6; max gap {:.2e}, {} gaps ≤ 1e-6",
         exact().count(),

@@ -20,9 +20,11 @@ use super::problem::{Project, SmoothObjective};
 /// Iteration limits and tolerances.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PgdSettings {
-    /// Most iterations (default 500).
+    /// Most iterations (default 1000: the tighter tolerance needs more on curved sessions).
     pub max_iterations: usize,
-    /// Stop when ‖G‖ ≤ tolerance·max(1, ‖∇J(u₀)‖) (default 1e-5).
+    /// Stop when ‖G‖ ≤ tolerance·max(1, ‖∇J(u₀)‖) (default 1e-6: this method is the
+    /// reference the fast path is checked against; at 1e-5 it stopped 4e-6–1e-5 above the
+    /// certified optimum in J on the default session, at 1e-6 about 5e-8 above).
     pub tolerance: f64,
     /// Accuracy of one projection, kW (default 1e-5, clarabel at the projector's
     /// tolerances): ‖G‖ = L·‖y − u⁺‖ cannot be resolved below L times it, so the stopping
@@ -35,8 +37,8 @@ pub struct PgdSettings {
 impl Default for PgdSettings {
     fn default() -> Self {
         Self {
-            max_iterations: 500,
-            tolerance: 1e-5,
+            max_iterations: 1000,
+            tolerance: 1e-6,
             projection_accuracy_kw: 1e-5,
             max_step_kw: 1e4,
         }
