@@ -217,6 +217,31 @@ fn assert_close(actual: &[f64], expected: &[f64], what: &str) {
 }
 
 #[test]
+fn at_rho_zero_the_schedule_buys_and_sells_in_no_interval_at_once() {
+    // With money weighted 0, buying and selling at once costs nothing in J, so the solvers
+    // may end anywhere on that face of optima; the reported schedule is the one without
+    // such round trips, at the same J.
+    let (model, device) = load_model(common::shared_checkpoint()).unwrap();
+    let s = session(|f| f.rho = 0.0);
+    for algorithm in [Algorithm::Newton, Algorithm::Fista] {
+        let scheduler = Scheduler::new(&model, device.clone())
+            .unwrap()
+            .with_algorithm(algorithm);
+        let schedule = scheduler.schedule(&s, "test-session").unwrap();
+        assert_eq!(schedule.max_simultaneous_kw, 0.0, "{algorithm:?}");
+        let moved: f64 = schedule
+            .energy_pu
+            .windows(2)
+            .map(|e| (e[1] - e[0]).abs())
+            .sum();
+        assert!(
+            moved > 0.1,
+            "{algorithm:?} hardly moves energy ({moved} pu): a vacuous check"
+        );
+    }
+}
+
+#[test]
 fn split_losses_make_a_round_trip_return_less_than_it_bought() {
     // Buy at 0.10 €/kWh, sell at 0.15 €/kWh, back to e₀. Split losses (0.9 each way): a kWh
     // bought stores 0.9, which delivers 0.81 to the grid, so P⁻ = 0.81·P⁺ and one unit of P⁺

@@ -64,7 +64,7 @@ pub fn solve(
         return Ok(report);
     }
     let certified = conic::solve(scheduler.model, session)?;
-    let mut exact = describe(&prepared, certified.schedule.clone());
+    let mut exact = describe(&prepared, prepared.without_round_trips(&certified.schedule));
     exact.iterations = certified.iterations as usize;
     exact.converged = certified.status == SolverStatus::Solved;
     exact.solve_ms = certified.solve_ms;

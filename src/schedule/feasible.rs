@@ -97,6 +97,33 @@ impl Bounds {
             .fold(0.0, f64::max)
     }
 
+    /// x with each interval's simultaneous buying and selling replaced by the one flow of
+    /// the same energy change, wherever that does not raise the interval's cost
+    /// dt·(α⁺ₜ·P⁺ₜ − α⁻ₜ·P⁻ₜ) at the import and export prices `import`, `export` (€/kWh).
+    /// The energies, hence the C-rates, states of charge and θ2, stay the same, so J does
+    /// not rise: at ρ = 0 buying and selling at once is free and the solvers' choice among
+    /// such optima is arbitrary; with negative import prices it can pay and is kept.
+    pub fn without_round_trips(&self, x: &[f64], import: &[f64], export: &[f64]) -> Vec<f64> {
+        let (plus, minus) = self.split(x);
+        let (mut plus, mut minus) = (plus.to_vec(), minus.to_vec());
+        for t in 0..self.steps {
+            if plus[t] <= 0.0 || minus[t] <= 0.0 {
+                continue;
+            }
+            let step = self.charge_gain * plus[t] - self.discharge_gain * minus[t];
+            let (p, m) = if step >= 0.0 {
+                (step / self.charge_gain, 0.0)
+            } else {
+                (0.0, -step / self.discharge_gain)
+            };
+            if import[t] * (p - plus[t]) - export[t] * (m - minus[t]) <= 0.0 {
+                (plus[t], minus[t]) = (p, m);
+            }
+        }
+        plus.extend(minus);
+        plus
+    }
+
     /// Lower and upper bound of eₜ for t = 1…T (the final window at T).
     pub fn energy_bounds(&self, t: usize) -> (f64, f64) {
         if t == self.steps {
@@ -217,5 +244,58 @@ impl Bounds {
             })
             .collect();
         self.from_net(&net)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bounds() -> Bounds {
+        Bounds {
+            steps: 3,
+            p_max_kw: 22.0,
+            discharge_max_kw: 22.0,
+            charge_gain: 0.9 * 0.25 / 50.0,
+            discharge_gain: 0.25 / (0.9 * 50.0),
+            e0: 0.5,
+            e_min: 0.2,
+            e_max: 0.9,
+            final_lo: 0.2,
+            final_hi: 0.9,
+        }
+    }
+
+    #[test]
+    fn round_trips_become_one_flow_of_the_same_energy_unless_they_pay() {
+        let b = bounds();
+        // Interval 0 nets a charge, 1 a discharge, 2 pays to consume (import −0.05 €/kWh).
+        let x = vec![10.0, 3.0, 8.0, 4.0, 9.0, 5.0];
+        let import = [0.10, 0.10, -0.05];
+        let export = [0.08, 0.08, 0.02];
+        let y = b.without_round_trips(&x, &import, &export);
+        let (before, after) = (b.energy_steps(&x), b.energy_steps(&y));
+        for t in 0..3 {
+            assert!(
+                (before[t] - after[t]).abs() < 1e-15,
+                "interval {t}: {before:?} vs {after:?}"
+            );
+        }
+        assert!(
+            y[0] > 0.0 && y[3] == 0.0,
+            "net charging keeps only P⁺: {y:?}"
+        );
+        assert!(
+            y[1] == 0.0 && y[4] > 0.0,
+            "net discharging keeps only P⁻: {y:?}"
+        );
+        assert_eq!((y[2], y[5]), (8.0, 5.0), "a paying round trip stays");
+        let cost = |x: &[f64], t: usize| import[t] * x[t] - export[t] * x[3 + t];
+        for t in 0..3 {
+            assert!(
+                cost(&y, t) <= cost(&x, t) + 1e-15,
+                "interval {t} costs more"
+            );
+        }
     }
 }

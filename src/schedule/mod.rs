@@ -151,6 +151,15 @@ pub struct Prepared<'a> {
     pub warnings: Vec<String>,
 }
 
+impl Prepared<'_> {
+    /// [`Bounds::without_round_trips`] at the session's prices.
+    pub fn without_round_trips(&self, x: &[f64]) -> Vec<f64> {
+        let session = &self.session;
+        self.bounds
+            .without_round_trips(x, &session.import_eur_per_kwh, &session.export_eur_per_kwh)
+    }
+}
+
 impl<'a> Scheduler<'a> {
     /// A scheduler with the default algorithm and settings.
     pub fn new(model: &'a FadeModel<FadeNet>, device: Device) -> Result<Self, TensorReadError> {
@@ -242,12 +251,12 @@ impl<'a> Scheduler<'a> {
         };
         let solve_ms = clock.elapsed().as_secs_f64() * 1e3;
         // Interior-point residue (|P| < 1e-9 kW) is no power at all.
-        let x = result
+        let x: Vec<f64> = result
             .power_kw
             .iter()
             .map(|p| if p.abs() < 1e-9 { 0.0 } else { *p })
             .collect();
-        let mut schedule = describe(prepared, x);
+        let mut schedule = describe(prepared, prepared.without_round_trips(&x));
         schedule.algorithm = self.algorithm;
         schedule.iterations = result.iterations;
         schedule.converged = result.converged;
