@@ -133,13 +133,29 @@ def v2g_fade(binary, checkpoint, session_text, rho):
 
 
 CASES = [
-    # (label, age days, base ambient °C, V2G h per workday, session °C, start)
-    ("young-mild", 120, 12.0, 1.0, 18.0, "2024-03-12T07:00:00Z"),
-    ("1y-warm-v2g", 365, 20.0, 3.0, 25.0, "2024-06-14T08:00:00Z"),
-    ("1.5y-cool", 540, 10.0, 0.0, 12.0, "2024-01-17T07:00:00Z"),
-    ("2y-hot-v2g", 700, 24.0, 5.0, 32.0, "2024-08-02T08:00:00Z"),
-    ("8m-temperate", 240, 16.0, 2.0, 20.0, "2024-10-09T07:00:00Z"),
+    # (label, age days, base ambient °C, V2G h per workday, session °C, start, e0, e_des)
+    ("young-mild", 120, 12.0, 1.0, 18.0, "2024-03-12T07:00:00Z", 0.5, 0.7),
+    ("1y-warm-v2g", 365, 20.0, 3.0, 25.0, "2024-06-14T08:00:00Z", 0.5, 0.7),
+    ("1.5y-cool", 540, 10.0, 0.0, 12.0, "2024-01-17T07:00:00Z", 0.5, 0.7),
+    ("2y-hot-v2g", 700, 24.0, 5.0, 32.0, "2024-08-02T08:00:00Z", 0.5, 0.7),
+    ("8m-temperate", 240, 16.0, 2.0, 20.0, "2024-10-09T07:00:00Z", 0.5, 0.7),
 ]
+
+
+def random_cases(n, seed):
+    """n cases drawn from wide ranges: age 30-720 d, climate 6-26 °C, 0-6 V2G hours per
+    workday, session 2 K below to 10 K above the climate, arrival 06-10 UTC on any day of
+    2023-2024, e0 0.35-0.65 and e_des 0.6-0.85."""
+    rng = np.random.default_rng(seed)
+    cases = []
+    for k in range(n):
+        base = float(rng.uniform(6, 26))
+        day = np.datetime64("2023-01-01") + int(rng.integers(0, 730))
+        cases.append((f"random-{k + 1:02d}", int(rng.integers(30, 721)), round(base, 1),
+                      float(rng.integers(0, 7)), round(base + float(rng.uniform(-2, 10)), 1),
+                      f"{day}T{int(rng.integers(6, 11)):02d}:00:00Z",
+                      round(float(rng.uniform(0.35, 0.65)), 3), round(float(rng.uniform(0.6, 0.85)), 3)))
+    return cases
 
 
 def main():
@@ -151,16 +167,20 @@ def main():
     parser.add_argument("--parts", action="store_true",
                         help="also print where the fade comes from: the model's idle and schedule parts, "
                              "the generator's calendar and cycling parts, and the session's depth of discharge")
+    parser.add_argument("--random", type=int, metavar="N", default=0,
+                        help="check N cases drawn at random (see random_cases) instead of the five named ones")
+    parser.add_argument("--seed", type=int, default=2026, help="seed of --random")
     parser.add_argument("--reference-tests", action="store_true",
                         help="give the histories a capacity check every 14 days, as the shipped cells have")
     args = parser.parse_args()
     repo = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     prices = os.path.join(repo, "data/prices/nl_day_ahead_hourly_utc.csv")
     rows, ok = [], True
-    for i, (label, days, base_c, v2g_h, session_c, start) in enumerate(CASES):
+    cases = random_cases(args.random, args.seed) if args.random > 0 else CASES
+    for i, (label, days, base_c, v2g_h, session_c, start, e0, e_des) in enumerate(cases):
         cell, efc = aged_cell(days, base_c, v2g_h, seed=100 + i, reference_tests=args.reference_tests)
         session = (
-            f"age_days = {days}\nefc = {efc:.3f}\ne0 = 0.5\ne_des = 0.7\n"
+            f"age_days = {days}\nefc = {efc:.3f}\ne0 = {e0}\ne_des = {e_des}\n"
             f"[tariff]\nfile = \"{prices}\"\nstart = \"{start}\"\n"
             f"[temperature]\ncelsius = {session_c}\n"
         )
@@ -199,6 +219,11 @@ def main():
                   f"{r['fade_rho0_model']:10.3e} {r['fade_rho0_true']:10.3e} {r['level_ratio']:6.2f}  "
                   f"{r['extra_rho1_model']:10.3e} {r['extra_rho1_true']:10.3e} {r['margin_ratio']:6.2f}"
                   f"{'' if r['passed'] else '  OUTSIDE'}")
+        within = lambda key: sum(abs(r[key] - 1) <= args.tolerance for r in rows)
+        spread = lambda key: "{:.2f} / {:.2f} / {:.2f}".format(*np.nanpercentile([r[key] for r in rows], [0, 50, 100]))
+        print(f"\nwithin ±{args.tolerance:.0%}: level {within('level_ratio')}/{len(rows)}, "
+              f"margin {within('margin_ratio')}/{len(rows)}, both {sum(r['passed'] for r in rows)}/{len(rows)}; "
+              f"min / median / max: level {spread('level_ratio')}, margin {spread('margin_ratio')}")
         if args.parts:
             print("\nwhere the fade comes from (model: idle = same session at zero power, schedule = the rest;"
                   "\ntruth: the generator's calendar and cycling states; depth = max - min state of charge)")
