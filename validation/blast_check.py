@@ -21,7 +21,9 @@ Usage (outside CI; needs a release build and a trained checkpoint):
     python3 -m venv .venv && .venv/bin/pip install -r validation/requirements.txt
     .venv/bin/python validation/blast_check.py --checkpoint checkpoints/picnn
 
-Prints one row per case and exits 1 if any ratio lies outside 1 +- tolerance.
+Prints one row per case and a summary, and exits 1 if any ratio lies outside 1 +- tolerance.
+`--random N` checks N cases drawn from wide ranges (see `random_cases`) instead of the five
+named ones; `--parts` adds where the fade comes from on both sides.
 """
 
 import argparse
