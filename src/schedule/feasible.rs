@@ -110,12 +110,9 @@ impl Bounds {
             if plus[t] <= 0.0 || minus[t] <= 0.0 {
                 continue;
             }
-            let step = self.charge_gain * plus[t] - self.discharge_gain * minus[t];
-            let (p, m) = if step >= 0.0 {
-                (step / self.charge_gain, 0.0)
-            } else {
-                (0.0, -step / self.discharge_gain)
-            };
+            let net =
+                self.net_power_for(self.charge_gain * plus[t] - self.discharge_gain * minus[t]);
+            let (p, m) = (net.max(0.0), (-net).max(0.0));
             if import[t] * (p - plus[t]) - export[t] * (m - minus[t]) <= 0.0 {
                 (plus[t], minus[t]) = (p, m);
             }
@@ -215,12 +212,17 @@ impl Bounds {
     /// where J's curvature is that of moderate use (projected onto Ω when outside).
     pub fn even(&self, e_des: f64) -> Vec<f64> {
         let change = (e_des - self.e0) / self.steps as f64;
-        let power = if change >= 0.0 {
-            change / self.charge_gain
+        self.from_net(&vec![self.net_power_for(change); self.steps])
+    }
+
+    /// The net power (kW, + = buying) that changes the energy by `step` (per unit) over one
+    /// interval, bought or sold alone.
+    fn net_power_for(&self, step: f64) -> f64 {
+        if step >= 0.0 {
+            step / self.charge_gain
         } else {
-            change / self.discharge_gain
-        };
-        self.from_net(&vec![power; self.steps])
+            step / self.discharge_gain
+        }
     }
 
     /// Uncontrolled charging: full power from the start until the target e_des is met (the
