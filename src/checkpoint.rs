@@ -180,7 +180,7 @@ pub fn fade_net_config(model: &ModelConfig, n_x: usize) -> FadeNetConfig {
     FadeNetConfig {
         n_x,
         hidden: model.hidden.clone(),
-        scale_width: model.scale_width,
+        scale_width: model.scale_width(),
         soc: model.optional_inputs().soc,
     }
 }

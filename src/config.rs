@@ -172,8 +172,11 @@ impl DataConfig {
 pub struct ModelConfig {
     /// Sizes of each convex network's layers; the last must be 1.
     pub hidden: Vec<usize>,
-    /// Hidden units of each input's term in the state-dependent scales.
-    pub scale_width: usize,
+    /// Hidden units of each free term of the cycling scale, which reads age and temperature
+    /// in models without a throughput input (default 4). With `efc` the scales are power laws
+    /// and exponentials only, so the key is refused there.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scale_width: Option<usize>,
     /// The model's inputs: `age_days`, `temperature_c` and `c_rate` always, `efc`
     /// (throughput, non-convex) and `soc` (state of charge, convex in the calendar part)
     /// if listed.
@@ -189,13 +192,20 @@ impl Default for ModelConfig {
     fn default() -> Self {
         Self {
             hidden: vec![32, 8, 1],
-            scale_width: 4,
+            scale_width: None,
             inputs: INPUTS.iter().map(|s| s.to_string()).collect(),
         }
     }
 }
 
+/// Hidden units per free scale term when `model.scale_width` is not given.
+const DEFAULT_SCALE_WIDTH: usize = 4;
+
 impl ModelConfig {
+    pub fn scale_width(&self) -> usize {
+        self.scale_width.unwrap_or(DEFAULT_SCALE_WIDTH)
+    }
+
     pub fn optional_inputs(&self) -> crate::model::OptionalInputs {
         let has = |name: &str| self.inputs.iter().any(|i| i == name);
         crate::model::OptionalInputs {
@@ -314,13 +324,6 @@ impl TrainConfig {
                 "positive layer sizes ending in 1 (the fade rate), e.g. [32, 8, 1]",
             ));
         }
-        if self.model.scale_width == 0 {
-            return Err(invalid(
-                "model.scale_width",
-                "0".into(),
-                "at least one hidden unit per input term, e.g. 8",
-            ));
-        }
         let inputs = &self.model.inputs;
         let unknown = inputs.iter().find(|i| !INPUTS.contains(&i.as_str()));
         let missing = REQUIRED_INPUTS
@@ -336,6 +339,23 @@ impl TrainConfig {
                 format!("{inputs:?}"),
                 "each of age_days, temperature_c, c_rate once, optionally efc and soc",
             ));
+        }
+        match self.model.scale_width {
+            Some(0) => {
+                return Err(invalid(
+                    "model.scale_width",
+                    "0".into(),
+                    "at least one hidden unit per free term, e.g. 4",
+                ));
+            }
+            Some(width) if self.model.optional_inputs().efc => {
+                return Err(invalid(
+                    "model.scale_width",
+                    width.to_string(),
+                    "remove the key: with efc among the inputs the state scales are power laws and exponentials without free terms",
+                ));
+            }
+            _ => {}
         }
         if self.training.epochs == 0 {
             return Err(invalid(

@@ -258,6 +258,21 @@ fn config_bad_architecture() {
 }
 
 #[test]
+fn config_scale_width_is_refused_where_it_changes_nothing() {
+    // With throughput among the inputs the state scales have no free terms.
+    config_error(
+        &format!("{GOOD}\n[model]\nscale_width = 8\n"),
+        &["model.scale_width", "8", "remove the key"],
+    );
+    config_error(
+        &format!(
+            "{GOOD}\n[model]\nscale_width = 0\ninputs = [\"age_days\", \"temperature_c\", \"c_rate\"]\n"
+        ),
+        &["model.scale_width", "at least one hidden unit"],
+    );
+}
+
+#[test]
 fn config_file_missing() {
     let dir = tempfile::tempdir().unwrap();
     let out = v2g(dir.path(), &["prepare", "--config", "absent.toml"]);

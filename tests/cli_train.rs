@@ -51,7 +51,7 @@ fn checkpoint_holds_weights_config_metrics_and_loss_history() {
     let metrics: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(ckpt.join("metrics.json")).unwrap()).unwrap();
     assert_eq!(metrics["epochs"], 120);
-    assert!((metrics["learning_rate_final"].as_f64().unwrap() - 0.004).abs() < 1e-9);
+    assert!((metrics["learning_rate_final"].as_f64().unwrap() - 0.006).abs() < 1e-9);
     assert!(metrics["evaluation"]["cells"][0]["r2"].as_f64().unwrap() > 0.9);
 }
 

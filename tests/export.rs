@@ -7,6 +7,7 @@ use serde_json::Value;
 use v2g::checkpoint::Checkpoint;
 use v2g::device;
 use v2g::model::Conditions;
+use v2g::model::evaluator::{CellState, RateEvaluator};
 
 /// `out = in · W + b` from a JSON Dense layer.
 fn dense(layer: &Value, input: &[f64]) -> Vec<f64> {
@@ -140,7 +141,7 @@ fn rate(model: &Value, age: f64, temperature: f64, efc: f64, soc: f64, c_rate: f
 }
 
 #[test]
-fn exported_json_reproduces_burn_to_1e6() {
+fn exported_json_reproduces_the_f64_model_to_1e9_and_burn_to_f32_precision() {
     let dir = tempfile::tempdir().unwrap();
     let out_path = dir.path().join("weights.json");
     let out = common::v2g(
@@ -173,6 +174,7 @@ fn exported_json_reproduces_burn_to_1e6() {
         conditions.c_rate.push(-1.6 + (i % 11) as f64 * 0.32);
     }
     let burn = checkpoint.model.rates(&conditions, &cpu).unwrap();
+    let exact = RateEvaluator::new(&checkpoint.model).unwrap();
     let scale = model["normalization"]["rate_scale_per_h"].as_f64().unwrap();
     for (i, &from_burn) in burn.iter().enumerate() {
         let json = rate(
@@ -183,10 +185,23 @@ fn exported_json_reproduces_burn_to_1e6() {
             conditions.soc[i],
             conditions.c_rate[i],
         );
+        let state = CellState {
+            age_days: conditions.age_days[i],
+            temperature_c: conditions.temperature_c[i],
+            efc: conditions.efc[i],
+        };
+        let from_weights = exact
+            .parts(&state, conditions.soc[i], conditions.c_rate[i])
+            .total_per_h();
         // Compared in the network's own units (rate / scale, of order one).
-        let (a, b) = (json / scale, from_burn / scale);
+        let (a, b, c) = (json / scale, from_burn / scale, from_weights / scale);
         assert!(
-            (a - b).abs() <= 1e-6 * a.abs().max(1.0),
+            (a - c).abs() <= 1e-9 * a.abs().max(1.0),
+            "row {i}: JSON {a} vs the f64 model {c}"
+        );
+        // burn runs in f32 (2⁻²⁴ ≈ 6e-8 per operation, over some thirty of them).
+        assert!(
+            (a - b).abs() <= 1e-5 * a.abs().max(1.0),
             "row {i}: JSON {a} vs burn {b}"
         );
     }

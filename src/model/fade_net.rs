@@ -3,14 +3,14 @@
 //! ```text
 //! r(x, s, c) = scale · ( r_cal(x, s) + r_cyc(x, c) )
 //! r_cal(x, s) = A(age, T) · exp(κ·s)                         > 0, convex and non-decreasing in s (κ ≥ 0)
-//! r_cyc(x, c) = B(T, efc) · [ a·(√(c² + δ²) − δ) + f(c) − f(0) − c · f'(0) ]
+//! r_cyc(x, c) = B(efc) · [ a·(√(c² + δ²) − δ) + f(c) − f(0) − c · f'(0) ]
 //!                                                             ≥ 0, convex in c, r_cyc(x, 0) = 0
 //! ```
 //!
 //! x is the cell's state (age, temperature and, if used, throughput in equivalent full
 //! cycles), s the state of charge, c the C-rate. A and B are positive and log-additive in their
 //! inputs ([`super::scale`]): age carries calendar ageing and throughput carries use (without a
-//! throughput input, B reads age and temperature). f is the paper's PICNN ([`super::picnn`])
+//! throughput input, B reads age and temperature through free terms). f is the paper's PICNN ([`super::picnn`])
 //! with the constant 1 as its non-convex input: convex in c. A positive factor keeps
 //! convexity, so r is convex in (s, c), which are affine in the schedule.
 //!
@@ -35,7 +35,8 @@
 //! cycling look free; |c|, smoothed over δ so that the gradient stays continuous, restores
 //! the throughput law. It is symmetric, so it is no free linear term, and convex.
 //!
-//! The scales' terms, and which of them are monotone, are listed by [`scale_terms`].
+//! The scales' terms, and why they are power laws and exponentials, are listed by
+//! [`scale_terms`].
 
 /// δ of the smoothed throughput term, 1/h: below it, |c| is rounded off quadratically.
 pub const THROUGHPUT_SMOOTHING: f64 = 0.02;
@@ -66,22 +67,25 @@ pub struct FadeNetConfig {
 /// The terms of the calendar and the cycling scale over x = (age, temperature, efc).
 ///
 /// Calendar ageing decelerates with age as a power law (fade ∝ tᵖ, p ≤ 1: SEI growth slows
-/// as the layer thickens) and speeds up with temperature (Arrhenius) in lithium-ion cells;
-/// cycle fade grows as a power law of throughput (∝ efcᵖ). Age and throughput enter as
-/// ln(1 + v), so those terms are linear with a slope ≤ 0 (the rate's exponent p − 1), and
-/// the calendar's temperature term is non-decreasing: a tanh term plus a linear one with a
-/// slope ≥ 0, so that the rate keeps growing with temperature beyond the training range
-/// (Arrhenius) instead of saturating. The cycling temperature term is free (cycling wear can
-/// rise at low and at high temperature).
+/// as the layer thickens) and speeds up exponentially with temperature (Arrhenius) in
+/// lithium-ion cells; cycle fade grows as a power law of throughput (∝ efcᵖ). Age and
+/// throughput enter as ln(1 + v), so those terms are linear with a slope ≤ 0 (the rate's
+/// exponent p − 1), and temperature enters linearly with a slope ≥ 0, which keeps growing
+/// beyond the training range instead of saturating.
+///
+/// With a throughput input these are the only terms: A = exp(b + p·ln(1 + age) + q·T),
+/// B = exp(b′ + p′·ln(1 + efc)). Within an EV cell age and throughput grow together, so
+/// free shapes in them (a tanh term on temperature in A, one on temperature beside the
+/// throughput power law in B) are only weakly identified: they landed on fits of R² 0.96 to
+/// 0.98 on the held-out cell depending on the initial weights, and gave cycling wear a
+/// seven-fold decline from 5 to 35 °C that the generating cell model does not have. Without
+/// a throughput input (the paper's setup) B keeps free terms in age and temperature, its
+/// only view of use.
 pub fn scale_terms(n_x: usize) -> (Vec<TermSpec>, Vec<TermSpec>) {
     let term = |column, trend| TermSpec { column, trend };
-    let calendar = vec![
-        term(0, Trend::PowerLaw),
-        term(1, Trend::Increasing),
-        term(1, Trend::LinearIncreasing),
-    ];
+    let calendar = vec![term(0, Trend::PowerLaw), term(1, Trend::LinearIncreasing)];
     let cycling = if n_x > 2 {
-        vec![term(1, Trend::Free), term(2, Trend::PowerLaw)]
+        vec![term(2, Trend::PowerLaw)]
     } else {
         vec![term(0, Trend::Free), term(1, Trend::Free)]
     };
