@@ -79,7 +79,11 @@ proptest! {
 
         // burn's autodiff through the network (f32).
         let (plain_value, plain_gradient) = plain.value_and_gradient(&x).unwrap();
-        prop_assert!((plain_value - value).abs() <= 1e-5 * value.abs().max(1e-2), "{plain_value} vs {value}");
+        // J = ρ·θ1 + (1 − ρ)·θ2 can cancel to far below its terms, whose size sets f32's error.
+        let theta1 = fast.with_rho(1.0).value(&x).unwrap();
+        let theta2 = fast.with_rho(0.0).value(&x).unwrap();
+        let terms = (rho * theta1.abs() + (1.0 - rho) * theta2.abs()).max(value.abs()).max(1e-2);
+        prop_assert!((plain_value - value).abs() <= 1e-5 * terms, "{plain_value} vs {value} (terms {terms})");
         let diff = max_abs(plain_gradient.iter().zip(&gradient).map(|(a, b)| a - b));
         prop_assert!(diff <= 1e-3 * scale, "autodiff differs by {diff} (scale {scale})");
 

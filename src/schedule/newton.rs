@@ -30,9 +30,11 @@ pub struct NewtonSettings {
     /// Stop when the predicted decrease is ≤ tolerance·max(1e-3, |J|) (default 1e-10).
     pub tolerance: f64,
     /// Also stop right after a full step whose predicted decrease was ≤ this·max(1e-3, |J|)
-    /// and matched the actual decrease to 10 % (default 1e-6): the model is then accurate and
-    /// Newton's quadratic convergence leaves an error of the order of its square, so the
-    /// confirming QP is skipped.
+    /// and matched the actual decrease to 10 % (default 1e-5): the model is then accurate and
+    /// what is left is of the order of the next decrease (4 to 150 times smaller in the
+    /// traces of the default and a week-long session), so the confirming QP is skipped. On the 1000-session fleet bench 1e-5
+    /// and 1e-6 give the same agreement with the cone program; 1e-5 saves a QP in most
+    /// sessions.
     pub final_step_tolerance: f64,
 }
 
@@ -41,7 +43,7 @@ impl Default for NewtonSettings {
         Self {
             max_iterations: 50,
             tolerance: 1e-10,
-            final_step_tolerance: 1e-6,
+            final_step_tolerance: 1e-5,
         }
     }
 }

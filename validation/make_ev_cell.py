@@ -1,0 +1,184 @@
+"""Write a simulated EV-usage cell in NASA's `.mat` layout, aged by the generating cell model.
+
+The shipped `sim-ev-*` cells are NREL BLAST-Lite's `Nca_Gr_Panasonic3Ah_Battery`
+(degradation_scalar = 1) used as an EV: drives, workday V2G steps, home charging, rest, and a
+reference test every 14 days. This script makes another such cell with a climate and a V2G
+use of your choice, so that a checkpoint can be scored on a cell it has never seen:
+
+    .venv/bin/python validation/make_ev_cell.py --base-c 20 --v2g-hours 3 --out /tmp/ev-20-3.mat
+    target/release/v2g eval --checkpoint checkpoints/picnn --cells /tmp/ev-20-3.mat
+
+The daily use is `blast_check.ev_day` (the same script's EV day); every 14th day is a
+reference test: a 2 A charge to full, a rest, a 1 A reference discharge to empty (its
+capacity is the cell model's capacity that day), a rest and a recharge to 0.85. Currents are
+C-rate × the cell's current capacity; NASA's sign convention (positive when discharging).
+The cell temperature is the ambient (these currents heat an 18650 by well under 1 K).
+Voltages are a stand-in (a straight line from 3.2 V empty to 4.2 V full): v2g does not read
+them. The cell is simulated: say so wherever results on it are shown.
+"""
+
+import argparse
+import datetime
+import math
+import struct
+import zlib
+
+import numpy as np
+from blast.models import Nca_Gr_Panasonic3Ah_Battery
+
+from blast_check import DAY, ev_day
+
+REFERENCE_EVERY_DAYS = 14
+START = datetime.datetime(2014, 1, 1)  # the shipped cells' first day
+# The fresh cell's 1 A discharge capacity, Ah (the shipped sim-ev cells start at 2.72-2.74).
+FRESH_CAPACITY_AH = 2.73
+CHARGE_A, REFERENCE_A = 2.0, 1.0
+
+
+# A minimal MAT v5 writer in the layout of the shipped cells: doubles, UTF-8 char arrays and
+# structs, payloads of up to 4 bytes in the small-element form, the variable zlib-compressed.
+MI_INT8, MI_INT32, MI_UINT32, MI_DOUBLE, MI_MATRIX, MI_COMPRESSED, MI_UTF8 = 1, 5, 6, 9, 14, 15, 16
+MX_STRUCT, MX_CHAR, MX_DOUBLE = 2, 4, 6
+
+
+def element(kind, payload):
+    if 0 < len(payload) <= 4 and kind not in (MI_MATRIX, MI_COMPRESSED):
+        return struct.pack("<HH", kind, len(payload)) + payload.ljust(4, b"\0")
+    pad = 0 if kind == MI_COMPRESSED else (-len(payload)) % 8
+    return struct.pack("<II", kind, len(payload)) + payload + b"\0" * pad
+
+
+def matrix(mx_class, dims, name, body):
+    flags = element(MI_UINT32, struct.pack("<II", mx_class, 0))
+    shape = element(MI_INT32, struct.pack(f"<{len(dims)}i", *dims))
+    return element(MI_MATRIX, flags + shape + element(MI_INT8, name.encode()) + body)
+
+
+def encode(value, name=""):
+    if isinstance(value, str):
+        return matrix(MX_CHAR, (1, len(value)), name, element(MI_UTF8, value.encode()))
+    if isinstance(value, dict):
+        return struct_array([value], name)
+    if isinstance(value, list):
+        return struct_array(value, name)
+    values = np.asarray(value, dtype="<f8").ravel()
+    return matrix(MX_DOUBLE, (1, len(values)), name, element(MI_DOUBLE, values.tobytes()))
+
+
+def struct_array(items, name):
+    fields = list(items[0])
+    length = max(len(f) for f in fields) + 1
+    names = b"".join(f.encode().ljust(length, b"\0") for f in fields)
+    body = element(MI_INT32, struct.pack("<i", length)) + element(MI_INT8, names)
+    body += b"".join(encode(item[f]) for item in items for f in fields)
+    return matrix(MX_STRUCT, (1, len(items)), name, body)
+
+
+def write_mat(path, name, value):
+    text = b"MATLAB 5.0 MAT-file, written by v2g's validation/make_ev_cell.py"
+    header = text.ljust(116, b" ") + b"\0" * 8 + struct.pack("<H", 0x0100) + b"IM"
+    with open(path, "wb") as out:
+        out.write(header)
+        out.write(element(MI_COMPRESSED, zlib.compress(encode(value, name))))
+
+
+def reference_day(day, base_c, soc_start, capacity_ah):
+    """Breakpoints (s from midnight, soc) of a reference test day and its step labels."""
+    h = 3600.0
+    charge_end = 9 * h + (1 - soc_start) * capacity_ah / CHARGE_A * h
+    discharge_start = charge_end + 0.5 * h
+    discharge_end = discharge_start + capacity_ah / REFERENCE_A * h
+    recharge_start = discharge_end + 0.5 * h
+    recharge_end = recharge_start + 0.85 / 0.22 * h
+    t = [0.0, 9 * h, charge_end, discharge_start, discharge_end, recharge_start, recharge_end, DAY]
+    s = [soc_start, soc_start, 1.0, 1.0, 0.0, 0.0, 0.85, 0.85]
+    labels = [
+        ("R", "rest (random walk)"),
+        ("C", "reference charge"),
+        ("R", "rest post reference charge"),
+        ("D", "reference discharge"),
+        ("R", "rest post reference discharge"),
+        ("C", "charge (random walk)"),
+        ("R", "rest (random walk)"),
+    ]
+    return np.array(t), np.array(s), labels
+
+
+def ambient(day, base_c, seconds):
+    season = 8.0 * math.sin(2 * math.pi * (day - 110) / 365.0)
+    return base_c + season + 3.0 * np.sin(2 * math.pi * (np.asarray(seconds) / DAY - 0.375))
+
+
+def segment_label(dsoc):
+    if dsoc > 0:
+        return ("C", "charge (random walk)")
+    if dsoc < 0:
+        return ("D", "discharge (random walk)")
+    return ("R", "rest (random walk)")
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--base-c", type=float, required=True, help="base ambient, °C")
+    parser.add_argument("--v2g-hours", type=float, required=True, help="V2G hours per workday")
+    parser.add_argument("--days", type=int, default=730, help="the last reference test is on the last multiple of 14")
+    parser.add_argument("--seed", type=int, default=303)
+    parser.add_argument("--out", required=True, help="the .mat file to write")
+    args = parser.parse_args()
+
+    cell = Nca_Gr_Panasonic3Ah_Battery(degradation_scalar=1)
+    rng = np.random.default_rng(args.seed)
+    steps = []
+    soc = 0.85
+    last_reference = args.days // REFERENCE_EVERY_DAYS * REFERENCE_EVERY_DAYS
+    for day in range(last_reference + 1):
+        capacity = FRESH_CAPACITY_AH * float(cell.outputs["q"][-1])
+        if day % REFERENCE_EVERY_DAYS == 0:
+            t, s, labels = reference_day(day, args.base_c, soc, capacity)
+        else:
+            t, s, _ = ev_day(day, args.base_c, args.v2g_hours, rng, soc)
+            labels = [segment_label(b - a) for a, b in zip(s[:-1], s[1:])]
+        for k, (t0, t1) in enumerate(zip(t[:-1], t[1:])):
+            if t1 <= t0:
+                continue
+            kind, comment = labels[k]
+            if day == last_reference and comment == "charge (random walk)":
+                break  # the file ends with the last reference test
+            rate = (s[k + 1] - s[k]) / ((t1 - t0) / 3600.0)  # soc per hour
+            current = -rate * capacity  # NASA: positive when discharging
+            spacing = 2.0 if comment == "reference discharge" else (450.0 if kind == "R" else 300.0)
+            rel = np.arange(0.0, t1 - t0, spacing)
+            rel = np.append(rel, t1 - t0)
+            soc_samples = s[k] + rate * rel / 3600.0
+            steps.append(
+                {
+                    "type": kind,
+                    "comment": comment,
+                    "relativeTime": rel,
+                    # Absolute times from the breakpoints, so a step ends where the next begins.
+                    "time": np.append(day * DAY + t0 + rel[:-1], day * DAY + t1),
+                    "current": np.full(len(rel), current),
+                    "voltage": 3.2 + np.clip(soc_samples, 0.0, 1.0),
+                    "temperature": ambient(day, args.base_c, t0 + rel),
+                    "date": (START + datetime.timedelta(seconds=day * DAY + t0)).strftime("%d-%b-%Y %H:%M:%S"),
+                }
+            )
+        cell.update_battery_state(day * DAY + t, s, ambient(day, args.base_c, t))
+        soc = s[-1]
+
+    fields = ("comment", "type", "relativeTime", "time", "current", "voltage", "temperature", "date")
+    data = {
+        "procedure": "EV use: daily drives, workday parking with V2G steps, home charging, periodic reference tests (simulated)",
+        "description": (
+            f"Simulated EV-usage cell (Nca_Gr_Panasonic3Ah_Battery, BLAST-Lite ageing x1.0), base ambient "
+            f"{args.base_c} C, {args.v2g_hours} h/day of V2G steps on workdays, reference test every "
+            f"{REFERENCE_EVERY_DAYS} days; seed {args.seed}"
+        ),
+        "step": [{k: step[k] for k in fields} for step in steps],
+    }
+    write_mat(args.out, "data", data)
+    print(f"{args.out}: {len(steps)} steps, final relative capacity {float(cell.outputs['q'][-1]):.4f}")
+
+
+if __name__ == "__main__":
+    main()
