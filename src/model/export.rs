@@ -20,6 +20,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::fade_net::THROUGHPUT_SMOOTHING;
 use super::normalization::Normalization;
 use super::weights::FadeWeights;
 
@@ -81,11 +82,12 @@ impl ExportedModel {
         Self {
             format: FORMAT.to_string(),
             formula: vec![
-                "per network: u_0 = x_normalised; u_{i+1} = tanh(u_i · x_path[i].W + x_path[i].b)".to_string(),
-                "z_1 = softplus(layers[0].y(y ⊙ layers[0].y_gate(u_0)) + layers[0].u(u_0))".to_string(),
-                "z_{i+1} = softplus(layers[i].z(z_i ⊙ relu(layers[i].gate(u_i))) + layers[i].y(y ⊙ layers[i].y_gate(u_i)) + layers[i].u(u_i)); net(x, y) = z_k".to_string(),
-                "y0 = (0 - normalization.c_rate.mean) / normalization.c_rate.std; f' = d cycling(x, y)/dy at y0".to_string(),
-                "rate_per_h = normalization.rate_scale_per_h · (calendar(x, y_soc) + cycling(x, y) - cycling(x, y0) - (y - y0) · f')".to_string(),
+                "x = (age_days, temperature_c[, efc]) normalised: v ↦ (ln(1 + v) − mean)/std where normalization.<input>.log1p, else (v − mean)/std; y_soc and y likewise for soc and c_rate".to_string(),
+                "log_scale(s) = s.out_bias + Σ_j s.power[j]·x[s.power_columns[j]] + Σ_i Σ_k s.out[i][k]·tanh(x[s.columns[i]]·s.weight[i][k] + s.bias[i][k])".to_string(),
+                "calendar = exp(log_scale(calendar_scale) + soc_exponent·y_soc)   (soc_exponent null: no soc input, the term is 0)".to_string(),
+                "f(y) = the PICNN `cycling` with non-convex input u_0 = [1]: u_{i+1} = tanh(u_i · x_path[i].W + x_path[i].b); z_1 = softplus(layers[0].y(y ⊙ layers[0].y_gate(u_0)) + layers[0].u(u_0)); z_{i+1} = softplus(layers[i].z(z_i ⊙ relu(layers[i].gate(u_i))) + layers[i].y(y ⊙ layers[i].y_gate(u_i)) + layers[i].u(u_i)); f = z_k".to_string(),
+                format!("cycling = exp(log_scale(cycling_scale)) · (throughput·(√(c_rate² + δ²) − δ) + f(y) − f(y0) − (y − y0)·f'(y0)), δ = {THROUGHPUT_SMOOTHING} /h, y0 = y at c_rate = 0"),
+                "rate_per_h = normalization.rate_scale_per_h · (calendar + cycling)".to_string(),
             ],
             activations: vec![pair("x_path", "tanh"), pair("z", "softplus(a) = ln(1 + e^a)"), pair("gate", "relu")],
             inputs: Interface {
