@@ -143,6 +143,17 @@ fn agreement(
         max(&mut exact().map(|e| e.1)),
         exact().filter(|e| e.1 <= 1e-6).count()
     );
+    let worst = checks
+        .iter()
+        .enumerate()
+        .filter_map(|(i, c)| c.1.map(|e| (i, e)))
+        .max_by(|a, b| a.1.0.abs().total_cmp(&b.1.0.abs()));
+    if let Some((i, (difference, gap))) = worst {
+        println!(
+            "  largest difference {difference:.2e} at {}: the cone program's gap there {gap:.2e}",
+            rows[i].id
+        );
+    }
 }
 
 criterion_group!(benches, fleet);
