@@ -36,7 +36,10 @@ import sys
 import tempfile
 
 import numpy as np
-from blast.models import Nca_Gr_Panasonic3Ah_Battery
+import blast.models
+
+# The generating cell model of the shipped cells; `--model` checks another chemistry.
+CELL_MODEL = "Nca_Gr_Panasonic3Ah_Battery"
 
 DAY = 86400.0
 
@@ -94,8 +97,12 @@ def reference_day(day, base_c, soc_start):
     return times, np.array(s), base_c + season + 3.0 * np.sin(2 * math.pi * (times / DAY - 0.375))
 
 
-def aged_cell(days, base_c, v2g_hours, seed, reference_tests=False):
-    cell = Nca_Gr_Panasonic3Ah_Battery(degradation_scalar=1)
+def new_cell(model=None):
+    return getattr(blast.models, model or CELL_MODEL)(degradation_scalar=1)
+
+
+def aged_cell(days, base_c, v2g_hours, seed, reference_tests=False, model=None):
+    cell = new_cell(model)
     rng = np.random.default_rng(seed)
     soc, efc = 0.85, 0.0
     for day in range(days):
@@ -172,6 +179,9 @@ def main():
     parser.add_argument("--random", type=int, metavar="N", default=0,
                         help="check N cases drawn at random (see random_cases) instead of the five named ones")
     parser.add_argument("--seed", type=int, default=2026, help="seed of --random")
+    parser.add_argument("--model", default=CELL_MODEL,
+                        help="BLAST-Lite cell model class (for a checkpoint trained on cells of "
+                             "another chemistry, e.g. from make_ev_cell.py --model)")
     parser.add_argument("--reference-tests", action="store_true",
                         help="give the histories a capacity check every 14 days, as the shipped cells have")
     args = parser.parse_args()
@@ -180,7 +190,8 @@ def main():
     rows, ok = [], True
     cases = random_cases(args.random, args.seed) if args.random > 0 else CASES
     for i, (label, days, base_c, v2g_h, session_c, start, e0, e_des) in enumerate(cases):
-        cell, efc = aged_cell(days, base_c, v2g_h, seed=100 + i, reference_tests=args.reference_tests)
+        cell, efc = aged_cell(days, base_c, v2g_h, seed=100 + i, reference_tests=args.reference_tests,
+                              model=args.model)
         session = (
             f"age_days = {days}\nefc = {efc:.3f}\ne0 = {e0}\ne_des = {e_des}\n"
             f"[tariff]\nfile = \"{prices}\"\nstart = \"{start}\"\n"

@@ -24,13 +24,12 @@ import struct
 import zlib
 
 import numpy as np
-from blast.models import Nca_Gr_Panasonic3Ah_Battery
-
-from blast_check import DAY, ev_day
+from blast_check import CELL_MODEL, DAY, ev_day, new_cell
 
 REFERENCE_EVERY_DAYS = 14
 START = datetime.datetime(2014, 1, 1)  # the shipped cells' first day
-# The fresh cell's 1 A discharge capacity, Ah (the shipped sim-ev cells start at 2.72-2.74).
+# The shipped sim-ev cells' 1 A discharge capacity when fresh, Ah (2.72-2.74); reference
+# charges at 2 A and discharges at 1 A, scaled with --capacity-ah for another cell.
 FRESH_CAPACITY_AH = 2.73
 CHARGE_A, REFERENCE_A = 2.0, 1.0
 
@@ -82,12 +81,12 @@ def write_mat(path, name, value):
         out.write(element(MI_COMPRESSED, zlib.compress(encode(value, name))))
 
 
-def reference_day(day, base_c, soc_start, capacity_ah):
+def reference_day(day, base_c, soc_start, capacity_ah, scale):
     """Breakpoints (s from midnight, soc) of a reference test day and its step labels."""
     h = 3600.0
-    charge_end = 9 * h + (1 - soc_start) * capacity_ah / CHARGE_A * h
+    charge_end = 9 * h + (1 - soc_start) * capacity_ah / (CHARGE_A * scale) * h
     discharge_start = charge_end + 0.5 * h
-    discharge_end = discharge_start + capacity_ah / REFERENCE_A * h
+    discharge_end = discharge_start + capacity_ah / (REFERENCE_A * scale) * h
     recharge_start = discharge_end + 0.5 * h
     recharge_end = recharge_start + 0.85 / 0.22 * h
     t = [0.0, 9 * h, charge_end, discharge_start, discharge_end, recharge_start, recharge_end, DAY]
@@ -123,18 +122,22 @@ def main():
     parser.add_argument("--v2g-hours", type=float, required=True, help="V2G hours per workday")
     parser.add_argument("--days", type=int, default=730, help="the last reference test is on the last multiple of 14")
     parser.add_argument("--seed", type=int, default=303)
+    parser.add_argument("--model", default=CELL_MODEL, help="BLAST-Lite cell model class")
+    parser.add_argument("--capacity-ah", type=float, default=FRESH_CAPACITY_AH,
+                        help="the fresh cell's reference capacity (reference currents scale with it)")
     parser.add_argument("--out", required=True, help="the .mat file to write")
     args = parser.parse_args()
 
-    cell = Nca_Gr_Panasonic3Ah_Battery(degradation_scalar=1)
+    cell = new_cell(args.model)
+    scale = args.capacity_ah / FRESH_CAPACITY_AH
     rng = np.random.default_rng(args.seed)
     steps = []
     soc = 0.85
     last_reference = args.days // REFERENCE_EVERY_DAYS * REFERENCE_EVERY_DAYS
     for day in range(last_reference + 1):
-        capacity = FRESH_CAPACITY_AH * float(cell.outputs["q"][-1])
+        capacity = args.capacity_ah * float(cell.outputs["q"][-1])
         if day % REFERENCE_EVERY_DAYS == 0:
-            t, s, labels = reference_day(day, args.base_c, soc, capacity)
+            t, s, labels = reference_day(day, args.base_c, soc, capacity, scale)
         else:
             t, s, _ = ev_day(day, args.base_c, args.v2g_hours, rng, soc)
             labels = [segment_label(b - a) for a, b in zip(s[:-1], s[1:])]
@@ -170,7 +173,7 @@ def main():
     data = {
         "procedure": "EV use: daily drives, workday parking with V2G steps, home charging, periodic reference tests (simulated)",
         "description": (
-            f"Simulated EV-usage cell (Nca_Gr_Panasonic3Ah_Battery, BLAST-Lite ageing x1.0), base ambient "
+            f"Simulated EV-usage cell ({args.model}, BLAST-Lite ageing x1.0), base ambient "
             f"{args.base_c} C, {args.v2g_hours} h/day of V2G steps on workdays, reference test every "
             f"{REFERENCE_EVERY_DAYS} days; seed {args.seed}"
         ),
