@@ -337,3 +337,25 @@ fn usage_throughput_and_state_of_charge() {
         );
     }
 }
+
+/// A file whose header text lacks the comma after "MAT-file", as scipy's `savemat` writes it
+/// ("MATLAB 5.0 MAT-file Platform: posix, …", NUL-padded), loads like the original.
+#[test]
+fn header_text_as_scipy_writes_it_is_accepted() {
+    let original = common::repo().join("data/cells/sim-ev-b.mat");
+    let mut bytes = std::fs::read(&original).unwrap();
+    let text = b"MATLAB 5.0 MAT-file Platform: posix, Created on: Mon Dec 14 11:17:48 2026";
+    bytes[..116].fill(0);
+    bytes[..text.len()].copy_from_slice(text);
+    let dir = tempfile::tempdir().unwrap();
+    let copy = dir.path().join("scipy-header.mat");
+    std::fs::write(&copy, &bytes).unwrap();
+    let (a, b) = (load_cell(&original).unwrap(), load_cell(&copy).unwrap());
+    assert_eq!(a.steps.len(), b.steps.len());
+    let (qa, qb) = (
+        CapacityCurve::measure(&a).unwrap(),
+        CapacityCurve::measure(&b).unwrap(),
+    );
+    assert_eq!(qa.relative(), qb.relative());
+    assert_eq!(qa.initial_ah(), qb.initial_ah());
+}

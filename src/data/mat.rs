@@ -31,6 +31,7 @@ pub fn load_cell(path: &Path) -> Result<Cell, DataError> {
             bytes.len()
         )));
     }
+    let bytes = with_canonical_header_text(bytes);
     // The reader panics on some corruptions (e.g. a cut-off compressed stream).
     let mat = foreign::contain(|| matrw::load_matfile_from_u8(&bytes))
         .map_err(|_| not_mat("truncated or corrupted content".to_string()))?
@@ -73,6 +74,21 @@ pub fn load_cell(path: &Path) -> Result<Cell, DataError> {
     };
     validate_time_order(&cell)?;
     Ok(cell)
+}
+
+/// The 116-byte text at the start of a MAT file is free description (MAT-file format, p. 1-7),
+/// but the reader only accepts it when it begins exactly "MATLAB 5.0 MAT-file, ". scipy's
+/// `savemat` and other writers leave out the comma ("MATLAB 5.0 MAT-file Platform: posix,
+/// …"); such a text is replaced by the accepted one, the rest of the file is untouched.
+fn with_canonical_header_text(mut bytes: Vec<u8>) -> Vec<u8> {
+    const VERSION_5: &[u8] = b"MATLAB 5.0 MAT-file";
+    const ACCEPTED: &[u8] = b"MATLAB 5.0 MAT-file, ";
+    const TEXT: usize = 116;
+    if bytes.starts_with(VERSION_5) && !bytes.starts_with(ACCEPTED) {
+        bytes[..TEXT].fill(b' ');
+        bytes[..ACCEPTED.len()].copy_from_slice(ACCEPTED);
+    }
+    bytes
 }
 
 /// The first line of a parser message, without terminal colour codes.
