@@ -32,9 +32,9 @@ pub struct NewtonSettings {
     /// Also stop right after a full step whose predicted decrease was ≤ this·max(1e-3, |J|)
     /// and matched the actual decrease to 10 % (default 1e-5): the model is then accurate and
     /// what is left is of the order of the next decrease (4 to 150 times smaller in the
-    /// traces of the default and a week-long session), so the confirming QP is skipped. On the 1000-session fleet bench 1e-5
-    /// and 1e-6 give the same agreement with the cone program; 1e-5 saves a QP in most
-    /// sessions.
+    /// traces of the default and a week-long session), so the confirming QP is skipped.
+    /// Against 1e-6: the same agreement with the cone program on the 1000-session fleet
+    /// bench, and one step fewer in 427 of 1000 random May-2024 sessions (none more).
     pub final_step_tolerance: f64,
 }
 
