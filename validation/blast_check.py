@@ -44,9 +44,14 @@ CELL_MODEL = "Nca_Gr_Panasonic3Ah_Battery"
 DAY = 86400.0
 
 
+def ambient(day, base_c, seconds):
+    """Ambient °C at `seconds` from midnight of `day`: base + 8 K seasonal + 3 K daily."""
+    season = 8.0 * math.sin(2 * math.pi * (day - 110) / 365.0)
+    return base_c + season + 3.0 * np.sin(2 * math.pi * (np.asarray(seconds) / DAY - 0.375))
+
+
 def ev_day(day, base_c, v2g_hours, rng, soc_start):
     """One day of EV use: times (s from midnight), soc, temperature (°C)."""
-    season = 8.0 * math.sin(2 * math.pi * (day - 110) / 365.0)
     workday = day % 7 < 5
     t, soc = [0.0], [soc_start]
 
@@ -82,19 +87,17 @@ def ev_day(day, base_c, v2g_hours, rng, soc_start):
         ramp(18.5 * 3600 + (target - soc[-1]) / 0.22 * 3600, 0.22, hi=target)
     hold(DAY)
     times = np.array(t)
-    daily = 3.0 * np.sin(2 * math.pi * (times / DAY - 0.375))
-    return times, np.array(soc), base_c + season + daily
+    return times, np.array(soc), ambient(day, base_c, times)
 
 
 def reference_day(day, base_c, soc_start):
     """A capacity check as the shipped cells have one: charge to full, discharge at about
     0.37 C (1 A) to empty, recharge to 0.85; ambient as on any day."""
-    season = 8.0 * math.sin(2 * math.pi * (day - 110) / 365.0)
     h = 3600.0
     t = [0.0, 9 * h, 9 * h + (1 - soc_start) / 0.7 * h, 12 * h + 2.7 * h, 18.5 * h, 18.5 * h + 0.85 / 0.22 * h, DAY]
     s = [soc_start, soc_start, 1.0, 0.0, 0.0, 0.85, 0.85]
     times = np.array(t)
-    return times, np.array(s), base_c + season + 3.0 * np.sin(2 * math.pi * (times / DAY - 0.375))
+    return times, np.array(s), ambient(day, base_c, times)
 
 
 def new_cell(model=None):

@@ -19,12 +19,11 @@ them. The cell is simulated: say so wherever results on it are shown.
 
 import argparse
 import datetime
-import math
 import struct
 import zlib
 
 import numpy as np
-from blast_check import CELL_MODEL, DAY, ev_day, new_cell
+from blast_check import CELL_MODEL, DAY, ambient, ev_day, new_cell
 
 REFERENCE_EVERY_DAYS = 14
 START = datetime.datetime(2014, 1, 1)  # the shipped cells' first day
@@ -101,11 +100,6 @@ def reference_day(day, base_c, soc_start, capacity_ah, scale):
         ("R", "rest (random walk)"),
     ]
     return np.array(t), np.array(s), labels
-
-
-def ambient(day, base_c, seconds):
-    season = 8.0 * math.sin(2 * math.pi * (day - 110) / 365.0)
-    return base_c + season + 3.0 * np.sin(2 * math.pi * (np.asarray(seconds) / DAY - 0.375))
 
 
 def segment_label(dsoc):
