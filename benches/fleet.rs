@@ -122,17 +122,19 @@ fn agreement(
         max(&mut plain()),
         within(&mut plain())
     );
-    let worst = checks
-        .iter()
-        .enumerate()
-        .filter(|(_, c)| c.0.is_finite())
-        .max_by(|a, b| a.1.0.abs().total_cmp(&b.1.0.abs()));
-    if let Some((i, c)) = worst
+    let worst = largest(
+        checks
+            .iter()
+            .map(|c| c.0)
+            .enumerate()
+            .filter(|(_, d)| d.is_finite()),
+    );
+    if let Some((i, difference)) = worst
         && let Some(f) = fista[i].schedule.as_ref()
     {
         println!(
-            "  largest difference {:.2e} at {}: FISTA {} iterations, converged {}, stopped by {:?}",
-            c.0, rows[i].id, f.iterations, f.converged, f.stopped_by
+            "  largest difference {difference:.2e} at {}: FISTA {} iterations, converged {}, stopped by {:?}",
+            rows[i].id, f.iterations, f.converged, f.stopped_by
         );
     }
     println!(
@@ -143,17 +145,25 @@ fn agreement(
         max(&mut exact().map(|e| e.1)),
         exact().filter(|e| e.1 <= 1e-6).count()
     );
-    let worst = checks
-        .iter()
-        .enumerate()
-        .filter_map(|(i, c)| c.1.map(|e| (i, e)))
-        .max_by(|a, b| a.1.0.abs().total_cmp(&b.1.0.abs()));
-    if let Some((i, (difference, gap))) = worst {
+    let worst = largest(
+        checks
+            .iter()
+            .enumerate()
+            .filter_map(|(i, c)| c.1.map(|e| (i, e.0))),
+    );
+    if let Some((i, difference)) = worst
+        && let Some((_, gap)) = checks[i].1
+    {
         println!(
             "  largest difference {difference:.2e} at {}: the cone program's gap there {gap:.2e}",
             rows[i].id
         );
     }
+}
+
+/// The session (index) with the largest |difference|.
+fn largest(differences: impl Iterator<Item = (usize, f64)>) -> Option<(usize, f64)> {
+    differences.max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
 }
 
 criterion_group!(benches, fleet);

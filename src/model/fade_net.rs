@@ -10,9 +10,9 @@
 //! x is the cell's state (age, temperature and, if used, throughput in equivalent full
 //! cycles), s the state of charge, c the C-rate. A and B are positive and log-additive in their
 //! inputs ([`super::scale`]): age carries calendar ageing and throughput carries use (without a
-//! throughput input, B reads age and temperature through free terms). f is the paper's PICNN ([`super::picnn`])
-//! with the constant 1 as its non-convex input: convex in c. A positive factor keeps
-//! convexity, so r is convex in (s, c), which are affine in the schedule.
+//! throughput input, B reads age and temperature through free terms). f is the paper's PICNN
+//! ([`super::picnn`]) with the constant 1 as its non-convex input: convex in c. A positive
+//! factor keeps convexity, so r is convex in (s, c), which are affine in the schedule.
 //!
 //! Why exp(κ·s): calendar ageing grows with the state of charge in lithium-ion cells (SEI
 //! growth speeds up as the anode potential drops; Arrhenius/Tafel-like), and capacity data
