@@ -4,6 +4,7 @@ pub mod evaluator;
 pub mod export;
 pub mod fade;
 pub mod fade_net;
+pub mod fixed_input;
 pub mod ids;
 pub mod mlp;
 pub mod normalization;

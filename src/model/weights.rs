@@ -62,7 +62,7 @@ pub fn softplus(a: f64) -> f64 {
 }
 
 /// softplus of a (dual) number, without overflow: a + ln(1 + e⁻ᵃ) for a > 0.
-fn softplus_dual<D: DualNum<Primitive = f64> + Copy>(a: D) -> D {
+pub(crate) fn softplus_dual<D: DualNum<Primitive = f64> + Copy>(a: D) -> D {
     if a.re() > 0.0 {
         a + (-a).exp().ln_1p()
     } else {

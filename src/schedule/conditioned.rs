@@ -16,8 +16,11 @@
 //! ∂J/∂Δeⱼ = w·[Bⱼ·g'(cⱼ)/dt + (κ/σ)·(calⱼ/2 + Σ_{t>j} calₜ)], ∂J/∂P⁺ⱼ = ρ·dt·α⁺ⱼ + k⁺·∂J/∂Δeⱼ,
 //! ∂J/∂P⁻ⱼ = −ρ·dt·α⁻ⱼ − k⁻·∂J/∂Δeⱼ. The Hessian is that of Σₜ [Dₜ·Δeₜ²/2 + hₜ·sₜ²/2] locally,
 //! with Dₜ = w·Bₜ·g''(cₜ)/dt² and hₜ = w·κ²·calₜ/σ² ([`Curvature`]). f, f' and f'' come from
-//! the PICNN's exact forward mode in f64 ([`crate::model::weights::PicnnWeights`]), so
+//! the PICNN's exact forward mode in f64, with its constant x path folded in once
+//! ([`FixedInputPicnn`]), so
 //! values carry no f32 noise.
+
+use num_dual::{Dual2_64, Dual64, DualNum};
 
 use super::feasible::Bounds;
 use super::objective::{Costs, ObjectiveError};
@@ -25,6 +28,7 @@ use super::problem::{SecondOrder, SmoothObjective};
 use super::session::Session;
 use crate::model::evaluator::{CellState, RateEvaluator};
 use crate::model::fade_net::THROUGHPUT_SMOOTHING;
+use crate::model::fixed_input::FixedInputPicnn;
 use crate::model::normalization::Affine;
 use crate::model::weights::FadeWeights;
 
@@ -60,12 +64,14 @@ pub struct Conditioned<'a> {
     /// v − v₀ = dv·c: the normalised C-rate.
     dv: f64,
     v0: f64,
+    /// f(v) = the cycling PICNN at its constant non-convex input.
+    cycling: FixedInputPicnn,
     /// f(v₀) and f'(v₀): the tangent removed from the cycling part.
     tangent: (f64, f64),
 }
 
-/// Value, slope and curvature of a function at one point.
-type Jet = (f64, f64, f64);
+/// Value and slope of a function at one point.
+type Jet1 = (f64, f64);
 
 impl<'a> Conditioned<'a> {
     pub fn new(evaluator: &'a RateEvaluator, session: &Session) -> Self {
@@ -88,6 +94,8 @@ impl<'a> Conditioned<'a> {
             })
             .unzip();
         let v0 = norm.c_zero();
+        let cycling = FixedInputPicnn::new(&weights.cycling, &[1.0]);
+        let tangent = cycling.with_slope(v0);
         let per_interval = |prices: &[f64]| prices.iter().map(|a| a * s.dt_h).collect();
         Self {
             weights,
@@ -104,7 +112,8 @@ impl<'a> Conditioned<'a> {
             kappa: weights.soc_exponent.unwrap_or(0.0),
             dv: 1.0 / norm.c_rate.std,
             v0,
-            tangent: weights.cycling.forward_with_slope(&[1.0], v0),
+            cycling,
+            tangent,
         }
     }
 
@@ -125,19 +134,26 @@ impl<'a> Conditioned<'a> {
         (1.0 - self.rho) * self.fade_price_eur * self.fade_per_output
     }
 
-    /// g(c) with its first and second derivative in the C-rate c (1/h).
-    fn shape(&self, c: f64) -> Jet {
+    /// g(c) for a plain or dual C-rate c (1/h): dual numbers carry g' and g''.
+    fn shape<D: DualNum<Primitive = f64> + Copy>(&self, c: D) -> D {
         let delta = THROUGHPUT_SMOOTHING;
-        let a = self.weights.throughput;
+        let (_, slope0) = self.tangent;
         let root = (c * c + delta * delta).sqrt();
-        let (f0, slope0) = self.tangent;
-        let v = self.v0 + self.dv * c;
-        let (f, df, d2f) = self.weights.cycling.forward_with_curvature(&[1.0], v);
-        (
-            a * (root - delta) + f - f0 - (v - self.v0) * slope0,
-            a * c / root + (df - slope0) * self.dv,
-            a * delta * delta / (root * root * root) + d2f * self.dv * self.dv,
-        )
+        let dv = c * self.dv;
+        (root - delta) * self.weights.throughput + self.cycling.forward(dv + self.v0)
+            - self.tangent.0
+            - dv * slope0
+    }
+
+    /// g'(c).
+    fn shape_slope(&self, c: f64) -> Jet1 {
+        let out = self.shape(Dual64::from_re(c).derivative());
+        (out.re, out.eps)
+    }
+
+    /// g''(c).
+    fn shape_curvature(&self, c: f64) -> f64 {
+        self.shape(Dual2_64::from_re(c).derivative()).v2
     }
 
     /// The C-rate cₜ = Δeₜ/dt and calₜ = Aₜ·exp(κ·yₜ) (network output units) per interval.
@@ -166,7 +182,7 @@ impl<'a> Conditioned<'a> {
     /// θ1, θ2 and the fade of each interval (fraction of Q₀).
     pub fn evaluate(&self, x: &[f64]) -> (Costs, Vec<f64>) {
         let (c_rate, calendar) = self.path(x);
-        let cycling: Vec<f64> = c_rate.iter().map(|&c| self.shape(c).0).collect();
+        let cycling: Vec<f64> = c_rate.iter().map(|&c| self.shape(c)).collect();
         self.costs(x, &calendar, &cycling)
     }
 
@@ -198,7 +214,7 @@ impl<'a> Conditioned<'a> {
             energy_step: c_rate
                 .iter()
                 .zip(&self.cycling_scale)
-                .map(|(&c, b)| w * b * self.shape(c).2 * per_step)
+                .map(|(&c, b)| w * b * self.shape_curvature(c) * per_step)
                 .collect(),
             soc: calendar.iter().map(|cal| w * cal * slope * slope).collect(),
         }
@@ -219,7 +235,7 @@ impl SmoothObjective for Conditioned<'_> {
         let mut gradient = vec![0.0; 2 * steps];
         let mut cycling = vec![0.0; steps];
         for j in (0..steps).rev() {
-            let (g, dg, _) = self.shape(c_rate[j]);
+            let (g, dg) = self.shape_slope(c_rate[j]);
             cycling[j] = g;
             let step = w
                 * (self.cycling_scale[j] * dg / self.dt_h + soc_gain * (0.5 * calendar[j] + later));

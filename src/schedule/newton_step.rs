@@ -21,6 +21,12 @@ use super::feasible::Bounds;
 use super::omega::Columns;
 use super::omega_qp::{OmegaQp, QpFailed, QpSolution};
 
+/// clarabel's duality-gap tolerance for the step. Against 1e-12: 15 % fewer interior-point
+/// iterations (131 → 111 on a week at 15 min, 69 → 59 on the default session), and J at
+/// the end moves by 4e-9 € and 1e-10 € on those; Newton's line search and stopping test
+/// need the step's predicted decrease to ≲ 1e-6 of |J| only.
+const STEP_GAP: f64 = 1e-8;
+
 /// The floor μ relative to J's largest curvature or slope.
 const CURVATURE_FLOOR: f64 = 1e-9;
 
@@ -128,9 +134,12 @@ impl NewtonStep {
             Some(qp) => qp.solve(Some(&values), &q),
             None => {
                 let steps = self.bounds.steps;
-                let qp = self
-                    .qp
-                    .insert(OmegaQp::new(&self.bounds, pattern(steps, values), &q)?);
+                let qp = self.qp.insert(OmegaQp::new(
+                    &self.bounds,
+                    pattern(steps, values),
+                    &q,
+                    STEP_GAP,
+                )?);
                 qp.solve(None, &q)
             }
         }

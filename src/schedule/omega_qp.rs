@@ -11,8 +11,9 @@
 //!
 //! The constraints are built once per session; each solve replaces q and, if given, the
 //! values of P on its fixed sparsity pattern, so one solver (presolve off, as data updates
-//! require) serves every iteration. Tolerances (gap 1e-12, feasibility 1e-11) put the
-//! result inside Ω to ~1e-9; iterative refinement of the KKT solves is off.
+//! require) serves every iteration. The feasibility tolerance 1e-11 puts the result inside
+//! Ω to ~1e-9; the duality-gap tolerance is the caller's ([`OmegaQp::new`]); iterative
+//! refinement of the KKT solves is off.
 
 #![allow(non_snake_case)] // P, A, b: the names of clarabel's problem data
 
@@ -44,12 +45,12 @@ pub struct QpSolution {
     pub exact: bool,
 }
 
-fn settings() -> DefaultSettings<f64> {
+fn settings(gap: f64) -> DefaultSettings<f64> {
     DefaultSettingsBuilder::default()
         .verbose(false)
         .presolve_enable(false)
-        .tol_gap_abs(1e-12)
-        .tol_gap_rel(1e-12)
+        .tol_gap_abs(gap)
+        .tol_gap_rel(gap)
         .tol_feas(1e-11)
         // The KKT systems of these small, well-scaled QPs are solved accurately enough
         // without refinement; it halves the solve time (same optimum to 1e-9, tested).
@@ -61,6 +62,7 @@ fn settings() -> DefaultSettings<f64> {
 /// The reusable QP solver of one session.
 pub struct OmegaQp {
     steps: usize,
+    gap: f64,
     P: CscMatrix<f64>,
     A: CscMatrix<f64>,
     b: Vec<f64>,
@@ -78,9 +80,10 @@ impl std::fmt::Debug for OmegaQp {
 }
 
 impl OmegaQp {
-    /// The QP with the objective ½·zᵀPz + qᵀz (`P` upper triangular, 3T × 3T); later solves
-    /// may change P's values on this pattern.
-    pub fn new(bounds: &Bounds, P: CscMatrix<f64>, q: &[f64]) -> Result<Self, QpFailed> {
+    /// The QP with the objective ½·zᵀPz + qᵀz (`P` upper triangular, 3T × 3T), solved to
+    /// the absolute and relative duality gap `gap`; later solves may change P's values on
+    /// this pattern.
+    pub fn new(bounds: &Bounds, P: CscMatrix<f64>, q: &[f64], gap: f64) -> Result<Self, QpFailed> {
         let steps = bounds.steps;
         let columns = Columns { steps };
         let mut rows = Rows::default();
@@ -91,10 +94,11 @@ impl OmegaQp {
             SupportedConeT::ZeroConeT(steps),
             SupportedConeT::NonnegativeConeT(bound_rows(bounds) * steps),
         ];
-        let solver = DefaultSolver::new(&P, q, &A, &rows.b, &cones, settings())
+        let solver = DefaultSolver::new(&P, q, &A, &rows.b, &cones, settings(gap))
             .map_err(|e| QpFailed::Setup(e.to_string()))?;
         Ok(Self {
             steps,
+            gap,
             P,
             A,
             b: rows.b,
@@ -124,8 +128,15 @@ impl OmegaQp {
         ) {
             // A reused interior-point solver occasionally stalls (InsufficientProgress) where a
             // fresh one succeeds: rebuild it once from the current data before giving up.
-            self.solver = DefaultSolver::new(&self.P, q, &self.A, &self.b, &self.cones, settings())
-                .map_err(|e| QpFailed::Setup(e.to_string()))?;
+            self.solver = DefaultSolver::new(
+                &self.P,
+                q,
+                &self.A,
+                &self.b,
+                &self.cones,
+                settings(self.gap),
+            )
+            .map_err(|e| QpFailed::Setup(e.to_string()))?;
             self.solver.solve();
         }
         match self.solver.solution.status {
