@@ -39,10 +39,6 @@ fn softplus(a: f64) -> f64 {
     if a > 30.0 { a } else { a.exp().ln_1p() }
 }
 
-fn sigmoid(a: f64) -> f64 {
-    1.0 / (1.0 + (-a).exp())
-}
-
 fn numbers(v: &Value) -> Vec<f64> {
     v.as_array()
         .unwrap()
@@ -71,10 +67,10 @@ fn log_scale(scale: &Value, x: &[f64]) -> f64 {
     sum
 }
 
-/// A JSON PICNN with the constant non-convex input 1 at y, and its slope in y.
-fn picnn(net: &Value, y: f64) -> (f64, f64) {
+/// A JSON PICNN with the constant non-convex input 1 at y.
+fn picnn(net: &Value, y: f64) -> f64 {
     let mut u = vec![1.0];
-    let mut z: Option<(Vec<f64>, Vec<f64>)> = None;
+    let mut z: Option<Vec<f64>> = None;
     let x_path = net["x_path"].as_array().unwrap();
     for (i, layer) in net["layers"].as_array().unwrap().iter().enumerate() {
         let y_gate = dense(&layer["y_gate"], &u);
@@ -83,33 +79,22 @@ fn picnn(net: &Value, y: f64) -> (f64, f64) {
             .zip(dense(&layer["u"], &u))
             .map(|(a, b)| a + b)
             .collect();
-        let mut dpre = dense(&layer["y"], &y_gate);
-        if let Some((z_prev, dz_prev)) = &z {
+        if let Some(z_prev) = &z {
             let gate: Vec<f64> = dense(&layer["gate"], &u)
                 .into_iter()
                 .map(|g| g.max(0.0))
                 .collect();
             let gz: Vec<f64> = z_prev.iter().zip(&gate).map(|(z, g)| z * g).collect();
-            let gd: Vec<f64> = dz_prev.iter().zip(&gate).map(|(d, g)| d * g).collect();
             for (p, v) in pre.iter_mut().zip(dense(&layer["z"], &gz)) {
                 *p += v;
             }
-            for (p, v) in dpre.iter_mut().zip(dense(&layer["z"], &gd)) {
-                *p += v;
-            }
         }
-        let dz = pre
-            .iter()
-            .zip(&dpre)
-            .map(|(a, d)| sigmoid(*a) * d)
-            .collect();
-        z = Some((pre.into_iter().map(softplus).collect(), dz));
+        z = Some(pre.into_iter().map(softplus).collect());
         if let Some(step) = x_path.get(i) {
             u = dense(step, &u).into_iter().map(f64::tanh).collect();
         }
     }
-    let (z, dz) = z.unwrap();
-    (z[0], dz[0])
+    z.unwrap()[0]
 }
 
 /// The documented formula, read off the JSON alone.
@@ -131,11 +116,11 @@ fn rate(model: &Value, age: f64, temperature: f64, efc: f64, soc: f64, c_rate: f
     let kappa = model["soc_exponent"].as_f64().unwrap();
     let calendar = (log_scale(&model["calendar_scale"], &x) + kappa * norm("soc", soc)).exp();
     let (y, y0) = (norm("c_rate", c_rate), norm("c_rate", 0.0));
-    let (f, _) = picnn(&model["cycling"], y);
-    let (f0, slope) = picnn(&model["cycling"], y0);
+    let f = |y| picnn(&model["cycling"], y);
     let delta = 0.02;
     let a = model["throughput"].as_f64().unwrap();
-    let shape = a * ((c_rate * c_rate + delta * delta).sqrt() - delta) + f - f0 - (y - y0) * slope;
+    let even = 0.5 * (f(y) + f(2.0 * y0 - y)) - f(y0);
+    let shape = a * ((c_rate * c_rate + delta * delta).sqrt() - delta) + even;
     let cycling = log_scale(&model["cycling_scale"], &x).exp() * shape;
     (calendar + cycling) * n["rate_scale_per_h"].as_f64().unwrap()
 }
@@ -156,7 +141,7 @@ fn exported_json_reproduces_the_f64_model_to_1e9_and_burn_to_f32_precision() {
     );
     assert!(out.status.success(), "{}", common::stderr(&out));
     let model: Value = serde_json::from_str(&std::fs::read_to_string(&out_path).unwrap()).unwrap();
-    assert_eq!(model["format"], "v2g-picnn/2");
+    assert_eq!(model["format"], "v2g-picnn/3");
     assert_eq!(
         model["inputs"]["x"],
         serde_json::json!(["age_days", "temperature_c", "efc"])

@@ -143,8 +143,7 @@ class Problem:
         self.v0 = affine(norm["c_rate"], 0.0)
         self.a = weights["throughput"]
         self.f = Picnn(weights["cycling"])
-        f0, slope0 = jax.value_and_grad(lambda v: self.f.jax(jnp.array([v]))[0])(self.v0)
-        self.tangent = (float(f0), float(slope0))
+        self.f0 = float(self.f.jax(jnp.array([self.v0]))[0])
         self.w = (1 - self.rho) * session["gamma_eur_per_kwh"] * capacity * norm["rate_scale_per_h"] * self.dt
         eta_c = session.get("eta_charge", session.get("eta", 0.9))
         eta_d = session.get("eta_discharge", session.get("eta", 0.9))
@@ -164,8 +163,8 @@ class Problem:
         y = 0.0 if self.soc is None else (0.5 * (previous + e) - self.soc["mean"]) / self.soc["std"]
         c = step / self.dt
         v = self.v0 + c / self.c_std
-        f0, slope0 = self.tangent
-        g = self.a * (jnp.sqrt(c * c + DELTA**2) - DELTA) + self.f.jax(v) - f0 - (v - self.v0) * slope0
+        mirror = 2 * self.v0 - v
+        g = self.a * (jnp.sqrt(c * c + DELTA**2) - DELTA) + 0.5 * (self.f.jax(v) + self.f.jax(mirror)) - self.f0
         theta1 = jnp.sum(self.import_dt * plus - self.export_dt * minus)
         return self.rho * theta1 + self.w * jnp.sum(jnp.exp(self.log_a + self.kappa * y) + self.b * g)
 
@@ -192,9 +191,10 @@ class Problem:
         y = 0 if self.soc is None else (0.5 * (previous + e) - self.soc["mean"]) / self.soc["std"]
         c = step / self.dt
         v = self.v0 + c / self.c_std
-        f0, slope0 = self.tangent
+        mirror = 2 * self.v0 - v
         throughput = cp.norm(cp.vstack([c, DELTA * np.ones(self.steps)]), 2, axis=0) - DELTA
-        g = self.a * throughput + self.f.cvxpy(v, self.steps) - f0 - (v - self.v0) * slope0
+        even = 0.5 * (self.f.cvxpy(v, self.steps) + self.f.cvxpy(mirror, self.steps))
+        g = self.a * throughput + even - self.f0
         theta1 = cp.sum(cp.multiply(self.import_dt, plus) - cp.multiply(self.export_dt, minus))
         wear = cp.sum(cp.exp(self.log_a + self.kappa * y) + cp.multiply(self.b, g))
         return cp.Problem(cp.Minimize(self.rho * theta1 + self.w * wear), self.omega(x)), x

@@ -1,7 +1,7 @@
 //! The exchange form of a trained model (`v2g export`): every weight of both PICNNs with
 //! its shape, the activations, the normalisation and the units, as one JSON document.
 //!
-//! Schema (`format` = `v2g-picnn/2`), with `Dense = {d_in, d_out, weight, bias}` computing
+//! Schema (`format` = `v2g-picnn/3`), with `Dense = {d_in, d_out, weight, bias}` computing
 //! `out = in · W + b`, `W` row-major `[d_in][d_out]`, `bias` absent (null) for W⁽ᶻ⁾ and W⁽ʸ⁾:
 //!
 //! ```text
@@ -13,7 +13,7 @@
 //!   x_path[i]     Dense W̃ᵢ, b̃ᵢ, followed by tanh            (i = 0 … k−2)
 //!   layers[i]     {gate: Dense W⁽ᶻᵘ⁾ᵢ,b⁽ᶻ⁾ᵢ | null, z: Dense W⁽ᶻ⁾ᵢ | null,
 //!                  y_gate: Dense W⁽ʸᵘ⁾ᵢ,b⁽ʸ⁾ᵢ, y: Dense W⁽ʸ⁾ᵢ, u: Dense W⁽ᵘ⁾ᵢ,bᵢ}
-//! output          rate = rate_scale_per_h · (g(x, y_soc) + f(x, y) − f(x, y₀) − (y − y₀)·f'(x, y₀))
+//! output          rate = rate_scale_per_h · (g(x, y_soc) + (f(x, y) + f(x, 2y₀ − y))/2 − f(x, y₀))
 //!                 g = calendar, f = cycling, y₀ = (0 − c_rate.mean)/c_rate.std,
 //!                 y_soc = 0 when soc is not an input; fraction of Q₀ per hour
 //! ```
@@ -24,7 +24,7 @@ use super::fade_net::THROUGHPUT_SMOOTHING;
 use super::normalization::Normalization;
 use super::weights::FadeWeights;
 
-pub const FORMAT: &str = "v2g-picnn/2";
+pub const FORMAT: &str = "v2g-picnn/3";
 
 /// The convex input of each network.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -86,7 +86,7 @@ impl ExportedModel {
                 "log_scale(s) = s.out_bias + Σ_j s.power[j]·x[s.power_columns[j]] + Σ_i Σ_k s.out[i][k]·tanh(x[s.columns[i]]·s.weight[i][k] + s.bias[i][k])".to_string(),
                 "calendar = exp(log_scale(calendar_scale) + soc_exponent·y_soc)   (soc_exponent null: no soc input, the term is 0)".to_string(),
                 "f(y) = the PICNN `cycling` with non-convex input u_0 = [1]: u_{i+1} = tanh(u_i · x_path[i].W + x_path[i].b); z_1 = softplus(layers[0].y(y ⊙ layers[0].y_gate(u_0)) + layers[0].u(u_0)); z_{i+1} = softplus(layers[i].z(z_i ⊙ relu(layers[i].gate(u_i))) + layers[i].y(y ⊙ layers[i].y_gate(u_i)) + layers[i].u(u_i)); f = z_k".to_string(),
-                format!("cycling = exp(log_scale(cycling_scale)) · (throughput·(√(c_rate² + δ²) − δ) + f(y) − f(y0) − (y − y0)·f'(y0)), δ = {THROUGHPUT_SMOOTHING} /h, y0 = y at c_rate = 0"),
+                format!("cycling = exp(log_scale(cycling_scale)) · (throughput·(√(c_rate² + δ²) − δ) + (f(y) + f(2·y0 − y))/2 − f(y0)), δ = {THROUGHPUT_SMOOTHING} /h, y0 = y at c_rate = 0"),
                 "rate_per_h = normalization.rate_scale_per_h · (calendar + cycling)".to_string(),
             ],
             activations: vec![pair("x_path", "tanh"), pair("z", "softplus(a) = ln(1 + e^a)"), pair("gate", "relu")],

@@ -4,9 +4,11 @@
 //! per hour.
 
 use burn::module::Module;
-use burn::tensor::{Device, Tensor, TensorData};
+use std::collections::HashMap;
 
-use super::fade_net::{FadeNet, NetInput};
+use burn::tensor::{Device, Int, Tensor, TensorData};
+
+use super::fade_net::{DistinctRates, FadeNet, NetInput};
 use super::mlp::Mlp;
 use super::normalization::Normalization;
 
@@ -126,27 +128,62 @@ impl Normalization {
         }
     }
 
+    /// The C-rate normalised.
+    fn c_tensor(&self, c: Tensor<2>) -> Tensor<2> {
+        (c - self.c_rate.mean as f32) / self.c_rate.std as f32
+    }
+
     /// Normalised inputs from x (normalised) and raw state-of-charge and C-rate tensors
-    /// `[batch, 1]`; differentiable in both.
+    /// `[batch, 1]`; differentiable in both (every row its own C-rate).
     pub fn input(&self, x: Tensor<2>, soc: Tensor<2>, c: Tensor<2>) -> NetInput {
-        let affine = self.c_rate;
+        let batch = c.dims()[0];
+        let index = Tensor::<1, Int>::arange(0..batch as i64, &c.device());
+        let c_norm = self.c_tensor(c.clone());
         NetInput {
             x,
             soc: self.soc_tensor(soc),
-            c: (c.clone() - affine.mean as f32) / affine.std as f32,
+            rates: DistinctRates {
+                c: c_norm.clone(),
+                c_raw: c.clone(),
+                index,
+            },
+            c: c_norm,
             c_raw: c,
             c_zero: self.c_zero() as f32,
         }
     }
 
-    /// Normalised inputs of raw conditions.
+    /// Normalised inputs of raw conditions, with their distinct C-rates (as f32, the
+    /// network's precision).
     pub fn input_of(&self, conditions: &Conditions, device: &Device) -> NetInput {
         let soc = (0..conditions.len()).map(|i| conditions.soc.get(i).copied().unwrap_or(0.0));
-        self.input(
-            self.x(conditions, device),
-            column(soc, device),
-            column(conditions.c_rate.iter().copied(), device),
-        )
+        let mut seen: HashMap<u32, i64> = HashMap::new();
+        let mut distinct = Vec::new();
+        let index: Vec<i64> = conditions
+            .c_rate
+            .iter()
+            .map(|&c| {
+                let c = c as f32;
+                *seen.entry(c.to_bits()).or_insert_with(|| {
+                    distinct.push(f64::from(c));
+                    distinct.len() as i64 - 1
+                })
+            })
+            .collect();
+        let c_raw = column(distinct.into_iter(), device);
+        let c = column(conditions.c_rate.iter().copied(), device);
+        NetInput {
+            x: self.x(conditions, device),
+            soc: self.soc_tensor(column(soc, device)),
+            rates: DistinctRates {
+                c: self.c_tensor(c_raw.clone()),
+                c_raw,
+                index: Tensor::from_data(TensorData::new(index, [conditions.len()]), device),
+            },
+            c: self.c_tensor(c.clone()),
+            c_raw: c,
+            c_zero: self.c_zero() as f32,
+        }
     }
 }
 

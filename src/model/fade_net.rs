@@ -3,8 +3,8 @@
 //! ```text
 //! r(x, s, c) = scale · ( r_cal(x, s) + r_cyc(x, c) )
 //! r_cal(x, s) = A(age, T) · exp(κ·s)                         > 0, convex and non-decreasing in s (κ ≥ 0)
-//! r_cyc(x, c) = B(efc) · [ a·(√(c² + δ²) − δ) + f(c) − f(0) − c · f'(0) ]
-//!                                                             ≥ 0, convex in c, r_cyc(x, 0) = 0
+//! r_cyc(x, c) = B(efc) · [ a·(√(c² + δ²) − δ) + ½·(f(c) + f(−c)) − f(0) ]
+//!                                                             ≥ 0, convex and even in c, r_cyc(x, 0) = 0
 //! ```
 //!
 //! x is the cell's state (age, temperature and, if used, throughput in equivalent full
@@ -20,20 +20,24 @@
 //! (cells that cycle more also sit lower) and lands on a different steepness from every start.
 //! One exponent, κ = softplus(θ) ≥ 0 in the normalised state of charge, is identified.
 //!
-//! Why the tangent: between two reference discharges a cell ends where it began, so the net
-//! charge ∫c dt of every interval is the same (zero) and a term a(x)·c in the rate cannot be
-//! identified from capacity data. Subtracting f's tangent at c = 0 removes exactly that term:
-//! r_cyc has no linear part at c = 0. It stays convex (f is convex, the tangent affine), and a
-//! convex function minus its tangent is ≥ 0 with its minimum 0 at the tangent point, so
+//! Why the even part ½·(f(c) + f(−c)) − f(0): between two reference discharges a cell ends
+//! where it began, so every interval charges as much as it discharges. A term a(x)·c in the
+//! rate therefore adds the same (zero) to every interval and cannot be identified, and how
+//! the wear splits between charging and discharging is identified only as far as the two
+//! directions' C-rates differ from one interval to the next. Left free, a fit puts the wear
+//! on fast discharges (the drives) and prices slow discharging and all charging at a fraction
+//! of the real cost; a schedule then cycles slowly, as if for free. The even part of f keeps
+//! what the capacities can tell (the growth of wear with the rate) and drops the split that
+//! they cannot. It is convex (a mean of two convex functions of affine maps of c), its slope
+//! at c = 0 is zero (it is even), so minus f(0) it is ≥ 0 with its minimum 0 at c = 0:
 //! cycling never heals the cell and resting costs calendar ageing only. In the normalised
-//! input y = (c − mean)/std the same holds at y₀ = y(c = 0); the slope f'(y₀) is computed
-//! by a forward-mode pass made of tensor operations, so training differentiates through it.
+//! input y = (c − mean)/std, −c is the mirror 2·y₀ − y of y about y₀ = y(c = 0).
 //!
 //! Why the throughput term a·(√(c² + δ²) − δ), a ≥ 0, δ = [`THROUGHPUT_SMOOTHING`]: cycle fade
 //! grows with charge throughput ∫|c| dt whatever the rate, so wear per kWh must not vanish at
-//! low C-rates. The tangent-corrected PICNN alone is flat at c = 0 (zero slope) and makes slow
+//! low C-rates. The even PICNN part alone is flat at c = 0 (zero slope) and makes slow
 //! cycling look free; |c|, smoothed over δ so that the gradient stays continuous, restores
-//! the throughput law. It is symmetric, so it is no free linear term, and convex.
+//! the throughput law. It is even and convex too.
 //!
 //! The scales' terms, and why they are power laws and exponentials, are listed by
 //! [`scale_terms`].
@@ -44,7 +48,7 @@ pub const THROUGHPUT_SMOOTHING: f64 = 0.02;
 use burn::module::{Module, Param};
 use burn::nn::Initializer;
 use burn::tensor::activation::softplus;
-use burn::tensor::{Device, Tensor};
+use burn::tensor::{Device, Int, Tensor};
 
 use super::fade::{TensorReadError, scalar};
 use super::picnn::{Picnn, PicnnConfig};
@@ -115,8 +119,24 @@ pub struct NetInput {
     pub c: Tensor<2>,
     /// `[batch, 1]` C-rate in 1/h.
     pub c_raw: Tensor<2>,
+    /// The batch's C-rates without repeats, where the cycling part is evaluated.
+    pub rates: DistinctRates,
     /// The normalised C-rate of 0.
     pub c_zero: f32,
+}
+
+/// The distinct C-rates of a batch and each row's place among them. The cycling shape depends
+/// on the C-rate alone, so it is evaluated once per distinct value and gathered for the rows:
+/// a lab cell's table of 15 000 rows has fewer than a hundred distinct C-rates (its steps run
+/// at a few fixed currents), an EV cell's about half as many as rows.
+#[derive(Debug, Clone)]
+pub struct DistinctRates {
+    /// `[n, 1]` normalised C-rates.
+    pub c: Tensor<2>,
+    /// `[n, 1]` the same in 1/h.
+    pub c_raw: Tensor<2>,
+    /// `[batch]` each row's index into `c`.
+    pub index: Tensor<1, Int>,
 }
 
 impl FadeNetConfig {
@@ -172,14 +192,19 @@ impl FadeNet {
             log_calendar = log_calendar + input.soc.clone() * kappa;
         }
         let calendar = log_calendar.exp();
-        let f = self.cycling.forward(one.clone(), input.c.clone());
-        let (f0, slope) = self
+        // Both directions of every distinct C-rate in one pass: [c; mirror of c] ([2n, 1]).
+        let rates = &input.rates;
+        let n = rates.c.dims()[0];
+        let mirrored = rates.c.clone().neg() + 2.0 * input.c_zero;
+        let both = self
             .cycling
-            .forward_with_slope(one.clone(), one * input.c_zero);
+            .forward(one.clone(), Tensor::cat(vec![rates.c.clone(), mirrored], 0));
+        let even = (both.clone().narrow(0, 0, n) + both.narrow(0, n, n)) * 0.5;
+        let f0 = self.cycling.forward(one.clone(), one * input.c_zero);
         let a = softplus(self.throughput.val(), 1.0).reshape([1, 1]);
         let delta = THROUGHPUT_SMOOTHING as f32;
-        let hinge = (input.c_raw.clone().powi_scalar(2) + delta * delta).sqrt() - delta;
-        let shape = f - f0 - (input.c.clone() - input.c_zero) * slope + hinge * a;
+        let hinge = (rates.c_raw.clone().powi_scalar(2) + delta * delta).sqrt() - delta;
+        let shape = (even - f0 + hinge * a).select(0, rates.index.clone());
         let cycling = scales.log_cycling.clone().exp() * shape;
         (calendar, cycling)
     }

@@ -12,7 +12,7 @@
 //! which is the same arithmetic as [`PicnnWeights::forward`] with the constant part
 //! computed once.
 
-use num_dual::{Dual64, DualNum};
+use num_dual::DualNum;
 
 use super::weights::{PicnnWeights, softplus_dual};
 
@@ -59,12 +59,6 @@ impl FixedInputPicnn {
             }
         }
         Self { layers }
-    }
-
-    /// f and f' at y.
-    pub fn with_slope(&self, y: f64) -> (f64, f64) {
-        let out = self.forward(Dual64::from_re(y).derivative());
-        (out.re, out.eps)
     }
 
     /// f at y, a plain or dual number (exact forward-mode derivatives).
@@ -145,18 +139,16 @@ mod tests {
         for x in [[0.3, -1.2], [-0.8, 0.5], [2.0, 2.0]] {
             let fixed = FixedInputPicnn::new(&weights, &x);
             for y in [-3.0, -0.4, 0.0, 0.9, 4.0] {
-                let full = weights.forward_with_curvature(&x, y);
-                let folded = fixed.forward(Dual2_64::from_re(y).derivative());
+                let dual = Dual2_64::from_re(y).derivative();
+                let (full, folded) = (weights.forward_dual(&x, dual), fixed.forward(dual));
                 for (a, b) in [
-                    (full.0, folded.re),
-                    (full.1, folded.v1),
-                    (full.2, folded.v2),
+                    (full.re, folded.re),
+                    (full.v1, folded.v1),
+                    (full.v2, folded.v2),
                 ] {
                     assert!((a - b).abs() <= 1e-12 * a.abs().max(1.0), "{a} vs {b}");
                 }
-                assert!((fixed.forward(y) - full.0).abs() <= 1e-12 * full.0.abs().max(1.0));
-                let slope = fixed.with_slope(y);
-                assert!((slope.1 - full.1).abs() <= 1e-12 * full.1.abs().max(1.0));
+                assert!((fixed.forward(y) - full.re).abs() <= 1e-12 * full.re.abs().max(1.0));
             }
         }
     }

@@ -14,6 +14,6 @@ pub mod scale;
 pub mod weights;
 
 pub use fade::{Conditions, FadeModel, RateNet};
-pub use fade_net::{FadeNet, FadeNetConfig, NetInput, StateScales};
+pub use fade_net::{DistinctRates, FadeNet, FadeNetConfig, NetInput, StateScales};
 pub use normalization::{Normalization, OptionalInputs};
 pub use picnn::{Picnn, PicnnConfig};

@@ -16,7 +16,7 @@
 
 use burn::module::Module;
 use burn::nn::{Linear, LinearConfig};
-use burn::tensor::activation::{relu, sigmoid, softplus, tanh};
+use burn::tensor::activation::{relu, softplus, tanh};
 use burn::tensor::{Device, Tensor};
 
 use super::fade::{TensorReadError, values};
@@ -111,39 +111,20 @@ impl Picnn {
     /// - y: `[batch, 1]` normalised convex input
     /// - output: `[batch, width of the last layer]`, ≥ 0 and convex in y
     pub fn forward(&self, x: Tensor<2>, y: Tensor<2>) -> Tensor<2> {
-        self.pass(x, y, false).0
-    }
-
-    /// The output and its derivative in y, `[batch, width]` each (forward-mode through the
-    /// convex path: ∂pre/∂y = W⁽ʸ⁾(W⁽ʸᵘ⁾u + b⁽ʸ⁾) + W⁽ᶻ⁾(∂z/∂y ⊙ gate), ∂z/∂y = σ(pre)·∂pre/∂y).
-    /// Built from tensor operations, so it is itself differentiable by autodiff.
-    pub fn forward_with_slope(&self, x: Tensor<2>, y: Tensor<2>) -> (Tensor<2>, Tensor<2>) {
-        let (z, slope) = self.pass(x, y, true);
-        (z, slope.expect("requested"))
-    }
-
-    fn pass(&self, x: Tensor<2>, y: Tensor<2>, slope: bool) -> (Tensor<2>, Option<Tensor<2>>) {
         let mut u = x;
         let mut z: Option<Tensor<2>> = None;
-        let mut dz: Option<Tensor<2>> = None;
         for (i, layer) in self.layers.iter().enumerate() {
             let y_gate = layer.y_gate.forward(u.clone());
-            let mut pre = layer.y.forward(y.clone() * y_gate.clone()) + layer.u.forward(u.clone());
-            let mut dpre = slope.then(|| layer.y.forward(y_gate));
+            let mut pre = layer.y.forward(y.clone() * y_gate) + layer.u.forward(u.clone());
             if let (Some(z_prev), Some(gate), Some(wz)) = (z, &layer.gate, &layer.z) {
-                let gate = relu(gate.forward(u.clone()));
-                pre = pre + wz.forward(z_prev * gate.clone());
-                if let (Some(d), Some(dz_prev)) = (dpre.take(), dz.take()) {
-                    dpre = Some(d + wz.forward(dz_prev * gate));
-                }
+                pre = pre + wz.forward(z_prev * relu(gate.forward(u.clone())));
             }
-            dz = dpre.map(|d| sigmoid(pre.clone()) * d);
             z = Some(softplus(pre, 1.0));
             if let Some(step) = self.x_path.get(i) {
                 u = tanh(step.forward(u));
             }
         }
-        (z.expect("a PICNN has at least one layer"), dz)
+        z.expect("a PICNN has at least one layer")
     }
 
     /// Projects every W⁽ᶻ⁾ onto the non-negative orthant (after each optimiser step).

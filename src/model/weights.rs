@@ -4,7 +4,7 @@
 //! checks that must not be blurred by f32 rounding (the convexity report). A [`Dense`]
 //! layer computes `out = in · W + b` with `W` stored row-major as `[d_in][d_out]`.
 
-use num_dual::{Dual2_64, Dual64, DualNum};
+use num_dual::DualNum;
 use serde::{Deserialize, Serialize};
 
 use super::scale::ScaleWeights;
@@ -76,21 +76,9 @@ impl PicnnWeights {
         self.forward_dual(x, y)
     }
 
-    /// The output and its derivative in y.
-    pub fn forward_with_slope(&self, x: &[f64], y: f64) -> (f64, f64) {
-        let out = self.forward_dual(x, Dual64::from_re(y).derivative());
-        (out.re, out.eps)
-    }
-
-    /// The output, its slope and its curvature in y.
-    pub fn forward_with_curvature(&self, x: &[f64], y: f64) -> (f64, f64, f64) {
-        let out = self.forward_dual(x, Dual2_64::from_re(y).derivative());
-        (out.re, out.v1, out.v2)
-    }
-
     /// The forward pass with y a (possibly dual) number: the x path, gates and y-gates are
     /// plain f64, only the convex path carries y's derivatives (exact forward mode).
-    fn forward_dual<D: DualNum<Primitive = f64> + Copy>(&self, x: &[f64], y: D) -> D {
+    pub fn forward_dual<D: DualNum<Primitive = f64> + Copy>(&self, x: &[f64], y: D) -> D {
         let mut u = x.to_vec();
         let mut z: Vec<D> = Vec::new();
         for (i, layer) in self.layers.iter().enumerate() {
@@ -152,17 +140,17 @@ impl FadeWeights {
     }
 
     /// The cycling part (before the rate scale) at C-rate `c` (1/h, normalised `y`):
-    /// B(x)·[a·(√(c² + δ²) − δ) + f(y) − f(y₀) − (y − y₀)·f'(y₀)].
+    /// B(x)·[a·(√(c² + δ²) − δ) + ½·(f(y) + f(2y₀ − y)) − f(y₀)].
     pub fn cycling(&self, x: &[f64], c: f64, y: f64, y0: f64) -> f64 {
         self.cycling_scale.log_scale(x).exp() * self.cycling_shape(c, y, y0)
     }
 
-    /// a·(√(c² + δ²) − δ) + f(y) − f(y₀) − (y − y₀)·f'(y₀).
+    /// a·(√(c² + δ²) − δ) + ½·(f(y) + f(2y₀ − y)) − f(y₀): even in c (2y₀ − y is −c).
     pub fn cycling_shape(&self, c: f64, y: f64, y0: f64) -> f64 {
         let delta = super::fade_net::THROUGHPUT_SMOOTHING;
-        let f = self.cycling.forward(&[1.0], y);
-        let (f0, slope) = self.cycling.forward_with_slope(&[1.0], y0);
-        self.throughput * ((c * c + delta * delta).sqrt() - delta) + f - f0 - (y - y0) * slope
+        let f = |y| self.cycling.forward(&[1.0], y);
+        self.throughput * ((c * c + delta * delta).sqrt() - delta) + 0.5 * (f(y) + f(2.0 * y0 - y))
+            - f(y0)
     }
 
     /// The smallest W⁽ᶻ⁾ entry of the cycling PICNN, and κ (both must be ≥ 0).

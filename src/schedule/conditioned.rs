@@ -8,7 +8,7 @@
 //! J(x) = ρ·dt·Σₜ (α⁺ₜ·P⁺ₜ − α⁻ₜ·P⁻ₜ) + w·Σₜ [Aₜ·exp(κ·yₜ) + Bₜ·g(cₜ)]
 //! Δeₜ  = k⁺·P⁺ₜ − k⁻·P⁻ₜ,  cₜ = Δeₜ/dt (the cell's C-rate),  sₜ = (eₜ₋₁ + eₜ)/2,  yₜ = (sₜ − μ)/σ
 //! w    = (1 − ρ)·γ·capacity·dt·scale        (€ per unit of network output and interval)
-//! g(c) = a·(√(c² + δ²) − δ) + f(v) − f(v₀) − (v − v₀)·f'(v₀),  v = v₀ + c/σ_c
+//! g(c) = a·(√(c² + δ²) − δ) + ½·(f(v₀ + c/σ_c) + f(v₀ − c/σ_c)) − f(v₀)
 //! ```
 //!
 //! with α⁺ the import and α⁻ the export price. J depends on the energy path only through
@@ -66,8 +66,8 @@ pub struct Conditioned<'a> {
     v0: f64,
     /// f(v) = the cycling PICNN at its constant non-convex input.
     cycling: FixedInputPicnn,
-    /// f(v₀) and f'(v₀): the tangent removed from the cycling part.
-    tangent: (f64, f64),
+    /// f(v₀): the even part's value at c = 0, removed from the cycling part.
+    f0: f64,
 }
 
 /// Value and slope of a function at one point.
@@ -95,7 +95,7 @@ impl<'a> Conditioned<'a> {
             .unzip();
         let v0 = norm.c_zero();
         let cycling = FixedInputPicnn::new(&weights.cycling, &[1.0]);
-        let tangent = cycling.with_slope(v0);
+        let f0 = cycling.forward(v0);
         let per_interval = |prices: &[f64]| prices.iter().map(|a| a * s.dt_h).collect();
         Self {
             weights,
@@ -113,7 +113,7 @@ impl<'a> Conditioned<'a> {
             dv: 1.0 / norm.c_rate.std,
             v0,
             cycling,
-            tangent,
+            f0,
         }
     }
 
@@ -137,12 +137,11 @@ impl<'a> Conditioned<'a> {
     /// g(c) for a plain or dual C-rate c (1/h): dual numbers carry g' and g''.
     fn shape<D: DualNum<Primitive = f64> + Copy>(&self, c: D) -> D {
         let delta = THROUGHPUT_SMOOTHING;
-        let (_, slope0) = self.tangent;
         let root = (c * c + delta * delta).sqrt();
         let dv = c * self.dv;
-        (root - delta) * self.weights.throughput + self.cycling.forward(dv + self.v0)
-            - self.tangent.0
-            - dv * slope0
+        (root - delta) * self.weights.throughput
+            + (self.cycling.forward(dv + self.v0) + self.cycling.forward(-dv + self.v0)) * 0.5
+            - self.f0
     }
 
     /// g'(c).

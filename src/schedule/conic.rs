@@ -1,6 +1,6 @@
 //! The schedule problem solved exactly as an exponential-cone program (clarabel).
 //!
-//! For a fixed x per interval the model is A(x)·exp(κ·sₜ) + B(x)·[f(cₜ) − tangent] with
+//! For a fixed x per interval the model is A(x)·exp(κ·sₜ) + B(x)·[½·(f(cₜ) + f(−cₜ)) − f(0)] with
 //! constant positive factors A, B, the state of charge sₜ = (eₜ₋₁ + eₜ)/2 and the PICNN f of
 //! the cell's C-rate cₜ = (k⁺·P⁺ₜ − k⁻·P⁻ₜ)/dt. The calendar part is one exponential cone per interval,
 //! (log A + κ·sₜ, 1, t) ∈ K_exp. f is a composition in its y of softplus units whose
@@ -15,10 +15,11 @@
 //!
 //! with K_exp = {(x, y, z) : y·e^{x/y} ≤ z}. preⱼ = Σₘ W⁽ᶻ⁾ₘⱼ·gateₘ·s_{prev,m} + aⱼ·Pₜ + bⱼ
 //! is affine in the variables (the x path, the gates and the y scaling are constants of the
-//! interval, and y is affine in P⁺, P⁻ or e). The cycling part subtracts f's tangent at c = 0,
-//! B·[f(y₀) + (y − y₀)·f'(y₀)]: a constant and a term linear in Pₜ,
-//! computed in f64 from the weights, so the program stays exact. Minimising
-//! ρ·dt·Σ(α⁺ₜ·P⁺ₜ − α⁻ₜ·P⁻ₜ) + (1−ρ)·γ·capacity·dt·scale·Σₜ (Aₜ·s_cal,t + Bₜ·s_cyc,t − tangentₜ) pushes every s onto
+//! interval, and y is affine in P⁺, P⁻ or e). The even part takes two copies of f per
+//! interval, one at y and one at its mirror 2y₀ − y (the C-rate −cₜ), each at half the
+//! weight; B·f(y₀) is a constant computed in f64 from the weights, so the program stays
+//! exact. Minimising
+//! ρ·dt·Σ(α⁺ₜ·P⁺ₜ − α⁻ₜ·P⁻ₜ) + (1−ρ)·γ·capacity·dt·scale·Σₜ (Aₜ·s_cal,t + Bₜ·(s⁺_cyc,t + s⁻_cyc,t)/2 − Bₜ·f(y₀)) pushes every s onto
 //! its softplus, since each output is non-decreasing in every s. clarabel returns the primal
 //! objective and a dual bound (both shifted by J's constant part): their gap certifies
 //! global optimality. A network with a negative W⁽ᶻ⁾ is refused: the program would bound a
@@ -183,17 +184,16 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
         next: columns.len(),
     };
     let mut outputs = Vec::with_capacity(2 * steps);
-    // q's coefficients on P⁺ (the tangent's slope per unit of y − y₀) and J's constant part.
-    let mut tangent_q = vec![0.0; steps];
+    // J's constant part.
     let mut constant = 0.0;
-    let (f0, slope) = weights.cycling.forward_with_slope(&[1.0], y0);
+    let f0 = weights.cycling.forward(&[1.0], y0);
     let kappa = weights.soc_exponent.unwrap_or(0.0);
     // Throughput epigraphs: (w, cₜ, δ) ∈ SOC, i.e. w ≥ √(c² + δ²), with w's cost.
     let delta = crate::model::fade_net::THROUGHPUT_SMOOTHING;
     let mut throughput_cones: Vec<(usize, usize, f64)> = Vec::new();
     // Calendar epigraphs: (log A + κ·y_soc, 1, t_cal) ∈ K_exp, with t_cal's cost.
     let mut calendar_cones: Vec<(Affine, usize, f64)> = Vec::new();
-    for (t, tangent) in tangent_q.iter_mut().enumerate() {
+    for t in 0..steps {
         let x = evaluator.x(&CellState {
             age_days: s.age_days,
             temperature_c: session.temperature_c[t],
@@ -228,14 +228,19 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
         } else {
             constant += price * log_a.exp();
         }
-        // Cycling part: B(x)·[f(y) − f(y₀) − (y − y₀)·f'(y₀)].
+        // Cycling part: B(x)·[½·(f(y) + f(2y₀ − y)) − f(y₀)].
         let b = weights.cycling_scale.log_scale(&x).exp();
-        let c_y = Affine {
-            terms: vec![(columns.plus(t), dy_plus), (columns.minus(t), -dy_minus)],
-            constant: y0,
-        };
-        outputs.push((epigraphs.network(&weights.cycling, &[1.0], &c_y), price * b));
-        *tangent = -price * b * slope;
+        for sign in [1.0, -1.0] {
+            let c_y = Affine {
+                terms: vec![
+                    (columns.plus(t), sign * dy_plus),
+                    (columns.minus(t), -sign * dy_minus),
+                ],
+                constant: y0,
+            };
+            let output = epigraphs.network(&weights.cycling, &[1.0], &c_y);
+            outputs.push((output, 0.5 * price * b));
+        }
         constant -= price * b * f0;
         if weights.throughput > 0.0 {
             let w = epigraphs.next;
@@ -252,10 +257,8 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
 
     let mut q = vec![0.0; n];
     for t in 0..steps {
-        q[columns.plus(t)] =
-            s.rho * session.import_eur_per_kwh[t] * s.dt_h + tangent_q[t] * dy_plus;
-        q[columns.minus(t)] =
-            -s.rho * session.export_eur_per_kwh[t] * s.dt_h - tangent_q[t] * dy_minus;
+        q[columns.plus(t)] = s.rho * session.import_eur_per_kwh[t] * s.dt_h;
+        q[columns.minus(t)] = -s.rho * session.export_eur_per_kwh[t] * s.dt_h;
     }
     for &(output, cost) in &outputs {
         q[output] = cost;
