@@ -216,6 +216,9 @@ def main():
     parser.add_argument("--v2g", default="target/release/v2g", help="the v2g binary")
     parser.add_argument("--repeats", type=int, default=30)
     parser.add_argument("--json", action="store_true")
+    parser.add_argument("--match-settings", action="store_true",
+                        help="give Clarabel in Python v2g's settings (iterative refinement off; the "
+                             "projection at v2g's tolerances) instead of Clarabel's defaults")
     args = parser.parse_args()
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -247,15 +250,20 @@ def main():
         projection = cp.Problem(cp.Minimize(cp.sum_squares(z - target)), problem.omega(z))
         point = x_v2g + 0.5
 
+        # v2g's settings: src/schedule/projection.rs with omega_qp.rs, and src/schedule/conic.rs.
+        projection_settings = dict(iterative_refinement_enable=False, tol_gap_abs=1e-12,
+                                   tol_gap_rel=1e-12, tol_feas=1e-11) if args.match_settings else {}
+        conic_settings = dict(iterative_refinement_enable=False) if args.match_settings else {}
+
         def python_iteration():
             value, grad = value_and_grad(point)
             grad.block_until_ready()
             target.value = point - 1.0 * np.asarray(grad)
-            projection.solve(solver=cp.CLARABEL)
+            projection.solve(solver=cp.CLARABEL, **projection_settings)
 
         def cvxpy_exact():
             program, x = problem.cone_program()
-            program.solve(solver=cp.CLARABEL)
+            program.solve(solver=cp.CLARABEL, **conic_settings)
             return program
 
         python_iteration()  # jit compilation and CVXPY's first canonicalisation

@@ -324,6 +324,11 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
     ));
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
+        // Iterative refinement off: the default session's program takes 35 instead of 80 ms
+        // at the same tolerances (gap 5.9e-8 against 2.4e-8, Newton's J within 6e-10 of it
+        // either way); on the 1000-session fleet bench the gap is ≤ 1e-6 on 991 sessions
+        // instead of 989, and at most 1.3e-5 of |J| instead of 1.8e-4.
+        .iterative_refinement_enable(false)
         .build()
         .expect("valid clarabel settings");
     let mut solver = DefaultSolver::new(&P, &q, &A, &rows.b, &cones, settings)
