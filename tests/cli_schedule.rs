@@ -469,6 +469,11 @@ fn rates_show_calendar_and_cycling_parts() {
         assert!(f("cycling_per_h") >= 0.0 && f("calendar_per_h") > 0.0);
         if f("c_rate") == 0.0 {
             assert_eq!(f("cycling_per_h"), 0.0);
+            assert!(row["cycling_per_efc"].is_null());
+        } else {
+            // One equivalent full cycle takes 2/|c| hours at the rate c.
+            let per_efc = f("cycling_per_h") * 2.0 / f("c_rate").abs();
+            assert!((f("cycling_per_efc") - per_efc).abs() <= 1e-12 * per_efc);
         }
     }
     assert!(out_dir.join("rates.png").is_file());

@@ -23,7 +23,8 @@ Usage (outside CI; needs a release build and a trained checkpoint):
 
 Prints one row per case and a summary, and exits 1 if any ratio lies outside 1 +- tolerance.
 `--random N` checks N cases drawn from wide ranges (see `random_cases`) instead of the five
-named ones; `--parts` adds where the fade comes from on both sides.
+named ones, `--beyond` four cars older than the training cells (3-8 years); `--parts` adds
+where the fade comes from on both sides.
 """
 
 import argparse
@@ -153,6 +154,14 @@ CASES = [
     ("8m-temperate", 240, 16.0, 2.0, 20.0, "2024-10-09T07:00:00Z", 0.5, 0.7),
 ]
 
+# Cars older than the training cells (two years): the model extrapolates in age and throughput.
+BEYOND_CASES = [
+    ("3y-mild", 1095, 14.0, 2.0, 18.0, "2024-04-10T07:00:00Z", 0.5, 0.7),
+    ("4y-hot", 1460, 25.0, 4.0, 33.0, "2024-08-12T08:00:00Z", 0.4, 0.7),
+    ("5y-warm", 1825, 20.0, 3.0, 24.0, "2024-07-03T08:00:00Z", 0.45, 0.8),
+    ("8y-cool", 2900, 10.0, 1.0, 12.0, "2024-02-05T07:00:00Z", 0.5, 0.75),
+]
+
 
 def random_cases(n, seed):
     """n cases drawn from wide ranges: age 30-720 d, climate 6-26 °C, 0-6 V2G hours per
@@ -182,6 +191,8 @@ def main():
     parser.add_argument("--random", type=int, metavar="N", default=0,
                         help="check N cases drawn at random (see random_cases) instead of the five named ones")
     parser.add_argument("--seed", type=int, default=2026, help="seed of --random")
+    parser.add_argument("--beyond", action="store_true",
+                        help="check four cars of 3-8 years (BEYOND_CASES), older than the training cells")
     parser.add_argument("--model", default=CELL_MODEL,
                         help="BLAST-Lite cell model class (for a checkpoint trained on cells of "
                              "another chemistry, e.g. from make_ev_cell.py --model)")
@@ -191,7 +202,9 @@ def main():
     repo = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     prices = os.path.join(repo, "data/prices/nl_day_ahead_hourly_utc.csv")
     rows, ok = [], True
-    cases = random_cases(args.random, args.seed) if args.random > 0 else CASES
+    if args.random > 0 and args.beyond:
+        parser.error("--random and --beyond choose different cases: give one of them")
+    cases = random_cases(args.random, args.seed) if args.random > 0 else BEYOND_CASES if args.beyond else CASES
     for i, (label, days, base_c, v2g_h, session_c, start, e0, e_des) in enumerate(cases):
         cell, efc = aged_cell(days, base_c, v2g_h, seed=100 + i, reference_tests=args.reference_tests,
                               model=args.model)

@@ -4,9 +4,10 @@ Ages a BLAST-Lite cell through an EV history as `blast_check.py` does, then repl
 windows on copies of it, each one symmetric cycle from the window's top state of charge down
 by a depth d and back at a C-rate c (one state update per window, as the check's sessions
 have), and prints the generator's cycling fade per equivalent full cycle (EFC = Σ|Δsoc|/2 = d)
-beside the checkpoint's, 2·r_cyc(c)/|c| from `v2g rates --json` at the same age, throughput
-and temperature (the model's cycling part is even in c, so a cycle of depth d at rate c costs
-2·r_cyc(c)·d/c). A second table compares the calendar rate at rest over the state of charge.
+beside the checkpoint's `cycling_per_efc` from `v2g rates --json` (2·r_cyc(c)/|c|) at the same
+age, throughput and temperature (the model's cycling part is even in c, so a cycle of depth d
+at rate c costs d times that). A second table compares the calendar rate at rest over the
+state of charge.
 
 Usage (outside CI; needs a release build and a trained checkpoint):
 
@@ -73,7 +74,7 @@ def main():
         cells = []
         for rate in RATES:
             _, _, cycling = true_fade(cell, start, cycle_path(args.top, depth, rate, steps), STEP_H, temps)
-            model = 2 * at_top[round(rate, 6)]["cycling_per_h"] / rate
+            model = at_top[round(rate, 6)]["cycling_per_efc"]
             cells.append(f"{cycling / depth:9.2e} | {model:9.2e}")
         print(f"{depth:6.2f} " + " ".join(f"{c:>21}" for c in cells))
     print("\ncalendar fade per hour at rest, generator | v2g")

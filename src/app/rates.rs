@@ -1,5 +1,6 @@
 //! `v2g rates`: what a checkpoint believes: r, r_cal and r_cyc over C-rates from −1.5 to 1.5
-//! at one cell state, and a plot of r at three ages.
+//! at one cell state, the cycling fade per equivalent full cycle, and a plot of r at three
+//! ages.
 
 use std::path::Path;
 
@@ -18,6 +19,9 @@ struct Row {
     #[serde(flatten)]
     parts: RateParts,
     rate_per_h: f64,
+    /// Cycling fade per equivalent full cycle at this rate, 2·r_cyc/|c| (one EFC takes
+    /// 2/|c| hours); none at rest.
+    cycling_per_efc: Option<f64>,
 }
 
 /// C-rates −1.5, −1.4, …, 1.5.
@@ -42,6 +46,7 @@ pub fn run(checkpoint: &Path, query: &RateQuery, out: &Path, json: bool) -> Resu
                 c_rate: c,
                 parts,
                 rate_per_h: parts.total_per_h(),
+                cycling_per_efc: (c != 0.0).then(|| 2.0 * parts.cycling_per_h / c.abs()),
             }
         })
         .collect();
@@ -126,12 +131,17 @@ pub fn run(checkpoint: &Path, query: &RateQuery, out: &Path, json: bool) -> Resu
                     format!("{:.4e}", r.rate_per_h),
                     format!("{:.4e}", r.parts.calendar_per_h),
                     format!("{:.4e}", r.parts.cycling_per_h),
+                    r.cycling_per_efc
+                        .map_or_else(|| "—".to_string(), |v| format!("{v:.4e}")),
                 ]
             })
             .collect();
         println!(
             "{}",
-            report::table(&["C-rate /h", "r /h", "r_cal /h", "r_cyc /h"], &body)
+            report::table(
+                &["C-rate /h", "r /h", "r_cal /h", "r_cyc /h", "r_cyc per EFC"],
+                &body
+            )
         );
         println!("{} written", png.display());
     }
