@@ -52,7 +52,8 @@ pub enum Algorithm {
     /// Projected Newton on J in f64 (fast).
     #[default]
     Newton,
-    /// Accelerated projected gradient with burn's autodiff gradient (the reference path).
+    /// Accelerated projected gradient with burn's autodiff gradient and J in f64 (the
+    /// reference path).
     Fista,
 }
 
@@ -247,7 +248,13 @@ impl<'a> Scheduler<'a> {
             Method::Fista {
                 objective,
                 projector,
-            } => pgd::solve(&**objective, projector, &start, &self.fista)?,
+            } => {
+                let reference = problem::ExactValues {
+                    values: &prepared.objective,
+                    gradients: &**objective,
+                };
+                pgd::solve(&reference, projector, &start, &self.fista)?
+            }
         };
         let solve_ms = clock.elapsed().as_secs_f64() * 1e3;
         // Interior-point residue (|P| < 1e-9 kW) is no power at all.

@@ -8,10 +8,10 @@
 //! `LIPSCHITZ_DECAY` (0.9), so that it follows J's local curvature, which varies by orders of
 //! magnitude between cycling and idle intervals, instead of keeping the largest value met
 //! (with a monotone L, the classic O(1/k²) bound: 131 iterations on the default session
-//! against 40, and 822 instead of 877 of the fleet bench's 1000 sessions within 1e-6 of
-//! projected Newton). Restarts (momentum reset when the step turns against it) keep it fast
-//! on the strongly convex pieces. The stopping test is the norm of the gradient mapping
-//! G(y) = L·(y − u⁺), zero exactly at a minimiser.
+//! against 40 at the former tolerance 1e-6, and 822 instead of 877 of the fleet bench's
+//! 1000 sessions within 1e-6 of projected Newton). Restarts (momentum reset when the step
+//! turns against it) keep it fast on the strongly convex pieces. The stopping test is the
+//! norm of the gradient mapping G(y) = L·(y − u⁺), zero exactly at a minimiser.
 
 use std::time::{Duration, Instant};
 
@@ -26,13 +26,14 @@ use super::problem::{Project, SmoothObjective};
 pub struct PgdSettings {
     /// Most iterations (default 1000: the tighter tolerance needs more on curved sessions).
     pub max_iterations: usize,
-    /// Stop when ‖G‖ ≤ tolerance·max(1, ‖∇J(u₀)‖) (default 1e-6: this method is the
-    /// reference the fast path is checked against; at 1e-5 it stopped 4e-6–1e-5 above the
-    /// certified optimum in J on the default session, at 1e-6 about 5e-8 above).
+    /// Stop when ‖G‖ ≤ tolerance·max(1, ‖∇J(u₀)‖) (default 1e-7: this method is the
+    /// reference the fast path is checked against; with f64 values and a shrinking L, at 1e-6
+    /// 901 of the fleet bench's 1000 sessions ended within 1e-6 of projected Newton in J, the
+    /// worst 4.3e-5 above; at 1e-7, 973, the worst 9.2e-6 above, and 971 converged).
     pub tolerance: f64,
-    /// Accuracy of one projection, kW (default 1e-5, clarabel at the projector's
-    /// tolerances): ‖G‖ = L·‖y − u⁺‖ cannot be resolved below L times it, so the stopping
-    /// test also accepts ‖G‖ ≤ L·projection_accuracy_kw.
+    /// Accuracy of one projection, kW (default 1e-8; clarabel at the projector's
+    /// tolerances lands within about 1e-9 kW): ‖G‖ = L·‖y − u⁺‖ cannot be resolved below L
+    /// times it, so the stopping test also accepts ‖G‖ ≤ L·projection_accuracy_kw.
     pub projection_accuracy_kw: f64,
     /// Longest first gradient step, kW (default 1e4: far beyond any charger's range).
     pub max_step_kw: f64,
@@ -42,8 +43,8 @@ impl Default for PgdSettings {
     fn default() -> Self {
         Self {
             max_iterations: 1000,
-            tolerance: 1e-6,
-            projection_accuracy_kw: 1e-5,
+            tolerance: 1e-7,
+            projection_accuracy_kw: 1e-8,
             max_step_kw: 1e4,
         }
     }
@@ -121,6 +122,11 @@ impl SolveResult {
 
 /// Most doublings of the Lipschitz estimate in one step-size search (2⁶⁰ ≈ 1e18).
 const MAX_DOUBLINGS: u32 = 60;
+
+/// Slack of the descent test relative to |J(y)|: rounding of J's f64 values. With values
+/// through burn's f32 network the slack had to be 1e-6 (their noise is ~1e-7), which let
+/// the iterates stall up to that far above the optimum.
+const VALUE_SLACK: f64 = 1e-12;
 
 /// Factor on L before each iteration's backtracking, so that L follows the local curvature
 /// down again after a curved stretch (a failed test doubles it).
@@ -234,9 +240,9 @@ pub fn solve(
                 ));
             }
             let model = fy + dot(&gy, &step) + 0.5 * lipschitz * dot(&step, &step);
-            // The network runs in f32: values carry ~1e-7 relative noise, so the test allows
-            // a slack well above it (1e-6 relative) rather than doubling L on noise.
-            if f_candidate <= model + 1e-6 * fy.abs().max(1e-3) {
+            // Values are f64 (the reference path's gradient is f32, its values are not): the
+            // slack only absorbs rounding.
+            if f_candidate <= model + VALUE_SLACK * fy.abs().max(1e-3) {
                 break (candidate, f_candidate, step);
             }
             lipschitz *= 2.0;

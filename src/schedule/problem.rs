@@ -22,3 +22,22 @@ pub trait SecondOrder: SmoothObjective {
 pub trait Project {
     fn project(&mut self, v: &[f64]) -> Result<QpSolution, QpFailed>;
 }
+
+/// J's values from one implementation and its gradient from another: the reference path
+/// takes ∇J from burn's autodiff (f32) and J from the f64 evaluator, whose values the
+/// backtracking test can compare to 1e-12 instead of burn's ~1e-7 noise.
+pub struct ExactValues<'o, V, G> {
+    pub values: &'o V,
+    pub gradients: &'o G,
+}
+
+impl<V: SmoothObjective, G: SmoothObjective> SmoothObjective for ExactValues<'_, V, G> {
+    fn value(&self, power_kw: &[f64]) -> Result<f64, ObjectiveError> {
+        self.values.value(power_kw)
+    }
+
+    fn value_and_gradient(&self, power_kw: &[f64]) -> Result<(f64, Vec<f64>), ObjectiveError> {
+        let (_, gradient) = self.gradients.value_and_gradient(power_kw)?;
+        Ok((self.values.value(power_kw)?, gradient))
+    }
+}
