@@ -24,12 +24,15 @@ use super::problem::{Project, SmoothObjective};
 /// Iteration limits and tolerances.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PgdSettings {
-    /// Most iterations (default 1000: the tighter tolerance needs more on curved sessions).
+    /// Most iterations (default 3000: at 1000, 29 of the fleet bench's 1000 sessions stopped
+    /// there; at 3000 all converge, the most in 456 iterations where J ended furthest from
+    /// projected Newton's).
     pub max_iterations: usize,
     /// Stop when ‖G‖ ≤ tolerance·max(1, ‖∇J(u₀)‖) (default 1e-7: this method is the
     /// reference the fast path is checked against; with f64 values and a shrinking L, at 1e-6
     /// 901 of the fleet bench's 1000 sessions ended within 1e-6 of projected Newton in J, the
-    /// worst 4.3e-5 above; at 1e-7, 973, the worst 9.2e-6 above, and 971 converged).
+    /// worst 4.3e-5 above; at 1e-7, 973 within 1000 iterations, 993 within 3000, the worst
+    /// 6.5e-6 above).
     pub tolerance: f64,
     /// Accuracy of one projection, kW (default 1e-8; clarabel at the projector's
     /// tolerances lands within about 1e-9 kW): ‖G‖ = L·‖y − u⁺‖ cannot be resolved below L
@@ -42,7 +45,7 @@ pub struct PgdSettings {
 impl Default for PgdSettings {
     fn default() -> Self {
         Self {
-            max_iterations: 1000,
+            max_iterations: 3000,
             tolerance: 1e-7,
             projection_accuracy_kw: 1e-8,
             max_step_kw: 1e4,
