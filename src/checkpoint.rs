@@ -182,6 +182,7 @@ pub fn fade_net_config(model: &ModelConfig, n_x: usize) -> FadeNetConfig {
         hidden: model.hidden.clone(),
         scale_width: model.scale_width(),
         soc: model.optional_inputs().soc,
+        depth: model.depth_wear(),
     }
 }
 

@@ -178,13 +178,13 @@ pub struct ModelConfig {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub scale_width: Option<usize>,
     /// The model's inputs: `age_days`, `temperature_c` and `c_rate` always, `efc`
-    /// (throughput, non-convex) and `soc` (state of charge, convex in the calendar part)
-    /// if listed.
+    /// (throughput, non-convex), `soc` (state of charge, convex in the calendar part) and
+    /// `depth` (each day's swing of the state of charge, convex; needs `efc`) if listed.
     pub inputs: Vec<String>,
 }
 
 /// Every input a model may take, in the order they are listed.
-pub const INPUTS: [&str; 5] = ["age_days", "temperature_c", "efc", "soc", "c_rate"];
+pub const INPUTS: [&str; 6] = ["age_days", "temperature_c", "efc", "soc", "depth", "c_rate"];
 /// The inputs every model takes.
 const REQUIRED_INPUTS: [&str; 3] = ["age_days", "temperature_c", "c_rate"];
 
@@ -212,6 +212,11 @@ impl ModelConfig {
             efc: has("efc"),
             soc: has("soc"),
         }
+    }
+
+    /// Whether each day's depth of cycling adds wear.
+    pub fn depth_wear(&self) -> bool {
+        self.inputs.iter().any(|i| i == "depth")
     }
 }
 
@@ -337,7 +342,14 @@ impl TrainConfig {
             return Err(invalid(
                 "model.inputs",
                 format!("{inputs:?}"),
-                "each of age_days, temperature_c, c_rate once, optionally efc and soc",
+                "each of age_days, temperature_c, c_rate once, optionally efc, soc and depth",
+            ));
+        }
+        if self.model.depth_wear() && !self.model.optional_inputs().efc {
+            return Err(invalid(
+                "model.inputs",
+                format!("{inputs:?}"),
+                "add efc: the depth term scales with the cycling factor B(efc), which needs the throughput input",
             ));
         }
         match self.model.scale_width {

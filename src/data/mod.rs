@@ -8,6 +8,7 @@ pub mod prepare;
 pub mod reference;
 pub mod tables;
 pub mod usage;
+pub mod windows;
 
 pub use cell::{Cell, Step};
 pub use error::DataError;

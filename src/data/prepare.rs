@@ -1,7 +1,7 @@
 //! `v2g prepare`: cell files → per-cell tables under the processed folder, cached.
 //!
-//! Per cell `<processed>/<name>/` holds `steps.csv`, `references.csv`, `usage.csv` and
-//! `manifest.json` (written last). The tables are stale when the manifest is missing, was
+//! Per cell `<processed>/<name>/` holds `steps.csv`, `references.csv`, `usage.csv`,
+//! `windows.csv` and `manifest.json` (written last). The tables are stale when the manifest is missing, was
 //! made by another table format or binning, or records another size or modification time
 //! of the source file.
 
@@ -19,10 +19,11 @@ use super::tables::{
     REFERENCES_SCHEMA, curve_from_table, read_csv, reference_table, step_table, write_csv,
 };
 use super::usage::{Binning, USAGE_SCHEMA, UsageTable, pieces};
+use super::windows::{WINDOW_SCHEMA, WindowTable};
 use crate::fsio;
 
 /// Version of the table layout; bump when the derived tables change meaning.
-const TABLE_FORMAT: u32 = 3;
+const TABLE_FORMAT: u32 = 4;
 
 /// What identifies the source a cell's tables were derived from (not its path, so that the
 /// same file named relatively or absolutely shares its tables).
@@ -78,12 +79,14 @@ struct Manifest {
     summary: CellSummary,
 }
 
-/// A cell as training and evaluation use it: its capacity curve and its usage table.
+/// A cell as training and evaluation use it: its capacity curve, its usage table and its
+/// daily depths.
 #[derive(Debug, Clone)]
 pub struct PreparedCell {
     pub summary: CellSummary,
     pub curve: CapacityCurve,
     pub usage: UsageTable,
+    pub windows: WindowTable,
 }
 
 /// Folder of a cell's tables: `<stem>-<digest>`, the digest a CRC-32 of the cell's absolute
@@ -122,6 +125,7 @@ pub fn prepare_cell(processed: &Path, source: &Path, binning: Binning) -> Result
     let usage = UsageTable::build(&cell, &curve, binning)
         .with_context(|| format!("{}: cannot aggregate usage", source.display()))?;
     let raw = pieces(&cell, &curve);
+    let windows = WindowTable::build(&raw, &curve.boundaries_s(), curve.origin_s());
     let (t_min, t_max) = min_max(raw.iter().map(|p| p.temperature_c));
     let (c_min, c_max) = min_max(raw.iter().map(|p| p.c_rate));
     let summary = CellSummary {
@@ -143,6 +147,7 @@ pub fn prepare_cell(processed: &Path, source: &Path, binning: Binning) -> Result
     write_csv(&dir.join("steps.csv"), &mut step_table(&cell)?)?;
     write_csv(&dir.join("references.csv"), &mut reference_table(&curve)?)?;
     write_csv(&dir.join("usage.csv"), &mut usage.to_frame()?)?;
+    write_csv(&dir.join("windows.csv"), &mut windows.to_frame()?)?;
     let manifest = Manifest {
         fingerprint,
         summary: summary.clone(),
@@ -152,6 +157,7 @@ pub fn prepare_cell(processed: &Path, source: &Path, binning: Binning) -> Result
         summary,
         curve,
         usage,
+        windows,
     })
 }
 
@@ -165,10 +171,13 @@ pub fn load_prepared(processed: &Path, source: &Path, binning: Binning) -> Resul
         .with_context(|| format!("{}: malformed references table", dir.display()))?;
     let usage = UsageTable::from_frame(&read_csv(&dir.join("usage.csv"), &USAGE_SCHEMA)?)
         .with_context(|| format!("{}: malformed usage table", dir.display()))?;
+    let windows = WindowTable::from_frame(&read_csv(&dir.join("windows.csv"), &WINDOW_SCHEMA)?)
+        .with_context(|| format!("{}: malformed windows table", dir.display()))?;
     Ok(PreparedCell {
         summary: manifest.summary,
         curve,
         usage,
+        windows,
     })
 }
 

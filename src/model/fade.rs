@@ -37,6 +37,11 @@ pub fn scalar<const D: usize>(t: Tensor<D>) -> Result<f64, TensorReadError> {
 pub trait RateNet: Module + Clone + Send + 'static {
     /// `[batch, 1]`.
     fn rate(&self, input: &NetInput) -> Tensor<2>;
+    /// The depth wear of 24-h windows `[windows, 1]` from their normalised x and depths;
+    /// None for a network without a depth term.
+    fn window_wear(&self, _x: Tensor<2>, _depth: Tensor<2>) -> Option<Tensor<2>> {
+        None
+    }
     /// Restores the network's constraints after an optimiser step.
     fn project(self) -> Self {
         self
@@ -47,6 +52,9 @@ impl RateNet for FadeNet {
     fn rate(&self, input: &NetInput) -> Tensor<2> {
         let (calendar, cycling) = self.parts(input);
         calendar + cycling
+    }
+    fn window_wear(&self, x: Tensor<2>, depth: Tensor<2>) -> Option<Tensor<2>> {
+        FadeNet::window_wear(self, x, depth)
     }
     fn project(self) -> Self {
         self.clamp_convex_weights()
@@ -191,6 +199,30 @@ impl<N: RateNet> FadeModel<N> {
     /// Fade rate `[batch, 1]` (fraction of Q₀ per hour).
     pub fn rate_of(&self, input: &NetInput) -> Tensor<2> {
         self.net.rate(input) * self.norm.rate_scale_per_h as f32
+    }
+
+    /// The depth fade of windows `[windows, 1]` (fraction of Q₀ each) from their normalised
+    /// x and depths; None without a depth term.
+    pub fn window_fade_of(&self, x: Tensor<2>, depth: Tensor<2>) -> Option<Tensor<2>> {
+        Some(self.net.window_wear(x, depth)? * self.norm.rate_scale_per_h as f32)
+    }
+
+    /// The depth fade of each window of raw conditions (`c_rate` and `soc` unread) with its
+    /// depth (fraction of Q₀); zeros without a depth term.
+    pub fn window_fades(
+        &self,
+        conditions: &Conditions,
+        depth: &[f64],
+        device: &Device,
+    ) -> Result<Vec<f64>, TensorReadError> {
+        if conditions.is_empty() {
+            return Ok(Vec::new());
+        }
+        let x = self.norm.x(conditions, device);
+        match self.window_fade_of(x, column(depth.iter().copied(), device)) {
+            Some(fade) => values(fade),
+            None => Ok(vec![0.0; depth.len()]),
+        }
     }
 
     /// Fade rates of raw conditions (fraction of Q₀ per hour).

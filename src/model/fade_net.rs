@@ -39,11 +39,34 @@
 //! cycling look free; |c|, smoothed over δ so that the gradient stays continuous, restores
 //! the throughput law. It is even and convex too.
 //!
+//! Why a depth term: cycle fade grows with the depth of the cycles, not only with the
+//! charge and the rate. With `depth` among the inputs each 24-h window of use adds
+//!
+//! ```text
+//! w(x, D) = B(efc) · β · ((D + ε)^γ − ε^γ)        β > 0, γ ≥ 1, ε = DEPTH_SMOOTHING
+//! ```
+//!
+//! with D = max s − min s the window's swing of the state of charge ([`crate::data::windows`]).
+//! (D + ε)^γ is convex and non-decreasing for D ≥ 0 and D is convex in the schedule (a max
+//! minus a min of affine maps), so w is convex in the schedule; it is 0 for a window at rest
+//! and grows with the depth. Without it, the rate terms price a cycle by its C-rate alone and
+//! a shallow cycle costs as much per kWh as a deep one, which the cell models of lithium-ion
+//! cells (and the cells that generated the shipped data) contradict: there, wear per
+//! equivalent full cycle grows about 27-fold from a depth of 0.05 to 0.6 at any rate.
+//!
 //! The scales' terms, and why they are power laws and exponentials, are listed by
 //! [`scale_terms`].
 
 /// δ of the smoothed throughput term, 1/h: below it, |c| is rounded off quadratically.
 pub const THROUGHPUT_SMOOTHING: f64 = 0.02;
+
+/// ε of the depth term, per unit of state of charge: keeps its curvature finite at D = 0
+/// (for γ < 2) and gives the shallowest swings a slope γ·ε^(γ−1) > 0.
+pub const DEPTH_SMOOTHING: f64 = 0.01;
+
+/// β's unit: a window's depth wear is β·((D + ε)^γ − ε^γ) hours of the cycling scale B, and
+/// β = DEPTH_HOURS·exp(θ) starts at one day's worth.
+pub const DEPTH_HOURS: f64 = 24.0;
 
 use burn::module::{Module, Param};
 use burn::nn::Initializer;
@@ -53,7 +76,7 @@ use burn::tensor::{Device, Int, Tensor};
 use super::fade::{TensorReadError, scalar};
 use super::picnn::{Picnn, PicnnConfig};
 use super::scale::{AdditiveScale, TermSpec, Trend, additive_scale};
-use super::weights::FadeWeights;
+use super::weights::{DepthWeights, FadeWeights};
 
 /// Architecture of a [`FadeNet`].
 #[derive(Debug, Clone, PartialEq)]
@@ -66,6 +89,8 @@ pub struct FadeNetConfig {
     pub scale_width: usize,
     /// Whether the state of charge is an input (the calendar exponent κ).
     pub soc: bool,
+    /// Whether each window's depth of cycling adds wear (β, γ).
+    pub depth: bool,
 }
 
 /// The terms of the calendar and the cycling scale over x = (age, temperature, efc).
@@ -106,6 +131,9 @@ pub struct FadeNet {
     /// θ of a = softplus(θ), the wear per unit of |c|.
     throughput: Param<Tensor<1>>,
     cycling: Picnn,
+    /// (θ_β, θ_γ) of β = DEPTH_HOURS·exp(θ_β) and γ = 1 + softplus(θ_γ), present when the
+    /// depth of cycling is an input.
+    depth: Option<Param<Tensor<1>>>,
 }
 
 /// Normalised inputs of a batch.
@@ -154,6 +182,9 @@ impl FadeNetConfig {
             cycling_scale: additive_scale(&cycling_terms, self.scale_width, device),
             throughput: Initializer::Zeros.init_with([1], Some(1), Some(1), device),
             cycling: convex.init(device),
+            depth: self
+                .depth
+                .then(|| Initializer::Zeros.init_with([2], Some(1), Some(1), device)),
         }
     }
 }
@@ -209,6 +240,18 @@ impl FadeNet {
         (calendar, cycling)
     }
 
+    /// The depth wear w(x, D) of windows (before the rate scale), `[windows, 1]`, from their
+    /// normalised x `[windows, n_x]` and depths D `[windows, 1]`; None without a depth term.
+    pub fn window_wear(&self, x: Tensor<2>, depth: Tensor<2>) -> Option<Tensor<2>> {
+        let theta = self.depth.as_ref()?.val();
+        let beta = (theta.clone().narrow(0, 0, 1).exp() * DEPTH_HOURS as f32).reshape([1, 1]);
+        let gamma = (softplus(theta.narrow(0, 1, 1), 1.0) + 1.0).reshape([1, 1]);
+        let eps = DEPTH_SMOOTHING as f32;
+        // (D + ε)^γ − ε^γ as exp(γ·ln(D + ε)) − exp(γ·ln ε): differentiable in γ.
+        let swing = ((depth + eps).log() * gamma.clone()).exp() - (gamma * eps.ln()).exp();
+        Some(self.cycling_scale.log_scale(x).exp() * swing * beta)
+    }
+
     /// Projects every W⁽ᶻ⁾ of the cycling PICNN onto the non-negative orthant.
     pub fn clamp_convex_weights(self) -> Self {
         Self {
@@ -226,6 +269,17 @@ impl FadeNet {
             cycling_scale: self.cycling_scale.weights()?,
             throughput: positive(&self.throughput)?,
             cycling: self.cycling.weights()?,
+            depth: self
+                .depth
+                .as_ref()
+                .map(|theta| -> Result<DepthWeights, TensorReadError> {
+                    let theta = super::fade::values(theta.val())?;
+                    Ok(DepthWeights {
+                        beta: DEPTH_HOURS * theta[0].exp(),
+                        gamma: 1.0 + super::weights::softplus(theta[1]),
+                    })
+                })
+                .transpose()?,
         })
     }
 }

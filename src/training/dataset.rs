@@ -4,11 +4,13 @@
 //! For cell c with usage rows n (duration hₙ, interval kₙ) the predicted cumulative fade after
 //! interval a is Σ_{n : kₙ ≤ a} r(conditionsₙ)·hₙ; its measured value is 1 − Q_{a+1}/Q₀.
 //! Stacking all cells' intervals gives `cumulative = M · r` with M[(c,a), n] = hₙ·[kₙ ≤ a],
-//! one matrix product per evaluation.
+//! one matrix product per evaluation. A model with a depth term adds `W · w`, the depth fade
+//! w of each 24-h window m counted by W[(c,a), m] = [kₘ ≤ a].
 
 use burn::tensor::{Device, Tensor, TensorData};
 
 use crate::data::PreparedCell;
+use crate::model::fade::column;
 use crate::model::{Conditions, FadeModel, NetInput, Normalization, RateNet};
 
 /// The usage rows of a set of cells with the targets of their capacity curves.
@@ -20,6 +22,11 @@ pub struct FadeTargets {
     input: NetInput,
     /// `[intervals, rows]`: hours of each row counted in each cumulative fade.
     accumulate: Tensor<2>,
+    /// `[windows, n_x]` normalised x and `[windows, 1]` depth of every 24-h window.
+    window_x: Tensor<2>,
+    window_depth: Tensor<2>,
+    /// `[intervals, windows]`: 1 where a window's fade counts in a cumulative fade.
+    accumulate_windows: Tensor<2>,
     /// `[intervals, 1]`: measured cumulative fade.
     measured: Tensor<2>,
     /// Root-mean-square of the measured cumulative fades: the loss is in units of it.
@@ -28,17 +35,24 @@ pub struct FadeTargets {
 
 impl FadeTargets {
     pub fn new(cells: &[&PreparedCell], norm: &Normalization, device: &Device) -> Self {
+        use crate::training::evaluate::{conditions as row_conditions, window_conditions};
         let mut conditions = Conditions::default();
+        let mut windows = Conditions::default();
+        let mut depth = Vec::new();
         let mut measured = Vec::new();
-        let mut blocks: Vec<(usize, usize, &PreparedCell)> = Vec::new(); // (first row, first interval, cell)
+        // (first row, first window, first interval, cell)
+        let mut blocks: Vec<(usize, usize, usize, &PreparedCell)> = Vec::new();
         for cell in cells {
-            blocks.push((conditions.len(), measured.len(), cell));
-            conditions.extend(&crate::training::evaluate::conditions(cell));
+            blocks.push((conditions.len(), windows.len(), measured.len(), cell));
+            conditions.extend(&row_conditions(cell));
+            windows.extend(&window_conditions(cell));
+            depth.extend_from_slice(&cell.windows.depth);
             measured.extend(cell.curve.relative().iter().skip(1).map(|q| 1.0 - q));
         }
-        let (rows, intervals) = (conditions.len(), measured.len());
+        let (rows, n_windows, intervals) = (conditions.len(), windows.len(), measured.len());
         let mut accumulate = vec![0.0f32; intervals * rows];
-        for (first_row, first_interval, cell) in blocks {
+        let mut accumulate_windows = vec![0.0f32; intervals * n_windows];
+        for (first_row, first_window, first_interval, cell) in blocks {
             let n_intervals = cell.curve.references.len() - 1;
             for (i, (&k, &h)) in cell
                 .usage
@@ -51,6 +65,11 @@ impl FadeTargets {
                     accumulate[(first_interval + a) * rows + first_row + i] = h as f32;
                 }
             }
+            for (m, &k) in cell.windows.interval.iter().enumerate() {
+                for a in (k as usize)..n_intervals {
+                    accumulate_windows[(first_interval + a) * n_windows + first_window + m] = 1.0;
+                }
+            }
         }
         let scale = (measured.iter().map(|m| m * m).sum::<f64>() / intervals.max(1) as f64)
             .sqrt()
@@ -59,6 +78,12 @@ impl FadeTargets {
             input: norm.input_of(&conditions, device),
             conditions,
             accumulate: Tensor::from_data(TensorData::new(accumulate, [intervals, rows]), device),
+            window_x: norm.x(&windows, device),
+            window_depth: column(depth.into_iter(), device),
+            accumulate_windows: Tensor::from_data(
+                TensorData::new(accumulate_windows, [intervals, n_windows]),
+                device,
+            ),
             measured: Tensor::from_data(
                 TensorData::new(
                     measured.iter().map(|&m| m as f32).collect::<Vec<_>>(),
@@ -73,7 +98,11 @@ impl FadeTargets {
     /// Normalised mean squared error of the cumulative fade: mean(((M·r − measured)/scale)²).
     pub fn loss<N: RateNet>(&self, model: &FadeModel<N>) -> Tensor<1> {
         let rate = model.rate_of(&self.input);
-        let error = (self.accumulate.clone().matmul(rate) - self.measured.clone()) / self.scale;
+        let mut predicted = self.accumulate.clone().matmul(rate);
+        if let Some(wear) = model.window_fade_of(self.window_x.clone(), self.window_depth.clone()) {
+            predicted = predicted + self.accumulate_windows.clone().matmul(wear);
+        }
+        let error = (predicted - self.measured.clone()) / self.scale;
         (error.clone() * error).mean()
     }
 }

@@ -23,13 +23,32 @@ pub fn conditions(cell: &PreparedCell) -> Conditions {
     }
 }
 
-/// The capacity curve (Ah, one value per reference) implied by per-row fade rates.
-pub fn predicted_capacity(cell: &PreparedCell, rates: &[f64]) -> Vec<f64> {
+/// Raw conditions of a cell's 24-h windows (at rest: C-rate and state of charge 0, unread
+/// by the depth term).
+pub fn window_conditions(cell: &PreparedCell) -> Conditions {
+    let w = &cell.windows;
+    Conditions {
+        age_days: w.age_days.clone(),
+        temperature_c: w.temperature_c.clone(),
+        efc: w.efc.clone(),
+        soc: vec![0.0; w.len()],
+        c_rate: vec![0.0; w.len()],
+    }
+}
+
+/// The capacity curve (Ah, one value per reference) implied by per-row fade rates and the
+/// depth fade of each window (fraction of Q₀).
+pub fn predicted_capacity(cell: &PreparedCell, rates: &[f64], window_fades: &[f64]) -> Vec<f64> {
     let intervals = cell.curve.references.len() - 1;
     let mut fade = vec![0.0; intervals];
     for ((&k, &h), r) in cell.usage.interval.iter().zip(&cell.usage.hours).zip(rates) {
         if let Some(f) = fade.get_mut(k as usize) {
             *f += r * h;
+        }
+    }
+    for (&k, w) in cell.windows.interval.iter().zip(window_fades) {
+        if let Some(f) = fade.get_mut(k as usize) {
+            *f += w;
         }
     }
     let q0 = cell.curve.initial_ah();
@@ -59,15 +78,16 @@ pub struct CellScore {
     pub predicted_ah: Vec<f64>,
 }
 
-/// Scores per-row `rates` (fraction of Q₀ per hour) on `cell`.
-pub fn score(cell: &PreparedCell, rates: &[f64]) -> Result<CellScore> {
+/// Scores per-row `rates` (fraction of Q₀ per hour) and per-window depth fades (fraction of
+/// Q₀; empty: none) on `cell`.
+pub fn score(cell: &PreparedCell, rates: &[f64], window_fades: &[f64]) -> Result<CellScore> {
     let measured: Vec<f64> = cell
         .curve
         .references
         .iter()
         .map(|r| r.capacity_ah)
         .collect();
-    let predicted = predicted_capacity(cell, rates);
+    let predicted = predicted_capacity(cell, rates, window_fades);
     let fit =
         Fit::of(&measured, &predicted).with_context(|| format!("cell {}", cell.summary.name))?;
     Ok(CellScore {

@@ -4,7 +4,7 @@ use anyhow::Result;
 use burn::tensor::Device;
 use serde::{Deserialize, Serialize};
 
-use super::evaluate::{CellScore, ConvexityReport, conditions, mean_r2, score};
+use super::evaluate::{CellScore, ConvexityReport, conditions, mean_r2, score, window_conditions};
 use crate::data::PreparedCell;
 use crate::model::evaluator::RateEvaluator;
 use crate::model::mlp::Mlp;
@@ -33,13 +33,19 @@ pub struct Evaluation {
     pub convexity: ConvexityReport,
 }
 
+/// Per-row rates and per-window depth fades of a cell.
+type Fades = (Vec<f64>, Vec<f64>);
+
 fn report(
     cells: &[&PreparedCell],
-    rates: impl Fn(&PreparedCell) -> Result<Vec<f64>>,
+    fades: impl Fn(&PreparedCell) -> Result<Fades>,
 ) -> Result<ModelReport> {
     let cells = cells
         .iter()
-        .map(|c| score(c, &rates(c)?))
+        .map(|c| {
+            let (rates, windows) = fades(c)?;
+            score(c, &rates, &windows)
+        })
         .collect::<Result<Vec<_>>>()?;
     Ok(ModelReport {
         r2_mean: mean_r2(&cells),
@@ -50,8 +56,13 @@ fn report(
 fn network<N: RateNet>(
     model: &FadeModel<N>,
     device: &Device,
-) -> impl Fn(&PreparedCell) -> Result<Vec<f64>> {
-    move |cell| Ok(model.rates(&conditions(cell), device)?)
+) -> impl Fn(&PreparedCell) -> Result<Fades> {
+    move |cell| {
+        Ok((
+            model.rates(&conditions(cell), device)?,
+            model.window_fades(&window_conditions(cell), &cell.windows.depth, device)?,
+        ))
+    }
 }
 
 /// Scores the PICNN and both baselines on `cells`; the models must live on `device`.
@@ -66,7 +77,9 @@ pub fn evaluate(
         picnn: report(cells, network(picnn, device))?,
         baselines: BaselineReports {
             mlp: report(cells, network(mlp, device))?,
-            constant: report(cells, |c| Ok(vec![constant_rate; c.usage.len()]))?,
+            constant: report(cells, |c| {
+                Ok((vec![constant_rate; c.usage.len()], Vec::new()))
+            })?,
         },
         convexity: ConvexityReport::check(&RateEvaluator::new(picnn)?),
     })
