@@ -18,10 +18,14 @@
 //! with Dₜ = w·Bₜ·g''(cₜ)/dt² and hₜ = w·κ²·calₜ/σ² ([`Curvature`]). f, f' and f'' come from
 //! the PICNN's exact forward mode in f64, with its constant x path folded in once
 //! ([`FixedInputPicnn`]), so
-//! values carry no f32 noise.
+//! values carry no f32 noise. A model with a depth term adds w_D·Σ_w B_w·β·((D_w + ε)^γ − ε^γ)
+//! over the session's 24-h windows, w_D = (1 − ρ)·γ·capacity·scale ([`super::depth`]); its
+//! gradient in the energies eₜ enters ∂J/∂Δeⱼ as Σ_{t>j} ∂/∂eₜ, its Hessian per window
+//! ([`Curvature::depth`]).
 
 use num_dual::{Dual2_64, Dual64, DualNum};
 
+use super::depth::{DepthWindows, WindowCurvature};
 use super::feasible::Bounds;
 use super::objective::{Costs, ObjectiveError};
 use super::problem::{SecondOrder, SmoothObjective};
@@ -40,6 +44,9 @@ pub struct Curvature {
     pub energy_step: Vec<f64>,
     /// ∂²J/∂sₜ² of the calendar part in the mean state of charge sₜ, € per pu².
     pub soc: Vec<f64>,
+    /// The depth term's Hessian in the energies e₀ … e_T of each window, € per pu² (empty
+    /// without one).
+    pub depth: Vec<WindowCurvature>,
 }
 
 /// J of one session, ready to evaluate.
@@ -68,6 +75,10 @@ pub struct Conditioned<'a> {
     cycling: FixedInputPicnn,
     /// f(v₀): the even part's value at c = 0, removed from the cycling part.
     f0: f64,
+    /// The depth term's windows (absent: the model has none).
+    depth: Option<DepthWindows>,
+    /// scale: relative fade per unit of network output of a window's depth term.
+    depth_fade_per_output: f64,
 }
 
 /// Value and slope of a function at one point.
@@ -85,7 +96,7 @@ impl<'a> Conditioned<'a> {
                 efc: s.efc.unwrap_or(0.0),
             })
         });
-        let (log_calendar, cycling_scale) = states
+        let (log_calendar, cycling_scale): (Vec<f64>, Vec<f64>) = states
             .map(|x| {
                 (
                     weights.calendar_scale.log_scale(&x),
@@ -97,6 +108,7 @@ impl<'a> Conditioned<'a> {
         let cycling = FixedInputPicnn::new(&weights.cycling, &[1.0]);
         let f0 = cycling.forward(v0);
         let per_interval = |prices: &[f64]| prices.iter().map(|a| a * s.dt_h).collect();
+        let depth = DepthWindows::new(weights.depth, &cycling_scale, s.dt_h);
         Self {
             weights,
             bounds: Bounds::of(session),
@@ -114,6 +126,8 @@ impl<'a> Conditioned<'a> {
             v0,
             cycling,
             f0,
+            depth,
+            depth_fade_per_output: norm.rate_scale_per_h,
         }
     }
 
@@ -132,6 +146,26 @@ impl<'a> Conditioned<'a> {
     /// € per unit of network output in one interval in J: w.
     fn wear_weight(&self) -> f64 {
         (1.0 - self.rho) * self.fade_price_eur * self.fade_per_output
+    }
+
+    /// € per unit of network output of a window's depth term in J: w_D.
+    fn depth_weight(&self) -> f64 {
+        (1.0 - self.rho) * self.fade_price_eur * self.depth_fade_per_output
+    }
+
+    /// The depth fade of each 24-h window (fraction of Q₀; empty without a depth term).
+    pub fn depth_fade(&self, x: &[f64]) -> Vec<f64> {
+        self.depth.as_ref().map_or_else(Vec::new, |d| {
+            let wear = d.wear(&self.bounds.energy(x));
+            wear.iter().map(|w| w * self.depth_fade_per_output).collect()
+        })
+    }
+
+    /// The depth of each 24-h window (smooth extremes; empty without a depth term).
+    pub fn depths(&self, x: &[f64]) -> Vec<f64> {
+        self.depth
+            .as_ref()
+            .map_or_else(Vec::new, |d| d.depths(&self.bounds.energy(x)))
     }
 
     /// g(c) for a plain or dual C-rate c (1/h): dual numbers carry g' and g''.
@@ -178,15 +212,23 @@ impl<'a> Conditioned<'a> {
         self.soc.map_or(0.0, |a| 1.0 / a.std)
     }
 
-    /// θ1, θ2 and the fade of each interval (fraction of Q₀).
+    /// θ1, θ2 and the rate fade of each interval (fraction of Q₀); θ2 includes the depth
+    /// fade ([`Self::depth_fade`]).
     pub fn evaluate(&self, x: &[f64]) -> (Costs, Vec<f64>) {
         let (c_rate, calendar) = self.path(x);
         let cycling: Vec<f64> = c_rate.iter().map(|&c| self.shape(c)).collect();
-        self.costs(x, &calendar, &cycling)
+        let depth: f64 = self.depth_fade(x).iter().sum();
+        self.costs(x, &calendar, &cycling, depth)
     }
 
-    /// θ1, θ2 and the fade per interval from calₜ and g(cₜ).
-    fn costs(&self, x: &[f64], calendar: &[f64], cycling: &[f64]) -> (Costs, Vec<f64>) {
+    /// θ1, θ2 and the fade per interval from calₜ, g(cₜ) and the total depth fade.
+    fn costs(
+        &self,
+        x: &[f64],
+        calendar: &[f64],
+        cycling: &[f64],
+        depth_fade: f64,
+    ) -> (Costs, Vec<f64>) {
         let fade: Vec<f64> = calendar
             .iter()
             .zip(cycling)
@@ -198,7 +240,7 @@ impl<'a> Conditioned<'a> {
         let sold: f64 = minus.iter().zip(&self.export_dt).map(|(p, a)| p * a).sum();
         let costs = Costs {
             v2g_cost_eur: bought - sold,
-            degradation_cost_eur: self.fade_price_eur * fade.iter().sum::<f64>(),
+            degradation_cost_eur: self.fade_price_eur * (fade.iter().sum::<f64>() + depth_fade),
         };
         (costs, fade)
     }
@@ -209,6 +251,17 @@ impl<'a> Conditioned<'a> {
         let slope = self.kappa * self.soc_slope();
         let (c_rate, calendar) = self.path(x);
         let per_step = 1.0 / (self.dt_h * self.dt_h);
+        let wd = self.depth_weight();
+        let depth = self.depth.as_ref().map_or_else(Vec::new, |d| {
+            d.curvature(&self.bounds.energy(x))
+                .into_iter()
+                .map(|c| WindowCurvature {
+                    spread: wd * c.spread,
+                    bend: wd * c.bend,
+                    ..c
+                })
+                .collect()
+        });
         Curvature {
             energy_step: c_rate
                 .iter()
@@ -216,6 +269,7 @@ impl<'a> Conditioned<'a> {
                 .map(|(&c, b)| w * b * self.shape_curvature(c) * per_step)
                 .collect(),
             soc: calendar.iter().map(|cal| w * cal * slope * slope).collect(),
+            depth,
         }
     }
 }
@@ -230,19 +284,31 @@ impl SmoothObjective for Conditioned<'_> {
         let (c_rate, calendar) = self.path(x);
         let soc_gain = self.kappa * self.soc_slope();
         let steps = c_rate.len();
+        let (depth_units, depth_gradient) = match &self.depth {
+            Some(d) => d.gradient(&self.bounds.energy(x)),
+            None => (0.0, vec![0.0; steps + 1]),
+        };
+        let wd = self.depth_weight();
+        let mut later_depth = 0.0; // Σ_{t>j} ∂(depth term)/∂eₜ
         let mut later = 0.0; // Σ_{t>j} calₜ
         let mut gradient = vec![0.0; 2 * steps];
         let mut cycling = vec![0.0; steps];
         for j in (0..steps).rev() {
             let (g, dg) = self.shape_slope(c_rate[j]);
             cycling[j] = g;
+            later_depth += depth_gradient[j + 1];
             let step = w
-                * (self.cycling_scale[j] * dg / self.dt_h + soc_gain * (0.5 * calendar[j] + later));
+                * (self.cycling_scale[j] * dg / self.dt_h + soc_gain * (0.5 * calendar[j] + later))
+                + wd * later_depth;
             gradient[j] = self.rho * self.import_dt[j] + self.bounds.charge_gain * step;
             gradient[steps + j] = -self.rho * self.export_dt[j] - self.bounds.discharge_gain * step;
             later += calendar[j];
         }
-        let value = self.costs(x, &calendar, &cycling).0.objective(self.rho);
+        let depth_fade = depth_units * self.depth_fade_per_output;
+        let value = self
+            .costs(x, &calendar, &cycling, depth_fade)
+            .0
+            .objective(self.rho);
         Ok((value, gradient))
     }
 }

@@ -24,6 +24,19 @@
 //! objective and a dual bound (both shifted by J's constant part): their gap certifies
 //! global optimality. A network with a negative W⁽ᶻ⁾ is refused: the program would bound a
 //! different, relaxed problem.
+//!
+//! A depth term ([`super::depth`]) adds per 24-h window of N energies eᵢ the smooth extremes
+//! as epigraphs, hi ≥ max_τ(e) and lo ≤ min_τ(e), and the swing's power:
+//!
+//! ```text
+//! Σᵢ exp((eᵢ − hi)/τ) ≤ N:  (eᵢ − hi, τ, uᵢ) ∈ K_exp,  Σᵢ uᵢ ≤ N·τ       (and lo alike)
+//! t ≥ (hi − lo + ε)^γ:       (t, 1, hi − lo + ε) ∈ K_pow(1/γ)
+//! ```
+//!
+//! with K_pow(α) = {(x, y, z) : x^α·y^(1−α) ≥ |z|}, and w_D·B_w·β·t in the objective. The
+//! cost grows with hi − lo, so the optimum puts hi and lo on the extremes: exact again. The
+//! perspective form (x, τ, u) keeps the cones' entries of the order of the energies: with
+//! ((eᵢ − hi)/τ, 1, u) clarabel stalls (InsufficientProgress on the default session).
 
 #![allow(non_snake_case)] // P, q, A, b: the names of clarabel's problem data
 
@@ -35,10 +48,12 @@ use clarabel::solver::{
 };
 use serde::Serialize;
 
+use super::depth::{DEPTH_SOFTNESS, DepthWindows};
 use super::feasible::Bounds;
 use super::omega::{Columns, Rows, bound_rows};
 use super::session::Session;
 use crate::model::evaluator::{CellState, RateEvaluator};
+use crate::model::fade_net::DEPTH_SMOOTHING;
 use crate::model::weights::PicnnWeights;
 use crate::model::{FadeModel, FadeNet};
 
@@ -53,6 +68,18 @@ pub enum ConicError {
     Setup(String),
     #[error("the exponential-cone program ended with clarabel status {status:?}")]
     Failed { status: SolverStatus },
+}
+
+/// The cone rows of one window's depth term: its energies (a variable, or the constant e₀),
+/// the epigraph variables and the cost of t.
+struct DepthCones {
+    energies: Vec<Affine>,
+    high: usize,
+    low: usize,
+    /// (uᵢ, vᵢ) per energy.
+    weights: Vec<(usize, usize)>,
+    power: usize,
+    gamma: f64,
 }
 
 /// The conic solve: a schedule, its certificate and clarabel's account of it.
@@ -250,6 +277,55 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
             constant -= cost * delta;
         }
     }
+    // Depth term: per window hi, lo, (u, v) per energy and t, with t's cost.
+    let mut depth_cones: Vec<DepthCones> = Vec::new();
+    let mut depth_costs: Vec<(usize, f64)> = Vec::new();
+    let cycling_scale: Vec<f64> = (0..steps)
+        .map(|t| {
+            let x = evaluator.x(&CellState {
+                age_days: s.age_days,
+                temperature_c: session.temperature_c[t],
+                efc: s.efc.unwrap_or(0.0),
+            });
+            weights.cycling_scale.log_scale(&x).exp()
+        })
+        .collect();
+    if let Some(windows) = DepthWindows::new(weights.depth, &cycling_scale, s.dt_h) {
+        let depth_price = (1.0 - s.rho) * s.gamma_eur_per_kwh * s.capacity_kwh * norm.rate_scale_per_h;
+        let d = windows.weights();
+        for (points, b) in windows.points().iter().zip(windows.scale()) {
+            let energies: Vec<Affine> = points
+                .clone()
+                .map(|i| match i {
+                    0 => Affine {
+                        terms: Vec::new(),
+                        constant: s.e0,
+                    },
+                    i => Affine {
+                        terms: vec![(e(i - 1), 1.0)],
+                        constant: 0.0,
+                    },
+                })
+                .collect();
+            let first = epigraphs.next;
+            let weights_uv = (0..energies.len())
+                .map(|i| (first + 2 + 2 * i, first + 3 + 2 * i))
+                .collect();
+            let power = first + 2 + 2 * energies.len();
+            epigraphs.next = power + 1;
+            let cost = depth_price * b * d.beta;
+            depth_costs.push((power, cost));
+            constant -= cost * DEPTH_SMOOTHING.powf(d.gamma);
+            depth_cones.push(DepthCones {
+                energies,
+                high: first,
+                low: first + 1,
+                weights: weights_uv,
+                power,
+                gamma: d.gamma,
+            });
+        }
+    }
     let Epigraphs {
         units: exp_rows,
         next: n,
@@ -268,6 +344,9 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
     }
     for &(w, _, cost) in &throughput_cones {
         q[w] = cost;
+    }
+    for &(t, cost) in &depth_costs {
+        q[t] = cost;
     }
 
     let mut rows = Rows::default();
@@ -307,6 +386,32 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
         );
         rows.push(&[], delta);
     }
+    let tau = DEPTH_SOFTNESS;
+    for window in &depth_cones {
+        // (eᵢ − hi, τ, uᵢ) and (lo − eᵢ, τ, vᵢ) ∈ K_exp.
+        for (energy, &(u, v)) in window.energies.iter().zip(&window.weights) {
+            for (extreme, sign, weight) in [(window.high, 1.0, u), (window.low, -1.0, v)] {
+                let mut first: Vec<(usize, f64)> = energy
+                    .terms
+                    .iter()
+                    .map(|&(col, coef)| (col, -sign * coef))
+                    .collect();
+                first.push((extreme, sign));
+                rows.push(&first, sign * energy.constant);
+                rows.push(&[], tau);
+                rows.push(&[(weight, -1.0)], 0.0);
+            }
+        }
+        let n_points = window.energies.len() as f64;
+        let us: Vec<(usize, f64)> = window.weights.iter().map(|&(u, _)| (u, 1.0)).collect();
+        let vs: Vec<(usize, f64)> = window.weights.iter().map(|&(_, v)| (v, 1.0)).collect();
+        rows.push(&us, n_points * tau);
+        rows.push(&vs, n_points * tau);
+        // (t, 1, hi − lo + ε) ∈ K_pow(1/γ).
+        rows.push(&[(window.power, -1.0)], 0.0);
+        rows.push(&[], 1.0);
+        rows.push(&[(window.high, -1.0), (window.low, 1.0)], DEPTH_SMOOTHING);
+    }
     let A = rows.matrix(n);
     let P = CscMatrix::zeros((n, n));
     let units = exp_rows.len();
@@ -322,6 +427,14 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
         SupportedConeT::SecondOrderConeT(3),
         throughput_cones.len(),
     ));
+    let mut depth_exponential = 0;
+    for window in &depth_cones {
+        let n_exp = 2 * window.energies.len();
+        depth_exponential += n_exp;
+        cones.extend(std::iter::repeat_n(SupportedConeT::ExponentialConeT(), n_exp));
+        cones.push(SupportedConeT::NonnegativeConeT(2));
+        cones.push(SupportedConeT::PowerConeT(1.0 / window.gamma));
+    }
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
         // Iterative refinement off: the default session's program takes 35 instead of 80 ms
@@ -349,6 +462,6 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
         iterations: info.iterations,
         solve_ms: clock.elapsed().as_secs_f64() * 1e3,
         variables: n,
-        exponential_cones: 2 * units + calendar_cones.len(),
+        exponential_cones: 2 * units + calendar_cones.len() + depth_exponential,
     })
 }

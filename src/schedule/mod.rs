@@ -11,6 +11,7 @@
 pub mod certify;
 pub mod conditioned;
 pub mod conic;
+pub mod depth;
 pub mod feasible;
 pub mod fleet;
 pub mod fleet_results;
@@ -74,8 +75,13 @@ pub struct Schedule {
     pub max_simultaneous_kw: f64,
     /// e₀ … e_T, per unit.
     pub energy_pu: Vec<f64>,
-    /// Relative capacity fade of each interval (fraction of Q₀).
+    /// Relative capacity fade of each interval by the rate terms (fraction of Q₀).
     pub fade: Vec<f64>,
+    /// Depth fade of each 24-h window from the session's start (fraction of Q₀; empty for
+    /// a model without a depth term): θ2 = γ·capacity·(Σ fade + Σ depth_fade).
+    pub depth_fade: Vec<f64>,
+    /// The depth of each 24-h window (smooth max − min of the energy, per unit).
+    pub depth: Vec<f64>,
     /// Day-ahead, import and export prices, €/kWh.
     pub tariff_eur_per_kwh: Vec<f64>,
     pub import_eur_per_kwh: Vec<f64>,
@@ -304,6 +310,8 @@ pub fn describe(prepared: &Prepared, x: Vec<f64>) -> Schedule {
         import_eur_per_kwh: session.import_eur_per_kwh.clone(),
         export_eur_per_kwh: session.export_eur_per_kwh.clone(),
         fade,
+        depth_fade: prepared.objective.depth_fade(&x),
+        depth: prepared.objective.depths(&x),
         tariff_eur_per_kwh: session.tariff_eur_per_kwh.clone(),
         temperature_c: session.temperature_c.clone(),
         v2g_cost_eur: costs.v2g_cost_eur,

@@ -1,11 +1,16 @@
 //! The Newton step: the quadratic model of J at xₖ minimised over Ω,
 //!
 //! ```text
-//! min_{x ∈ Ω}  gᵀ(x − xₖ) + ½·Σₜ [Dₜ·(Δeₜ − Δeₜ(xₖ))² + hₜ·(sₜ − sₜ(xₖ))²] + ½·μ·‖x − xₖ‖²
+//! min_{x ∈ Ω, m, n}  gᵀ(x − xₖ) + ½·Σₜ [Dₜ·(Δeₜ − Δeₜ(xₖ))² + hₜ·(sₜ − sₜ(xₖ))²] + ½·μ·‖x − xₖ‖²
+//!                    + ½·Σ_w [s_w·Σᵢ (pᵢ·(vᵢ − m_w)² + qᵢ·(vᵢ − n_w)²) + k_w·(m_w − n_w)²]
 //! ```
 //!
 //! with g = ∇J(xₖ) and the Hessian in its factors ([`Curvature`]): D on the energy steps
-//! Δeₜ = eₜ − eₜ₋₁ and h on the mean state of charge sₜ = (eₜ₋₁ + eₜ)/2. In the
+//! Δeₜ = eₜ − eₜ₋₁, h on the mean state of charge sₜ = (eₜ₋₁ + eₜ)/2. The last line is the
+//! depth term's Hessian in window w's energy displacements vᵢ = eᵢ − eᵢ(xₖ) (v₀ = 0): the
+//! minimum over the free m_w, n_w is exactly ½·vᵀ·[s·(diag(p) − ppᵀ + diag(q) − qqᵀ)]·v
+//! when k = 0, and below the full ½·vᵀHv (which takes m = pᵀv, n = qᵀv) otherwise
+//! ([`super::depth`]); m and n add two columns per window and keep P sparse. In the
 //! [`OmegaQp`]'s variables both are tridiagonal in e, so P stays sparse (2T + 2T − 1 entries:
 //! μ on x, the band on e) and keeps its pattern from one step to the next. μ, a tiny floor,
 //! keeps the step unique where J is linear in a direction (prices alone, or buying and
@@ -13,6 +18,8 @@
 //! Hessian's metric, of xₖ − ∇²J⁻¹·g: projected gradient descent in the Newton metric.
 
 #![allow(non_snake_case)] // P: the name of clarabel's problem data
+
+use std::ops::Range;
 
 use clarabel::algebra::CscMatrix;
 
@@ -55,6 +62,7 @@ fn model(
         .iter()
         .zip(&curvature.soc)
         .fold(0.0f64, |m, (d, h)| m.max(d + h))
+        .max(curvature.depth.iter().fold(0.0f64, |m, w| m.max(w.spread + w.bend)))
         * gain
         * gain;
     let slope = gradient.iter().fold(0.0f64, |m, g| m.max(g.abs())) / bounds.p_max_kw;
@@ -70,9 +78,20 @@ fn model(
             upper[t] = 0.25 * h - d;
         }
     }
-    let energy = &bounds.energy(point)[1..];
+    let path = bounds.energy(point);
+    // The depth windows' s·(pᵢ + qᵢ) on eᵢ's diagonal and m's and n's linear terms.
+    let mut q = vec![0.0; columns.len() + 2 * curvature.depth.len()];
+    for (w, window) in curvature.depth.iter().enumerate() {
+        let (m, n) = depth_columns(&columns, w);
+        for (k, i) in window.points.clone().enumerate().filter(|&(_, i)| i > 0) {
+            let (p, r) = (window.spread * window.p[k], window.spread * window.q[k]);
+            diag[i - 1] += p + r; // its linear term −diag·ē follows with the band's
+            q[m] += p * path[i];
+            q[n] += r * path[i];
+        }
+    }
+    let energy = &path[1..];
     let mut values = vec![floor; 2 * steps];
-    let mut q = vec![0.0; columns.len()];
     for (i, (g, x)) in gradient.iter().zip(point).enumerate() {
         q[i] = g - floor * x;
     }
@@ -89,15 +108,38 @@ fn model(
         if t + 1 < steps {
             band += upper[t + 1] * energy[t + 1];
         }
-        q[columns.energy(t)] = -band;
+        q[columns.energy(t)] -= band;
+    }
+    for window in &curvature.depth {
+        // Column m: (eᵢ, m) = −s·pᵢ, (m, m) = s + k; column n: (eᵢ, n) = −s·qᵢ, (m, n) = −k,
+        // (n, n) = s + k.
+        let energies = |weights: &[f64]| -> Vec<f64> {
+            let points = window.points.clone().zip(weights);
+            points
+                .filter(|&(i, _)| i > 0)
+                .map(|(_, w)| -window.spread * w)
+                .collect()
+        };
+        let diagonal = window.spread + window.bend + floor;
+        values.extend(energies(&window.p));
+        values.push(diagonal);
+        values.extend(energies(&window.q));
+        values.push(-window.bend);
+        values.push(diagonal);
     }
     (values, q)
 }
 
-/// P's sparsity pattern with the given values.
-fn pattern(steps: usize, values: Vec<f64>) -> CscMatrix<f64> {
+/// The columns of window w's free variables (m_w, n_w), after Ω's 3T.
+fn depth_columns(columns: &Columns, w: usize) -> (usize, usize) {
+    (columns.len() + 2 * w, columns.len() + 2 * w + 1)
+}
+
+/// P's sparsity pattern with the given values, with the depth windows' columns for windows
+/// of the given point ranges.
+fn pattern(steps: usize, windows: &[Range<usize>], values: Vec<f64>) -> CscMatrix<f64> {
     let columns = Columns { steps };
-    let n = columns.len();
+    let n = columns.len() + 2 * windows.len();
     let mut colptr = Vec::with_capacity(n + 1);
     let mut rowval = Vec::with_capacity(values.len());
     colptr.push(0);
@@ -111,6 +153,15 @@ fn pattern(steps: usize, values: Vec<f64>) -> CscMatrix<f64> {
         }
         rowval.push(columns.energy(t));
         colptr.push(rowval.len());
+    }
+    for (w, points) in windows.iter().enumerate() {
+        let (m, n_col) = depth_columns(&columns, w);
+        for (column, extra) in [(m, vec![]), (n_col, vec![m])] {
+            rowval.extend(points.clone().filter(|&i| i > 0).map(|i| columns.energy(i - 1)));
+            rowval.extend(extra);
+            rowval.push(column);
+            colptr.push(rowval.len());
+        }
     }
     CscMatrix::new(n, n, colptr, rowval, values)
 }
@@ -134,9 +185,11 @@ impl NewtonStep {
             Some(qp) => qp.solve(Some(&values), &q),
             None => {
                 let steps = self.bounds.steps;
+                let windows: Vec<Range<usize>> =
+                    curvature.depth.iter().map(|w| w.points.clone()).collect();
                 let qp = self.qp.insert(OmegaQp::new(
                     &self.bounds,
-                    pattern(steps, values),
+                    pattern(steps, &windows, values),
                     &q,
                     STEP_GAP,
                 )?);

@@ -9,11 +9,15 @@
 //!   affine in x, so J stays convex. This is the paper's ζ·Σ Q_loss with
 //!   ζ = γ·n_series·n_parallel and Q_loss per cell in kWh.
 //!
+//! A model with a depth term adds γ·capacity·Σ_w w(x, D_w) over the session's 24-h windows,
+//! D_w the smooth swing of the energy path in window w ([`super::depth`]).
+//!
 //! Value and gradient come from one burn autodiff pass through the loaded network.
 
 use burn::tensor::{Device, Tensor, TensorData};
 use serde::{Deserialize, Serialize};
 
+use super::depth::{DEPTH_SOFTNESS, DepthWindows};
 use super::session::Session;
 use crate::model::fade::{TensorReadError, column, scalar, values};
 use crate::model::{Conditions, FadeModel, FadeNet, StateScales};
@@ -53,6 +57,11 @@ pub struct Objective<'a> {
     soc_map: Tensor<2>,
     /// `[T, 2T]` the C-rate cₜ = Δeₜ/dt per kW.
     rate_map: Tensor<2>,
+    /// `[T, 2T]` eₜ − e₀ per kW (t = 1 … T), read by the depth term.
+    energy_map: Tensor<2>,
+    /// Each 24-h window's first interval and its points' range in e₀ … e_T (empty without
+    /// a depth term).
+    windows: Vec<(usize, std::ops::Range<usize>)>,
     e0: f32,
     /// `[2T, 1]` α⁺ₜ·dt for P⁺, −α⁻ₜ·dt for P⁻.
     price_dt: Tensor<2>,
@@ -84,15 +93,27 @@ impl<'a> Objective<'a> {
         let n = 2 * steps;
         let mut soc_map = vec![0.0f32; steps * n];
         let mut rate_map = vec![0.0f32; steps * n];
+        let mut energy_map = vec![0.0f32; steps * n];
         for t in 0..steps {
             for (side, gain) in gains.iter().enumerate() {
                 for j in 0..t {
                     soc_map[t * n + side * steps + j] = *gain;
                 }
+                for j in 0..=t {
+                    energy_map[t * n + side * steps + j] = *gain;
+                }
                 soc_map[t * n + side * steps + t] = 0.5 * gain;
                 rate_map[t * n + side * steps + t] = gain / s.dt_h as f32;
             }
         }
+        let windows = model
+            .net
+            .weights()
+            .ok()
+            .and_then(|w| DepthWindows::new(w.depth, &vec![1.0; steps], s.dt_h))
+            .map_or_else(Vec::new, |d| {
+                d.points().iter().map(|r| (r.start, r.clone())).collect()
+            });
         Self {
             model,
             device: device.clone(),
@@ -101,6 +122,8 @@ impl<'a> Objective<'a> {
             scales: model.net.state_scales(model.norm.x(&conditions, device)),
             soc_map: Tensor::from_data(TensorData::new(soc_map, [steps, n]), device),
             rate_map: Tensor::from_data(TensorData::new(rate_map, [steps, n]), device),
+            energy_map: Tensor::from_data(TensorData::new(energy_map, [steps, n]), device),
+            windows,
             e0: s.e0 as f32,
             price_dt: column(price_dt.into_iter(), device),
             dt_h: s.dt_h,
@@ -108,25 +131,54 @@ impl<'a> Objective<'a> {
         }
     }
 
-    /// θ1 and the fade of each interval (r·dt, `[T, 1]`) as tensors of the schedule
-    /// x = (P⁺, P⁻) `[2T, 1]`.
-    fn terms(&self, x: Tensor<2>) -> (Tensor<1>, Tensor<2>) {
+    /// θ1, the fade of each interval (r·dt, `[T, 1]`) and the depth fade of the session
+    /// (`[1]`, zero without a depth term) as tensors of the schedule x = (P⁺, P⁻) `[2T, 1]`.
+    fn terms(&self, x: Tensor<2>) -> (Tensor<1>, Tensor<2>, Tensor<1>) {
         let v2g = (x.clone() * self.price_dt.clone()).sum();
         let soc = self.soc_map.clone().matmul(x.clone()) + self.e0;
-        let c_rate = self.rate_map.clone().matmul(x);
+        let c_rate = self.rate_map.clone().matmul(x.clone());
         let input = self.model.norm.input(self.x.clone(), soc, c_rate);
         let (calendar, cycling) = self.model.net.parts_at(&self.scales, &input);
         let rate = (calendar + cycling) * self.model.norm.rate_scale_per_h as f32;
-        (v2g, rate * self.dt_h as f32)
+        let depth = self.depth_fade(x);
+        (v2g, rate * self.dt_h as f32, depth)
+    }
+
+    /// Σ_w of the depth fade w(x_w, D_w), D_w = max_τ − min_τ of the window's energies.
+    fn depth_fade(&self, x: Tensor<2>) -> Tensor<1> {
+        let zero = Tensor::<1>::zeros([1], &self.device);
+        if self.windows.is_empty() {
+            return zero;
+        }
+        let start = Tensor::<2>::ones([1, 1], &self.device) * self.e0;
+        let energy = Tensor::cat(
+            vec![start, self.energy_map.clone().matmul(x) + self.e0],
+            0,
+        );
+        let tau = DEPTH_SOFTNESS as f32;
+        // τ·ln(mean(exp(v/τ))), shifted by the (constant) max against overflow.
+        let log_mean_exp = |v: Tensor<2>| {
+            let top = v.clone().max().detach();
+            ((v - top.clone().reshape([1, 1])) / tau).exp().mean().log() * tau + top
+        };
+        self.windows.iter().fold(zero, |total, (first, points)| {
+            let e = energy.clone().narrow(0, points.start, points.len());
+            let depth = (log_mean_exp(e.clone()) + log_mean_exp(e.neg())).reshape([1, 1]);
+            let x = self.x.clone().narrow(0, *first, 1);
+            match self.model.window_fade_of(x, depth) {
+                Some(fade) => total + fade.reshape([1]),
+                None => total,
+            }
+        })
     }
 
     /// θ1, θ2 and the fade of each interval (fraction of Q₀), without a gradient.
     pub fn evaluate(&self, power_kw: &[f64]) -> Result<(Costs, Vec<f64>), TensorReadError> {
-        let (v2g, fade) = self.terms(column(power_kw.iter().copied(), &self.device));
+        let (v2g, fade, depth) = self.terms(column(power_kw.iter().copied(), &self.device));
         let fade = values(fade)?;
         let costs = Costs {
             v2g_cost_eur: scalar(v2g)?,
-            degradation_cost_eur: self.fade_price_eur * fade.iter().sum::<f64>(),
+            degradation_cost_eur: self.fade_price_eur * (fade.iter().sum::<f64>() + scalar(depth)?),
         };
         Ok((costs, fade))
     }
@@ -140,9 +192,9 @@ impl super::problem::SmoothObjective for Objective<'_> {
     /// J(u) and ∇J(u) (€/kW) by reverse-mode autodiff.
     fn value_and_gradient(&self, power_kw: &[f64]) -> Result<(f64, Vec<f64>), ObjectiveError> {
         let u = column(power_kw.iter().copied(), &self.device).require_grad();
-        let (v2g, fade) = self.terms(u.clone());
-        let j =
-            v2g * self.rho as f32 + fade.sum() * ((1.0 - self.rho) * self.fade_price_eur) as f32;
+        let (v2g, fade, depth) = self.terms(u.clone());
+        let j = v2g * self.rho as f32
+            + (fade.sum() + depth) * ((1.0 - self.rho) * self.fade_price_eur) as f32;
         let value = scalar(j.clone())?;
         let grads = j.backward();
         let gradient = u.grad(&grads).ok_or(ObjectiveError::NoGradient)?;

@@ -80,16 +80,16 @@ impl std::fmt::Debug for OmegaQp {
 }
 
 impl OmegaQp {
-    /// The QP with the objective ½·zᵀPz + qᵀz (`P` upper triangular, 3T × 3T), solved to
-    /// the absolute and relative duality gap `gap`; later solves may change P's values on
-    /// this pattern.
+    /// The QP with the objective ½·zᵀPz + qᵀz (`P` upper triangular, n × n with n ≥ 3T:
+    /// columns beyond Ω's 3T are free variables), solved to the absolute and relative
+    /// duality gap `gap`; later solves may change P's values on this pattern.
     pub fn new(bounds: &Bounds, P: CscMatrix<f64>, q: &[f64], gap: f64) -> Result<Self, QpFailed> {
         let steps = bounds.steps;
         let columns = Columns { steps };
         let mut rows = Rows::default();
         rows.energy_balance(bounds, &columns);
         rows.bounds(bounds, &columns);
-        let A = rows.matrix(columns.len());
+        let A = rows.matrix(P.n.max(columns.len()));
         let cones = [
             SupportedConeT::ZeroConeT(steps),
             SupportedConeT::NonnegativeConeT(bound_rows(bounds) * steps),
