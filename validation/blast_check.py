@@ -11,7 +11,8 @@ cells). For each case this script
 2. runs `v2g schedule --json` at rho = 0 and rho = 1 for a session at that age and
    throughput, at the case's session temperature;
 3. replays each schedule's energy_pu (the state of charge) at the session temperature on a
-   copy of the aged cell and compares the true capacity fade with v2g's summed `fade`:
+   copy of the aged cell and compares the true capacity fade with v2g's summed `fade` and
+   `depth_fade`:
    the fade priced at rho = 0, and the extra wear of rho = 1 over rho = 0; with --parts it
    also splits both sides (the model's idle and schedule parts, the generator's calendar
    and cycling states) and prints the session's depth of discharge.
@@ -219,8 +220,10 @@ def main():
             report = v2g_fade(args.binary, args.checkpoint, session, rho)
             energy = report["energy_pu"]
             temps = report["temperature_c"]
-            fade = sum(report["fade"])
-            # θ2 is γ·capacity·Σ fade, so the idle part in € converts back to fade units.
+            # The rate terms' fade per interval plus the depth term's per 24-h window.
+            fade = sum(report["fade"]) + sum(report.get("depth_fade", []))
+            # θ2 is γ·capacity·(Σ fade + Σ depth_fade), so the idle part in € converts back
+            # to fade units.
             idle = report["idle_degradation_eur"] * fade / report["degradation_cost_eur"]
             total, calendar, cycling = true_fade(cell, start_s, energy, report["dt_h"], temps)
             result[rho] = (fade, total)

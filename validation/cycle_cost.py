@@ -4,9 +4,10 @@ Ages a BLAST-Lite cell through an EV history as `blast_check.py` does, then repl
 windows on copies of it, each one symmetric cycle from the window's top state of charge down
 by a depth d and back at a C-rate c (one state update per window, as the check's sessions
 have), and prints the generator's cycling fade per equivalent full cycle (EFC = Σ|Δsoc|/2 = d)
-beside the checkpoint's `cycling_per_efc` from `v2g rates --json` (2·r_cyc(c)/|c|) at the same
+beside the checkpoint's: `cycling_per_efc` from `v2g rates --json` (2·r_cyc(c)/|c|) at the same
 age, throughput and temperature (the model's cycling part is even in c, so a cycle of depth d
-at rate c costs d times that). A second table compares the calendar rate at rest over the
+at rate c costs d times that), plus, for a model with a depth term, the window's
+`depth_fade_per_efc` at depth d. A second table compares the calendar rate at rest over the
 state of charge.
 
 Usage (outside CI; needs a release build and a trained checkpoint):
@@ -45,7 +46,18 @@ def model_rates(binary, checkpoint, age, efc, celsius, soc):
         [binary, "rates", "--checkpoint", checkpoint, "--age-days", str(age), "--efc", f"{efc:.3f}",
          "--celsius", str(celsius), "--soc", str(soc), "--json"],
         capture_output=True, text=True, check=True)
-    return {round(r["c_rate"], 6): r for r in json.loads(out.stdout)["rows"]}
+    report = json.loads(out.stdout)
+    rows = {round(r["c_rate"], 6): r for r in report["rows"]}
+    depths = {round(d["depth"], 6): d["depth_fade_per_efc"] for d in report.get("depths", [])}
+    return rows, depths
+
+
+def depth_per_efc(depths, depth):
+    """The model's depth fade per EFC at `depth`, interpolated in its table (0 without one)."""
+    if not depths:
+        return 0.0
+    grid = sorted(depths)
+    return float(np.interp(depth, grid, [depths[d] for d in grid]))
 
 
 def main():
@@ -65,7 +77,7 @@ def main():
     steps = int(24 / STEP_H) + 1
     start = args.age_days * DAY + 8 * 3600
     temps = np.full(steps - 1, args.celsius)
-    at_top = model_rates(args.binary, args.checkpoint, args.age_days, efc, args.celsius, args.top)
+    at_top, depths = model_rates(args.binary, args.checkpoint, args.age_days, efc, args.celsius, args.top)
     print(f"cell aged {args.age_days} d at {args.base_c} °C with {args.v2g_hours} V2G h/workday: "
           f"efc {efc:.1f}; windows at {args.celsius} °C (simulated data)\n")
     print("cycling fade per equivalent full cycle (fraction of Q0), generator | v2g")
@@ -74,13 +86,13 @@ def main():
         cells = []
         for rate in RATES:
             _, _, cycling = true_fade(cell, start, cycle_path(args.top, depth, rate, steps), STEP_H, temps)
-            model = at_top[round(rate, 6)]["cycling_per_efc"]
+            model = at_top[round(rate, 6)]["cycling_per_efc"] + depth_per_efc(depths, depth)
             cells.append(f"{cycling / depth:9.2e} | {model:9.2e}")
         print(f"{depth:6.2f} " + " ".join(f"{c:>21}" for c in cells))
     print("\ncalendar fade per hour at rest, generator | v2g")
     for soc in SOCS:
         _, calendar, _ = true_fade(cell, start, np.full(steps, soc), STEP_H, temps)
-        model = model_rates(args.binary, args.checkpoint, args.age_days, efc, args.celsius, soc)[0.0]
+        model = model_rates(args.binary, args.checkpoint, args.age_days, efc, args.celsius, soc)[0][0.0]
         print(f"soc {soc:4.2f}: {calendar / 24:9.2e} | {model['calendar_per_h']:9.2e}")
 
 

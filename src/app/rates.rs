@@ -1,6 +1,6 @@
 //! `v2g rates`: what a checkpoint believes: r, r_cal and r_cyc over C-rates from −1.5 to 1.5
-//! at one cell state, the cycling fade per equivalent full cycle, and a plot of r at three
-//! ages.
+//! at one cell state, the cycling fade per equivalent full cycle, the depth fade of a day's
+//! swing (for a model with a depth term), and a plot of r at three ages.
 
 use std::path::Path;
 
@@ -23,6 +23,20 @@ struct Row {
     /// 2/|c| hours); none at rest.
     cycling_per_efc: Option<f64>,
 }
+
+/// The depth fade of a 24-h window with one swing of the state of charge.
+#[derive(Debug, Clone, Serialize)]
+struct DepthRow {
+    depth: f64,
+    /// Fraction of Q₀.
+    depth_fade: f64,
+    /// The same per equivalent full cycle of one cycle of that depth (down and back: `depth`
+    /// EFC).
+    depth_fade_per_efc: f64,
+}
+
+/// Depths of the depth table.
+const DEPTHS: [f64; 8] = [0.05, 0.1, 0.2, 0.3, 0.4, 0.6, 0.8, 1.0];
 
 /// C-rates −1.5, −1.4, …, 1.5.
 fn c_grid() -> Vec<f64> {
@@ -48,6 +62,17 @@ pub fn run(checkpoint: &Path, query: &RateQuery, out: &Path, json: bool) -> Resu
                 rate_per_h: parts.total_per_h(),
                 cycling_per_efc: (c != 0.0).then(|| 2.0 * parts.cycling_per_h / c.abs()),
             }
+        })
+        .collect();
+    let depths: Vec<DepthRow> = DEPTHS
+        .iter()
+        .filter_map(|&depth| {
+            let fade = model.window_fade(&state, depth)?;
+            Some(DepthRow {
+                depth,
+                depth_fade: fade,
+                depth_fade_per_efc: fade / depth,
+            })
         })
         .collect();
 
@@ -108,6 +133,8 @@ pub fn run(checkpoint: &Path, query: &RateQuery, out: &Path, json: bool) -> Resu
             celsius: f64,
             soc: Option<f64>,
             rows: &'a [Row],
+            /// Empty for a model without a depth term.
+            depths: &'a [DepthRow],
             warnings: &'a [String],
         }
         let report = Report {
@@ -116,6 +143,7 @@ pub fn run(checkpoint: &Path, query: &RateQuery, out: &Path, json: bool) -> Resu
             celsius: query.celsius,
             soc: norm.soc.is_some().then_some(soc),
             rows: &rows,
+            depths: &depths,
             warnings: &warnings,
         };
         println!("{}", serde_json::to_string(&report)?);
@@ -143,6 +171,25 @@ pub fn run(checkpoint: &Path, query: &RateQuery, out: &Path, json: bool) -> Resu
                 &body
             )
         );
+        if !depths.is_empty() {
+            let body: Vec<Vec<String>> = depths
+                .iter()
+                .map(|d| {
+                    vec![
+                        format!("{:.2}", d.depth),
+                        format!("{:.4e}", d.depth_fade),
+                        format!("{:.4e}", d.depth_fade_per_efc),
+                    ]
+                })
+                .collect();
+            println!(
+                "\n{}",
+                report::table(
+                    &["depth /day", "depth fade", "depth fade per EFC"],
+                    &body
+                )
+            );
+        }
         println!("{} written", png.display());
     }
     Ok(())
