@@ -24,7 +24,7 @@ struct Row {
     cycling_per_efc: Option<f64>,
 }
 
-/// The depth fade of a 24-h window with one swing of the state of charge.
+/// The window fade of a 24-h window with one cycle down by `depth` and back.
 #[derive(Debug, Clone, Serialize)]
 struct DepthRow {
     depth: f64,
@@ -67,7 +67,8 @@ pub fn run(checkpoint: &Path, query: &RateQuery, out: &Path, json: bool) -> Resu
     let depths: Vec<DepthRow> = DEPTHS
         .iter()
         .filter_map(|&depth| {
-            let fade = model.window_fade(&state, depth)?;
+            // One cycle down by `depth` and back up: 2·depth moved.
+            let fade = model.window_fade(&state, depth, 2.0 * depth)?;
             Some(DepthRow {
                 depth,
                 depth_fade: fade,

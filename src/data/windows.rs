@@ -4,8 +4,9 @@
 //! lithium-ion electrode cracks and rebuilds its SEI more when it swings over a wider range
 //! of lithiation. A cell's usage is cut into windows of 24 h from the start of its time axis
 //! (midnight of the first day in NASA's layout); each window keeps its depth
-//! D = max s − min s over the pieces' mean states of charge ([`super::usage`]), its mean age,
-//! temperature and throughput, and the interval whose fade it adds to: the one in which the
+//! D = max s − min s over the pieces' mean states of charge ([`super::usage`]), the charge it
+//! moved Θ = ∫|c| dt (in and out, per unit of Q₀), its mean age, temperature and throughput
+//! in equivalent full cycles, and the interval whose fade it adds to: the one in which the
 //! window ends, because a reference discharge measures the wear of the days before it.
 //! Windows that end after the last reference are not measured by any interval and are left
 //! out.
@@ -29,15 +30,18 @@ pub struct WindowTable {
     pub efc: Vec<f64>,
     /// max − min of the state of charge over the window, per unit.
     pub depth: Vec<f64>,
+    /// Θ = ∫|c| dt over the window: charge moved in and out, per unit of Q₀.
+    pub moved: Vec<f64>,
 }
 
 /// Columns and types of `windows.csv`.
-pub const WINDOW_SCHEMA: [(&str, DataType); 5] = [
+pub const WINDOW_SCHEMA: [(&str, DataType); 6] = [
     ("interval", DataType::UInt32),
     ("age_days", DataType::Float64),
     ("temperature_c", DataType::Float64),
     ("efc", DataType::Float64),
     ("depth", DataType::Float64),
+    ("moved", DataType::Float64),
 ];
 
 /// Running sums of one window.
@@ -47,6 +51,7 @@ struct Accumulator {
     age_h: f64,
     temp_h: f64,
     efc_h: f64,
+    moved: f64,
     soc_min: f64,
     soc_max: f64,
 }
@@ -58,6 +63,7 @@ impl Accumulator {
             age_h: 0.0,
             temp_h: 0.0,
             efc_h: 0.0,
+            moved: 0.0,
             soc_min: f64::INFINITY,
             soc_max: f64::NEG_INFINITY,
         }
@@ -92,6 +98,7 @@ impl WindowTable {
             table.temperature_c.push(acc.temp_h / acc.hours);
             table.efc.push(acc.efc_h / acc.hours);
             table.depth.push(acc.soc_max - acc.soc_min);
+            table.moved.push(acc.moved);
         };
         for p in pieces {
             let index = (p.start_s / WINDOW_S).floor() as i64;
@@ -110,6 +117,7 @@ impl WindowTable {
                 acc.age_h += h * mid_age_days;
                 acc.temp_h += h * p.temperature_c;
                 acc.efc_h += h * p.efc;
+                acc.moved += (p.c_rate * h).abs();
                 acc.soc_min = acc.soc_min.min(p.soc);
                 acc.soc_max = acc.soc_max.max(p.soc);
             }
@@ -127,6 +135,7 @@ impl WindowTable {
             "temperature_c" => self.temperature_c.clone(),
             "efc" => self.efc.clone(),
             "depth" => self.depth.clone(),
+            "moved" => self.moved.clone(),
         )
     }
 
@@ -143,6 +152,7 @@ impl WindowTable {
             temperature_c: f64s("temperature_c")?,
             efc: f64s("efc")?,
             depth: f64s("depth")?,
+            moved: f64s("moved")?,
         })
     }
 }
@@ -155,7 +165,7 @@ mod tests {
         Piece {
             start_s,
             end_s,
-            c_rate: 0.0,
+            c_rate: 0.1,
             temperature_c: 20.0,
             efc: 1.0,
             soc,
@@ -177,6 +187,8 @@ mod tests {
         assert_eq!(table.interval, vec![0, 1]);
         assert!((table.depth[0] - 0.5).abs() < 1e-12);
         assert!((table.depth[1] - 0.1).abs() < 1e-12);
+        // 0.7 days at 0.1 /h.
+        assert!((table.moved[0] - 0.1 * 0.7 * 24.0).abs() < 1e-12);
         // Day 0's pieces are 0.3 and 0.4 days long, centred 0.25 and 0.6 days after the origin.
         let age = (0.3 * 0.25 + 0.4 * 0.6) / 0.7;
         assert!((table.age_days[0] - age).abs() < 1e-12);

@@ -54,12 +54,13 @@ impl RateEvaluator {
             .x_row(state.age_days, state.temperature_c, state.efc)
     }
 
-    /// The depth fade of one 24-h window that swings the state of charge by `depth` (fraction
-    /// of Q₀); None for a model without a depth term.
-    pub fn window_fade(&self, state: &CellState, depth: f64) -> Option<f64> {
+    /// The fade of one 24-h window that swings the state of charge by `depth` and moves
+    /// `moved` (per unit of Q₀, in and out) (fraction of Q₀); None for a model without a
+    /// window term.
+    pub fn window_fade(&self, state: &CellState, depth: f64, moved: f64) -> Option<f64> {
         self.weights.depth?;
         let x = self.x(state);
-        Some(self.norm.rate_scale_per_h * self.weights.window_wear(&x, depth))
+        Some(self.norm.rate_scale_per_h * self.weights.window_wear(&x, depth, moved))
     }
 
     /// The two parts of the rate at a state, state of charge and C-rate.

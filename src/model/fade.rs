@@ -37,9 +37,9 @@ pub fn scalar<const D: usize>(t: Tensor<D>) -> Result<f64, TensorReadError> {
 pub trait RateNet: Module + Clone + Send + 'static {
     /// `[batch, 1]`.
     fn rate(&self, input: &NetInput) -> Tensor<2>;
-    /// The depth wear of 24-h windows `[windows, 1]` from their normalised x and depths;
-    /// None for a network without a depth term.
-    fn window_wear(&self, _x: Tensor<2>, _depth: Tensor<2>) -> Option<Tensor<2>> {
+    /// The wear of 24-h windows `[windows, 1]` from their normalised x, depths and charge
+    /// moved; None for a network without a window term.
+    fn window_wear(&self, _x: Tensor<2>, _depth: Tensor<2>, _moved: Tensor<2>) -> Option<Tensor<2>> {
         None
     }
     /// Restores the network's constraints after an optimiser step.
@@ -53,8 +53,8 @@ impl RateNet for FadeNet {
         let (calendar, cycling) = self.parts(input);
         calendar + cycling
     }
-    fn window_wear(&self, x: Tensor<2>, depth: Tensor<2>) -> Option<Tensor<2>> {
-        FadeNet::window_wear(self, x, depth)
+    fn window_wear(&self, x: Tensor<2>, depth: Tensor<2>, moved: Tensor<2>) -> Option<Tensor<2>> {
+        FadeNet::window_wear(self, x, depth, moved)
     }
     fn project(self) -> Self {
         self.clamp_convex_weights()
@@ -201,27 +201,37 @@ impl<N: RateNet> FadeModel<N> {
         self.net.rate(input) * self.norm.rate_scale_per_h as f32
     }
 
-    /// The depth fade of windows `[windows, 1]` (fraction of Q₀ each) from their normalised
-    /// x and depths; None without a depth term.
-    pub fn window_fade_of(&self, x: Tensor<2>, depth: Tensor<2>) -> Option<Tensor<2>> {
-        Some(self.net.window_wear(x, depth)? * self.norm.rate_scale_per_h as f32)
+    /// The fade of windows `[windows, 1]` (fraction of Q₀ each) from their normalised x,
+    /// depths and charge moved; None without a window term.
+    pub fn window_fade_of(
+        &self,
+        x: Tensor<2>,
+        depth: Tensor<2>,
+        moved: Tensor<2>,
+    ) -> Option<Tensor<2>> {
+        Some(self.net.window_wear(x, depth, moved)? * self.norm.rate_scale_per_h as f32)
     }
 
-    /// The depth fade of each window of raw conditions (`c_rate` and `soc` unread) with its
-    /// depth (fraction of Q₀); zeros without a depth term.
+    /// The fade of each window of raw conditions (`c_rate` and `soc` unread) with its depth
+    /// and charge moved (fraction of Q₀); zeros without a window term.
     pub fn window_fades(
         &self,
         conditions: &Conditions,
         depth: &[f64],
+        moved: &[f64],
         device: &Device,
     ) -> Result<Vec<f64>, TensorReadError> {
         if conditions.is_empty() {
             return Ok(Vec::new());
         }
         let x = self.norm.x(conditions, device);
-        match self.window_fade_of(x, column(depth.iter().copied(), device)) {
+        let (depth, moved) = (
+            column(depth.iter().copied(), device),
+            column(moved.iter().copied(), device),
+        );
+        match self.window_fade_of(x, depth, moved) {
             Some(fade) => values(fade),
-            None => Ok(vec![0.0; depth.len()]),
+            None => Ok(vec![0.0; conditions.len()]),
         }
     }
 

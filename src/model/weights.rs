@@ -131,26 +131,29 @@ pub struct FadeWeights {
     pub throughput: f64,
     /// f(c): a PICNN with the constant non-convex input 1.
     pub cycling: PicnnWeights,
-    /// The depth term (absent: the model has none).
+    /// The window term (absent: the model has none).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub depth: Option<DepthWeights>,
 }
 
-/// The depth term w = B(x)·β·((D + ε)^γ − ε^γ) of a 24-h window ([`super::fade_net`]).
+/// The window term w = B(x)·β·((Θ + κ·D + ε)^γ − ε^γ) of a 24-h window
+/// ([`super::fade_net`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct DepthWeights {
     /// β > 0, hours of the cycling scale B.
     pub beta: f64,
     /// γ ≥ 1.
     pub gamma: f64,
+    /// κ > 0: the weight of the depth D beside the charge moved Θ.
+    pub kappa: f64,
 }
 
 impl DepthWeights {
-    /// β·((D + ε)^γ − ε^γ) with its first two derivatives in D (D ≥ 0).
-    pub fn swing(&self, depth: f64) -> (f64, f64, f64) {
+    /// β·((u + ε)^γ − ε^γ) with its first two derivatives in u = Θ + κ·D ≥ 0.
+    pub fn swing(&self, u: f64) -> (f64, f64, f64) {
         let eps = super::fade_net::DEPTH_SMOOTHING;
         let (b, g) = (self.beta, self.gamma);
-        let d = depth.max(0.0) + eps;
+        let d = u.max(0.0) + eps;
         (
             b * (d.powf(g) - eps.powf(g)),
             b * g * d.powf(g - 1.0),
@@ -179,11 +182,11 @@ impl FadeWeights {
             - f(y0)
     }
 
-    /// The depth wear of a window (before the rate scale): B(x)·β·((D + ε)^γ − ε^γ), 0
-    /// without a depth term.
-    pub fn window_wear(&self, x: &[f64], depth: f64) -> f64 {
+    /// The wear of a window (before the rate scale): B(x)·β·((Θ + κ·D + ε)^γ − ε^γ), 0
+    /// without a window term.
+    pub fn window_wear(&self, x: &[f64], depth: f64, moved: f64) -> f64 {
         self.depth.map_or(0.0, |d| {
-            self.cycling_scale.log_scale(x).exp() * d.swing(depth).0
+            self.cycling_scale.log_scale(x).exp() * d.swing(moved + d.kappa * depth).0
         })
     }
 

@@ -18,14 +18,15 @@
 //! with Dₜ = w·Bₜ·g''(cₜ)/dt² and hₜ = w·κ²·calₜ/σ² ([`Curvature`]). f, f' and f'' come from
 //! the PICNN's exact forward mode in f64, with its constant x path folded in once
 //! ([`FixedInputPicnn`]), so
-//! values carry no f32 noise. A model with a depth term adds w_D·Σ_w B_w·β·((D_w + ε)^γ − ε^γ)
-//! over the session's 24-h windows, w_D = (1 − ρ)·γ·capacity·scale ([`super::depth`]); its
-//! gradient in the energies eₜ enters ∂J/∂Δeⱼ as Σ_{t>j} ∂/∂eₜ, its Hessian per window
-//! ([`Curvature::depth`]).
+//! values carry no f32 noise. A model with a window term adds
+//! w_D·Σ_w B_w·β·((Θ_w + κ·D_w + ε)^γ − ε^γ) over the session's 24-h windows,
+//! w_D = (1 − ρ)·γ·capacity·scale ([`super::depth`]); its gradient in the energies eₜ enters
+//! ∂J/∂Δeⱼ as Σ_{t>j} ∂/∂eₜ, the one in the charge moved Θ_w enters ∂J/∂P±ⱼ with the gains
+//! k±, and its Hessian is kept per window ([`Curvature::depth`]).
 
 use num_dual::{Dual2_64, Dual64, DualNum};
 
-use super::depth::{DepthWindows, WindowCurvature};
+use super::depth::{DepthWindows, WindowCurvature, WindowState};
 use super::feasible::Bounds;
 use super::objective::{Costs, ObjectiveError};
 use super::problem::{SecondOrder, SmoothObjective};
@@ -44,8 +45,7 @@ pub struct Curvature {
     pub energy_step: Vec<f64>,
     /// ∂²J/∂sₜ² of the calendar part in the mean state of charge sₜ, € per pu².
     pub soc: Vec<f64>,
-    /// The depth term's Hessian in the energies e₀ … e_T of each window, € per pu² (empty
-    /// without one).
+    /// The window term's Hessian per window, € per pu² (empty without one).
     pub depth: Vec<WindowCurvature>,
 }
 
@@ -75,9 +75,9 @@ pub struct Conditioned<'a> {
     cycling: FixedInputPicnn,
     /// f(v₀): the even part's value at c = 0, removed from the cycling part.
     f0: f64,
-    /// The depth term's windows (absent: the model has none).
+    /// The window term's windows (absent: the model has none).
     depth: Option<DepthWindows>,
-    /// scale: relative fade per unit of network output of a window's depth term.
+    /// scale: relative fade per unit of network output of a window's term.
     depth_fade_per_output: f64,
 }
 
@@ -148,24 +148,37 @@ impl<'a> Conditioned<'a> {
         (1.0 - self.rho) * self.fade_price_eur * self.fade_per_output
     }
 
-    /// € per unit of network output of a window's depth term in J: w_D.
+    /// € per unit of network output of a window's term in J: w_D.
     fn depth_weight(&self) -> f64 {
         (1.0 - self.rho) * self.fade_price_eur * self.depth_fade_per_output
     }
 
-    /// The depth fade of each 24-h window (fraction of Q₀; empty without a depth term).
+    /// The window term of each 24-h window at `x` (None without one).
+    fn window_states(&self, x: &[f64]) -> Option<Vec<WindowState>> {
+        let windows = self.depth.as_ref()?;
+        let (plus, minus) = self.bounds.split(x);
+        let per_interval: Vec<f64> = plus
+            .iter()
+            .zip(minus)
+            .map(|(p, m)| self.bounds.charge_gain * p + self.bounds.discharge_gain * m)
+            .collect();
+        Some(windows.states(&self.bounds.energy(x), &windows.moved(&per_interval)))
+    }
+
+    /// The window fade of each 24-h window (fraction of Q₀; empty without a window term).
     pub fn depth_fade(&self, x: &[f64]) -> Vec<f64> {
-        self.depth.as_ref().map_or_else(Vec::new, |d| {
-            let wear = d.wear(&self.bounds.energy(x));
-            wear.iter().map(|w| w * self.depth_fade_per_output).collect()
+        self.window_states(x).map_or_else(Vec::new, |states| {
+            states
+                .iter()
+                .map(|s| s.wear * self.depth_fade_per_output)
+                .collect()
         })
     }
 
-    /// The depth of each 24-h window (smooth extremes; empty without a depth term).
+    /// The depth of each 24-h window (smooth extremes; empty without a window term).
     pub fn depths(&self, x: &[f64]) -> Vec<f64> {
-        self.depth
-            .as_ref()
-            .map_or_else(Vec::new, |d| d.depths(&self.bounds.energy(x)))
+        self.window_states(x)
+            .map_or_else(Vec::new, |states| states.iter().map(|s| s.depth).collect())
     }
 
     /// g(c) for a plain or dual C-rate c (1/h): dual numbers carry g' and g''.
@@ -253,7 +266,8 @@ impl<'a> Conditioned<'a> {
         let per_step = 1.0 / (self.dt_h * self.dt_h);
         let wd = self.depth_weight();
         let depth = self.depth.as_ref().map_or_else(Vec::new, |d| {
-            d.curvature(&self.bounds.energy(x))
+            let states = self.window_states(x).unwrap_or_default();
+            d.curvature(&states)
                 .into_iter()
                 .map(|c| WindowCurvature {
                     spread: wd * c.spread,
@@ -284,11 +298,23 @@ impl SmoothObjective for Conditioned<'_> {
         let (c_rate, calendar) = self.path(x);
         let soc_gain = self.kappa * self.soc_slope();
         let steps = c_rate.len();
-        let (depth_units, depth_gradient) = match &self.depth {
-            Some(d) => d.gradient(&self.bounds.energy(x)),
-            None => (0.0, vec![0.0; steps + 1]),
-        };
         let wd = self.depth_weight();
+        // The window term's ∂/∂eₜ (points) and ∂/∂Θ (intervals), €.
+        let mut depth_gradient = vec![0.0; steps + 1];
+        let mut moved_gradient = vec![0.0; steps];
+        let mut depth_units = 0.0;
+        if let (Some(windows), Some(states)) = (&self.depth, self.window_states(x)) {
+            let kappa = windows.weights().kappa;
+            for (r, state) in windows.points().iter().zip(&states) {
+                depth_units += state.wear;
+                for (k, i) in r.clone().enumerate() {
+                    depth_gradient[i] += wd * state.slope * kappa * (state.p[k] - state.q[k]);
+                }
+                for g in &mut moved_gradient[r.start..r.end - 1] {
+                    *g = wd * state.slope;
+                }
+            }
+        }
         let mut later_depth = 0.0; // Σ_{t>j} ∂(depth term)/∂eₜ
         let mut later = 0.0; // Σ_{t>j} calₜ
         let mut gradient = vec![0.0; 2 * steps];
@@ -299,9 +325,11 @@ impl SmoothObjective for Conditioned<'_> {
             later_depth += depth_gradient[j + 1];
             let step = w
                 * (self.cycling_scale[j] * dg / self.dt_h + soc_gain * (0.5 * calendar[j] + later))
-                + wd * later_depth;
-            gradient[j] = self.rho * self.import_dt[j] + self.bounds.charge_gain * step;
-            gradient[steps + j] = -self.rho * self.export_dt[j] - self.bounds.discharge_gain * step;
+                + later_depth;
+            let (k_plus, k_minus) = (self.bounds.charge_gain, self.bounds.discharge_gain);
+            gradient[j] = self.rho * self.import_dt[j] + k_plus * (step + moved_gradient[j]);
+            gradient[steps + j] =
+                -self.rho * self.export_dt[j] - k_minus * (step - moved_gradient[j]);
             later += calendar[j];
         }
         let depth_fade = depth_units * self.depth_fade_per_output;

@@ -25,12 +25,13 @@
 //! global optimality. A network with a negative W⁽ᶻ⁾ is refused: the program would bound a
 //! different, relaxed problem.
 //!
-//! A depth term ([`super::depth`]) adds per 24-h window of N energies eᵢ the smooth extremes
-//! as epigraphs, hi ≥ max_τ(e) and lo ≤ min_τ(e), and the swing's power:
+//! A window term ([`super::depth`]) adds per 24-h window of N energies eᵢ the smooth extremes
+//! as epigraphs, hi ≥ max_τ(e) and lo ≤ min_τ(e), and the power of u = Θ + κ·(hi − lo),
+//! Θ = Σₜ (k⁺·P⁺ₜ + k⁻·P⁻ₜ) the charge it moves:
 //!
 //! ```text
 //! Σᵢ exp((eᵢ − hi)/τ) ≤ N:  (eᵢ − hi, τ, uᵢ) ∈ K_exp,  Σᵢ uᵢ ≤ N·τ       (and lo alike)
-//! t ≥ (hi − lo + ε)^γ:       (t, 1, hi − lo + ε) ∈ K_pow(1/γ)
+//! t ≥ (u + ε)^γ:             (t, 1, Θ + κ·(hi − lo) + ε) ∈ K_pow(1/γ)
 //! ```
 //!
 //! with K_pow(α) = {(x, y, z) : x^α·y^(1−α) ≥ |z|}, and w_D·B_w·β·t in the objective. The
@@ -70,10 +71,11 @@ pub enum ConicError {
     Failed { status: SolverStatus },
 }
 
-/// The cone rows of one window's depth term: its energies (a variable, or the constant e₀),
-/// the epigraph variables and the cost of t.
+/// The cone rows of one window's term: its energies (a variable, or the constant e₀), its
+/// intervals, the epigraph variables and the cost of t.
 struct DepthCones {
     energies: Vec<Affine>,
+    intervals: std::ops::Range<usize>,
     high: usize,
     low: usize,
     /// (uᵢ, vᵢ) per energy.
@@ -277,7 +279,7 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
             constant -= cost * delta;
         }
     }
-    // Depth term: per window hi, lo, (u, v) per energy and t, with t's cost.
+    // Window term: per window hi, lo, (u, v) per energy and t, with t's cost.
     let mut depth_cones: Vec<DepthCones> = Vec::new();
     let mut depth_costs: Vec<(usize, f64)> = Vec::new();
     let cycling_scale: Vec<f64> = (0..steps)
@@ -318,6 +320,7 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
             constant -= cost * DEPTH_SMOOTHING.powf(d.gamma);
             depth_cones.push(DepthCones {
                 energies,
+                intervals: points.start..points.end - 1,
                 high: first,
                 low: first + 1,
                 weights: weights_uv,
@@ -387,6 +390,7 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
         rows.push(&[], delta);
     }
     let tau = DEPTH_SOFTNESS;
+    let kappa = weights.depth.map_or(0.0, |d| d.kappa);
     for window in &depth_cones {
         // (eᵢ − hi, τ, uᵢ) and (lo − eᵢ, τ, vᵢ) ∈ K_exp.
         for (energy, &(u, v)) in window.energies.iter().zip(&window.weights) {
@@ -407,10 +411,15 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
         let vs: Vec<(usize, f64)> = window.weights.iter().map(|&(_, v)| (v, 1.0)).collect();
         rows.push(&us, n_points * tau);
         rows.push(&vs, n_points * tau);
-        // (t, 1, hi − lo + ε) ∈ K_pow(1/γ).
+        // (t, 1, Θ + κ·(hi − lo) + ε) ∈ K_pow(1/γ).
         rows.push(&[(window.power, -1.0)], 0.0);
         rows.push(&[], 1.0);
-        rows.push(&[(window.high, -1.0), (window.low, 1.0)], DEPTH_SMOOTHING);
+        let mut u = vec![(window.high, -kappa), (window.low, kappa)];
+        for t in window.intervals.clone() {
+            u.push((columns.plus(t), -bounds.charge_gain));
+            u.push((columns.minus(t), -bounds.discharge_gain));
+        }
+        rows.push(&u, DEPTH_SMOOTHING);
     }
     let A = rows.matrix(n);
     let P = CscMatrix::zeros((n, n));

@@ -1,10 +1,12 @@
-//! The depth term of J: the wear of each 24-h window's swing of the state of charge.
+//! The window term of J: the wear of each 24-h window's charge moved and swing of the state
+//! of charge.
 //!
 //! A session is cut into windows of 24 h from its start (the last one may be shorter); window
-//! w holds the energies e_a … e_b at its interval boundaries, e₀ included in the first. Its
-//! wear is the model's B_w·β·((D_w + ε)^γ − ε^γ) ([`crate::model::fade_net`]), B_w the
-//! cycling scale over the window's intervals. The model was fitted with D = max e − min e; a
-//! schedule uses the smooth, convex extremes
+//! w holds intervals a … b−1 and the energies e_a … e_b at their boundaries, e₀ included in
+//! the first. Its wear is the model's B_w·β·((Θ_w + κ·D_w + ε)^γ − ε^γ)
+//! ([`crate::model::fade_net`]), B_w the cycling scale over the window's intervals,
+//! Θ_w = Σₜ (k⁺·P⁺ₜ + k⁻·P⁻ₜ) the charge moved (linear in the schedule) and D_w the depth.
+//! The model was fitted with D = max e − min e; a schedule uses the smooth, convex extremes
 //!
 //! ```text
 //! max_τ(e) = τ·ln( (1/N)·Σᵢ exp(eᵢ/τ) ),   min_τ(e) = −max_τ(−e),   D = max_τ − min_τ
@@ -14,14 +16,14 @@
 //! Hessian everywhere and the cone program can state it exactly (exponential cones). Each is
 //! a log-mean-exp, convex, so D is convex in the schedule; D ≥ 0 (a log-mean-exp is at least
 //! the mean) and max e − min e − 2·τ·ln N ≤ D ≤ max e − min e: 0 for a window at rest, and
-//! within 0.008 of the swing for a day at 30 min. Composed with the convex, non-decreasing
-//! swing of D the term is convex.
+//! within 0.008 of the swing for a day at 30 min. u = Θ + κ·D is convex, and so is the
+//! convex, non-decreasing swing of u.
 //!
-//! Derivatives, with p = softmax(e/τ), q = softmax(−e/τ): ∇D = p − q and
-//! ∇²D = (diag(p) − ppᵀ + diag(q) − qqᵀ)/τ, so the term's Hessian is
-//! h'·∇²D + h''·∇D∇Dᵀ ([`WindowCurvature`]). It is dense in the window's energies, but
-//! vᵀ(diag(p) − ppᵀ)v = Σᵢ pᵢ·(vᵢ − pᵀv)² = min_m Σᵢ pᵢ·(vᵢ − m)², so the Newton step states
-//! it with one free variable per extreme and window and stays sparse
+//! Derivatives, with p = softmax(e/τ), q = softmax(−e/τ) and c the gains of Θ in the powers:
+//! ∇u = c + κ·(p − q), ∇²u = κ·(diag(p) − ppᵀ + diag(q) − qqᵀ)/τ, so the term's Hessian is
+//! h'·∇²u + h''·∇u∇uᵀ ([`WindowCurvature`]). It is dense in the window's energies and powers,
+//! but vᵀ(diag(p) − ppᵀ)v = Σᵢ pᵢ·(vᵢ − pᵀv)² = min_m Σᵢ pᵢ·(vᵢ − m)², so the Newton step
+//! states it with one free variable per extreme and window and one for Θ, and stays sparse
 //! ([`super::newton_step`]).
 
 use std::ops::Range;
@@ -38,17 +40,26 @@ pub const WINDOW_H: f64 = 24.0;
 #[derive(Debug, Clone, PartialEq)]
 pub struct DepthWindows {
     weights: DepthWeights,
-    /// Indices into the energy path e₀ … e_T of each window's points.
+    /// Indices into the energy path e₀ … e_T of each window's points (intervals
+    /// start … end − 2 … : the points less the last).
     points: Vec<Range<usize>>,
     /// B_w, the cycling scale over each window's intervals (mean).
     scale: Vec<f64>,
 }
 
-/// The smooth extremes of a window and their softmax weights.
-struct Extremes {
-    depth: f64,
-    /// p − q.
-    slope: Vec<f64>,
+/// One window's term at a schedule: its value and derivatives in u and its softmax weights.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WindowState {
+    /// The smooth depth D.
+    pub depth: f64,
+    /// B·β·((u + ε)^γ − ε^γ), network output units.
+    pub wear: f64,
+    /// ∂wear/∂u and ∂²wear/∂u².
+    pub slope: f64,
+    pub bend: f64,
+    /// softmax(e/τ) and softmax(−e/τ) over the window's energies.
+    pub p: Vec<f64>,
+    pub q: Vec<f64>,
 }
 
 /// τ·ln((1/N)·Σ exp(v/τ)) and softmax(v/τ), shifted by the max against overflow.
@@ -61,23 +72,10 @@ fn log_mean_exp(v: impl Iterator<Item = f64> + Clone) -> (f64, Vec<f64>) {
     (value, weights.into_iter().map(|w| w / sum).collect())
 }
 
-fn extremes(e: &[f64]) -> Extremes {
-    let (high, p) = log_mean_exp(e.iter().copied());
-    let (low, q) = log_mean_exp(e.iter().map(|v| -v));
-    Extremes {
-        depth: (high + low).max(0.0),
-        slope: p.iter().zip(&q).map(|(p, q)| p - q).collect(),
-    }
-}
-
 impl DepthWindows {
     /// The windows of a session of `steps` intervals of `dt_h` hours with the cycling scale
-    /// B of each interval; None for a model without a depth term.
-    pub fn new(
-        weights: Option<DepthWeights>,
-        cycling_scale: &[f64],
-        dt_h: f64,
-    ) -> Option<Self> {
+    /// B of each interval; None for a model without a window term.
+    pub fn new(weights: Option<DepthWeights>, cycling_scale: &[f64], dt_h: f64) -> Option<Self> {
         let weights = weights?;
         let steps = cycling_scale.len();
         let per_window = ((WINDOW_H / dt_h).round() as usize).max(1);
@@ -101,7 +99,7 @@ impl DepthWindows {
         self.weights
     }
 
-    /// Each window's point indices into e₀ … e_T.
+    /// Each window's point indices into e₀ … e_T; its intervals are the same less the last.
     pub fn points(&self) -> &[Range<usize>] {
         &self.points
     }
@@ -111,82 +109,81 @@ impl DepthWindows {
         &self.scale
     }
 
-    /// The smooth depth D of each window of the energy path e₀ … e_T.
-    pub fn depths(&self, energy: &[f64]) -> Vec<f64> {
+    /// The charge each window moves, from the charge moved in each interval (per unit).
+    pub fn moved(&self, per_interval: &[f64]) -> Vec<f64> {
         self.points
             .iter()
-            .map(|r| extremes(&energy[r.clone()]).depth)
+            .map(|r| per_interval[r.start..r.end - 1].iter().sum())
             .collect()
     }
 
-    /// The wear of each window, network output units (before the rate scale).
-    pub fn wear(&self, energy: &[f64]) -> Vec<f64> {
-        self.depths(energy)
-            .iter()
-            .zip(&self.scale)
-            .map(|(d, b)| b * self.weights.swing(*d).0)
-            .collect()
-    }
-
-    /// Σ_w wear and its gradient in each energy e₀ … e_T.
-    pub fn gradient(&self, energy: &[f64]) -> (f64, Vec<f64>) {
-        let mut gradient = vec![0.0; energy.len()];
-        let mut total = 0.0;
-        for (r, b) in self.points.iter().zip(&self.scale) {
-            let ex = extremes(&energy[r.clone()]);
-            let (value, slope, _) = self.weights.swing(ex.depth);
-            total += b * value;
-            for (g, s) in gradient[r.clone()].iter_mut().zip(&ex.slope) {
-                *g += b * slope * s;
-            }
-        }
-        (total, gradient)
-    }
-
-    /// The Hessian of each window's wear in its energies.
-    pub fn curvature(&self, energy: &[f64]) -> Vec<WindowCurvature> {
+    /// Each window's term at the energy path e₀ … e_T with the charge moved per window.
+    pub fn states(&self, energy: &[f64], moved: &[f64]) -> Vec<WindowState> {
+        let d = self.weights;
         self.points
             .iter()
             .zip(&self.scale)
-            .map(|(r, b)| {
+            .zip(moved)
+            .map(|((r, b), theta)| {
                 let window = &energy[r.clone()];
-                let (_, p) = log_mean_exp(window.iter().copied());
-                let (_, q) = log_mean_exp(window.iter().map(|v| -v));
-                let (_, slope, bend) = self.weights.swing(extremes(window).depth);
-                WindowCurvature {
-                    points: r.clone(),
+                let (high, p) = log_mean_exp(window.iter().copied());
+                let (low, q) = log_mean_exp(window.iter().map(|v| -v));
+                let depth = (high + low).max(0.0);
+                let (value, slope, bend) = d.swing(theta + d.kappa * depth);
+                WindowState {
+                    depth,
+                    wear: b * value,
+                    slope: b * slope,
+                    bend: b * bend,
                     p,
                     q,
-                    spread: b * slope / DEPTH_SOFTNESS,
-                    bend: b * bend,
                 }
+            })
+            .collect()
+    }
+
+    /// The Hessian of each window's wear.
+    pub fn curvature(&self, states: &[WindowState]) -> Vec<WindowCurvature> {
+        self.points
+            .iter()
+            .zip(states)
+            .map(|(r, s)| WindowCurvature {
+                points: r.clone(),
+                p: s.p.clone(),
+                q: s.q.clone(),
+                spread: s.slope * self.weights.kappa / DEPTH_SOFTNESS,
+                bend: s.bend,
+                kappa: self.weights.kappa,
             })
             .collect()
     }
 }
 
-/// The Hessian of one window's wear, s·(diag(p) − ppᵀ + diag(q) − qqᵀ) + k·(p − q)(p − q)ᵀ,
-/// in the energies `points` of e₀ … e_T.
+/// The Hessian of one window's wear, s·(diag(p) − ppᵀ + diag(q) − qqᵀ) on its energies plus
+/// k·∇u∇uᵀ with ∇u = (gains of Θ on its powers, κ·(p − q) on its energies).
 #[derive(Debug, Clone, PartialEq)]
 pub struct WindowCurvature {
+    /// The window's energies in e₀ … e_T (its intervals: the same less the last).
     pub points: Range<usize>,
     /// softmax(e/τ) and softmax(−e/τ) over the window.
     pub p: Vec<f64>,
     pub q: Vec<f64>,
-    /// s = B·h'(D)/τ.
+    /// s = B·h'(u)·κ/τ.
     pub spread: f64,
-    /// k = B·h''(D).
+    /// k = B·h''(u).
     pub bend: f64,
+    pub kappa: f64,
 }
 
 impl WindowCurvature {
-    /// vᵀ·H·v for a displacement v of the window's energies.
-    pub fn quadratic_form(&self, v: &[f64]) -> f64 {
+    /// vᵀ·H·v for a displacement v of the window's energies and δΘ of its charge moved.
+    pub fn quadratic_form(&self, v: &[f64], moved: f64) -> f64 {
         let dot = |w: &[f64]| w.iter().zip(v).map(|(w, v)| w * v).sum::<f64>();
         let square = |w: &[f64]| w.iter().zip(v).map(|(w, v)| w * v * v).sum::<f64>();
         let (mp, mq) = (dot(&self.p), dot(&self.q));
+        let du = moved + self.kappa * (mp - mq);
         self.spread * (square(&self.p) - mp * mp + square(&self.q) - mq * mq)
-            + self.bend * (mp - mq) * (mp - mq)
+            + self.bend * du * du
     }
 }
 
@@ -198,8 +195,14 @@ mod tests {
         let weights = DepthWeights {
             beta: 3.0,
             gamma: 1.8,
+            kappa: 2.5,
         };
-        DepthWindows::new(Some(weights), &[2.0; 6], 8.0).expect("a depth term")
+        DepthWindows::new(Some(weights), &[2.0; 6], 8.0).expect("a window term")
+    }
+
+    /// The total wear with each window moving `moved` plus the charge it moves.
+    fn total(w: &DepthWindows, energy: &[f64], moved: &[f64]) -> f64 {
+        w.states(energy, moved).iter().map(|s| s.wear).sum()
     }
 
     #[test]
@@ -207,17 +210,18 @@ mod tests {
         let w = windows();
         assert_eq!(w.points(), &[0..4, 3..7]);
         assert_eq!(w.scale(), &[2.0, 2.0]);
+        assert_eq!(w.moved(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]), vec![6.0, 15.0]);
     }
 
     #[test]
     fn the_smooth_depth_is_zero_at_rest_and_within_its_bound_of_the_swing() {
         let w = windows();
-        assert!(w.depths(&[0.5; 7]).iter().all(|d| d.abs() < 1e-15));
+        let rest = w.states(&[0.5; 7], &[0.0, 0.0]);
+        assert!(rest.iter().all(|s| s.depth.abs() < 1e-15 && s.wear.abs() < 1e-15));
         let energy = [0.5, 0.9, 0.2, 0.4, 0.4, 0.6, 0.45];
-        let depths = w.depths(&energy);
         let bound = 2.0 * DEPTH_SOFTNESS * 4f64.ln();
-        for (d, swing) in depths.iter().zip([0.7, 0.2]) {
-            assert!(*d <= swing + 1e-12 && *d >= swing - bound, "{d} vs {swing}");
+        for (s, swing) in w.states(&energy, &[1.5, 0.35]).iter().zip([0.7, 0.2]) {
+            assert!(s.depth <= swing + 1e-12 && s.depth >= swing - bound, "{} vs {swing}", s.depth);
         }
     }
 
@@ -225,32 +229,42 @@ mod tests {
     fn the_gradient_and_the_hessian_match_finite_differences() {
         let w = windows();
         let energy = [0.5, 0.5012, 0.4995, 0.52, 0.515, 0.6, 0.59];
-        let (_, gradient) = w.gradient(&energy);
-        let curvature = w.curvature(&energy);
-        let total = |e: &[f64]| w.gradient(e).0;
+        let moved = [0.04, 0.09];
+        let states = w.states(&energy, &moved);
+        let curvature = w.curvature(&states);
         let h = 1e-7;
         for i in 0..energy.len() {
-            let mut up = energy;
+            let (mut up, mut down) = (energy, energy);
             up[i] += h;
-            let mut down = energy;
             down[i] -= h;
-            let numeric = (total(&up) - total(&down)) / (2.0 * h);
-            assert!((numeric - gradient[i]).abs() <= 1e-6 * (1.0 + numeric.abs()));
+            let numeric = (total(&w, &up, &moved) - total(&w, &down, &moved)) / (2.0 * h);
+            // ∂wear/∂eᵢ = slope·κ·(pᵢ − qᵢ), summed over the windows holding eᵢ.
+            let analytic: f64 = w
+                .points()
+                .iter()
+                .zip(&states)
+                .filter(|(r, _)| r.contains(&i))
+                .map(|(r, s)| s.slope * 2.5 * (s.p[i - r.start] - s.q[i - r.start]))
+                .sum();
+            assert!((numeric - analytic).abs() <= 1e-6 * (1.0 + numeric.abs()));
         }
-        // vᵀ∇²v along spread directions, by second differences.
+        // vᵀ∇²v with the charge moved displaced too, by second differences.
         let h = 1e-5;
         for k in 0..20 {
             let v: Vec<f64> = (0..energy.len())
                 .map(|i| (((k * 7 + i * 13) % 11) as f64 - 5.0) / 5.0)
                 .collect();
-            let at = |s: f64| {
-                let e: Vec<f64> = energy.iter().zip(&v).map(|(e, v)| e + s * v).collect();
-                total(&e)
+            let dm = [((k % 5) as f64 - 2.0) / 3.0, ((k % 3) as f64 - 1.0) / 2.0];
+            let at = |t: f64| {
+                let e: Vec<f64> = energy.iter().zip(&v).map(|(e, v)| e + t * v).collect();
+                let m: Vec<f64> = moved.iter().zip(&dm).map(|(m, d)| m + t * d).collect();
+                total(&w, &e, &m)
             };
             let second = (at(h) - 2.0 * at(0.0) + at(-h)) / (h * h);
             let exact: f64 = curvature
                 .iter()
-                .map(|c| c.quadratic_form(&v[c.points.clone()]))
+                .zip(dm)
+                .map(|(c, d)| c.quadratic_form(&v[c.points.clone()], d))
                 .sum();
             assert!(
                 (second - exact).abs() <= 1e-4 * exact.abs().max(1.0),

@@ -24,6 +24,7 @@ use std::ops::Range;
 use clarabel::algebra::CscMatrix;
 
 use super::conditioned::Curvature;
+use super::depth::WindowCurvature;
 use super::feasible::Bounds;
 use super::omega::Columns;
 use super::omega_qp::{OmegaQp, QpFailed, QpSolution};
@@ -79,16 +80,22 @@ fn model(
         }
     }
     let path = bounds.energy(point);
-    // The depth windows' s·(pᵢ + qᵢ) on eᵢ's diagonal and m's and n's linear terms.
-    let mut q = vec![0.0; columns.len() + 2 * curvature.depth.len()];
+    // The windows' s·(pᵢ + qᵢ) on eᵢ's diagonal, and the linear terms of m, n and θ.
+    let moved = window_moved(bounds, point, &curvature.depth);
+    let mut q = vec![0.0; columns.len() + 3 * curvature.depth.len()];
     for (w, window) in curvature.depth.iter().enumerate() {
-        let (m, n) = depth_columns(&columns, w);
+        let (m, n, theta) = depth_columns(&columns, w);
         for (k, i) in window.points.clone().enumerate().filter(|&(_, i)| i > 0) {
             let (p, r) = (window.spread * window.p[k], window.spread * window.q[k]);
             diag[i - 1] += p + r; // its linear term −diag·ē follows with the band's
             q[m] += p * path[i];
             q[n] += r * path[i];
         }
+        // ½·k·(θ − θ̄ + κ·(m − n))².
+        let (bend, kappa) = (window.bend, window.kappa);
+        q[theta] -= bend * moved[w];
+        q[m] -= bend * kappa * moved[w];
+        q[n] += bend * kappa * moved[w];
     }
     let energy = &path[1..];
     let mut values = vec![floor; 2 * steps];
@@ -111,8 +118,8 @@ fn model(
         q[columns.energy(t)] -= band;
     }
     for window in &curvature.depth {
-        // Column m: (eᵢ, m) = −s·pᵢ, (m, m) = s + k; column n: (eᵢ, n) = −s·qᵢ, (m, n) = −k,
-        // (n, n) = s + k.
+        // Column m: (eᵢ, m) = −s·pᵢ, (m, m) = s + k·κ²; column n: (eᵢ, n) = −s·qᵢ,
+        // (m, n) = −k·κ², (n, n) = s + k·κ²; column θ: (m, θ) = k·κ, (n, θ) = −k·κ, (θ, θ) = k.
         let energies = |weights: &[f64]| -> Vec<f64> {
             let points = window.points.clone().zip(weights);
             points
@@ -120,26 +127,62 @@ fn model(
                 .map(|(_, w)| -window.spread * w)
                 .collect()
         };
-        let diagonal = window.spread + window.bend + floor;
+        let (bend, kappa) = (window.bend, window.kappa);
+        let diagonal = window.spread + bend * kappa * kappa + floor;
         values.extend(energies(&window.p));
         values.push(diagonal);
         values.extend(energies(&window.q));
-        values.push(-window.bend);
+        values.push(-bend * kappa * kappa);
         values.push(diagonal);
+        values.extend([bend * kappa, -bend * kappa, bend + floor]);
     }
     (values, q)
 }
 
-/// The columns of window w's free variables (m_w, n_w), after Ω's 3T.
-fn depth_columns(columns: &Columns, w: usize) -> (usize, usize) {
-    (columns.len() + 2 * w, columns.len() + 2 * w + 1)
+/// The charge each window moves at `point`, Θ_w = Σₜ (k⁺·P⁺ₜ + k⁻·P⁻ₜ) over its intervals.
+fn window_moved(bounds: &Bounds, point: &[f64], windows: &[WindowCurvature]) -> Vec<f64> {
+    let (plus, minus) = bounds.split(point);
+    windows
+        .iter()
+        .map(|w| {
+            let intervals = w.points.start..w.points.end - 1;
+            intervals
+                .map(|t| bounds.charge_gain * plus[t] + bounds.discharge_gain * minus[t])
+                .sum()
+        })
+        .collect()
+}
+
+/// The columns of window w's free variables (m_w, n_w, θ_w), after Ω's 3T.
+fn depth_columns(columns: &Columns, w: usize) -> (usize, usize, usize) {
+    let first = columns.len() + 3 * w;
+    (first, first + 1, first + 2)
+}
+
+/// The rows θ_w − Σₜ (k⁺·P⁺ₜ + k⁻·P⁻ₜ) = 0 that tie each window's θ to its charge moved.
+fn moved_rows(bounds: &Bounds, windows: &[Range<usize>]) -> Vec<Vec<(usize, f64)>> {
+    let columns = Columns {
+        steps: bounds.steps,
+    };
+    windows
+        .iter()
+        .enumerate()
+        .map(|(w, points)| {
+            let mut row = vec![(depth_columns(&columns, w).2, 1.0)];
+            for t in points.start..points.end - 1 {
+                row.push((columns.plus(t), -bounds.charge_gain));
+                row.push((columns.minus(t), -bounds.discharge_gain));
+            }
+            row
+        })
+        .collect()
 }
 
 /// P's sparsity pattern with the given values, with the depth windows' columns for windows
 /// of the given point ranges.
 fn pattern(steps: usize, windows: &[Range<usize>], values: Vec<f64>) -> CscMatrix<f64> {
     let columns = Columns { steps };
-    let n = columns.len() + 2 * windows.len();
+    let n = columns.len() + 3 * windows.len();
     let mut colptr = Vec::with_capacity(n + 1);
     let mut rowval = Vec::with_capacity(values.len());
     colptr.push(0);
@@ -155,13 +198,15 @@ fn pattern(steps: usize, windows: &[Range<usize>], values: Vec<f64>) -> CscMatri
         colptr.push(rowval.len());
     }
     for (w, points) in windows.iter().enumerate() {
-        let (m, n_col) = depth_columns(&columns, w);
+        let (m, n_col, theta) = depth_columns(&columns, w);
         for (column, extra) in [(m, vec![]), (n_col, vec![m])] {
             rowval.extend(points.clone().filter(|&i| i > 0).map(|i| columns.energy(i - 1)));
             rowval.extend(extra);
             rowval.push(column);
             colptr.push(rowval.len());
         }
+        rowval.extend([m, n_col, theta]);
+        colptr.push(rowval.len());
     }
     CscMatrix::new(n, n, colptr, rowval, values)
 }
@@ -191,6 +236,7 @@ impl NewtonStep {
                     &self.bounds,
                     pattern(steps, &windows, values),
                     &q,
+                    &moved_rows(&self.bounds, &windows),
                     STEP_GAP,
                 )?);
                 qp.solve(None, &q)

@@ -9,8 +9,9 @@
 //!   affine in x, so J stays convex. This is the paper's ζ·Σ Q_loss with
 //!   ζ = γ·n_series·n_parallel and Q_loss per cell in kWh.
 //!
-//! A model with a depth term adds γ·capacity·Σ_w w(x, D_w) over the session's 24-h windows,
-//! D_w the smooth swing of the energy path in window w ([`super::depth`]).
+//! A model with a window term adds γ·capacity·Σ_w w(x, Θ_w, D_w) over the session's 24-h
+//! windows, Θ_w the charge moved and D_w the smooth swing of the energy path in window w
+//! ([`super::depth`]).
 //!
 //! Value and gradient come from one burn autodiff pass through the loaded network.
 
@@ -60,8 +61,10 @@ pub struct Objective<'a> {
     /// `[T, 2T]` eₜ − e₀ per kW (t = 1 … T), read by the depth term.
     energy_map: Tensor<2>,
     /// Each 24-h window's first interval and its points' range in e₀ … e_T (empty without
-    /// a depth term).
+    /// a window term).
     windows: Vec<(usize, std::ops::Range<usize>)>,
+    /// `[windows, 2T]` each window's charge moved Θ_w = Σₜ (k⁺·P⁺ₜ + k⁻·P⁻ₜ) per kW.
+    moved_map: Tensor<2>,
     e0: f32,
     /// `[2T, 1]` α⁺ₜ·dt for P⁺, −α⁻ₜ·dt for P⁻.
     price_dt: Tensor<2>,
@@ -114,6 +117,13 @@ impl<'a> Objective<'a> {
             .map_or_else(Vec::new, |d| {
                 d.points().iter().map(|r| (r.start, r.clone())).collect()
             });
+        let mut moved_map = vec![0.0f32; windows.len().max(1) * n];
+        for (w, (_, points)) in windows.iter().enumerate() {
+            for t in points.start..points.end - 1 {
+                moved_map[w * n + t] = gains[0];
+                moved_map[w * n + steps + t] = -gains[1];
+            }
+        }
         Self {
             model,
             device: device.clone(),
@@ -123,6 +133,10 @@ impl<'a> Objective<'a> {
             soc_map: Tensor::from_data(TensorData::new(soc_map, [steps, n]), device),
             rate_map: Tensor::from_data(TensorData::new(rate_map, [steps, n]), device),
             energy_map: Tensor::from_data(TensorData::new(energy_map, [steps, n]), device),
+            moved_map: Tensor::from_data(
+                TensorData::new(moved_map, [windows.len().max(1), n]),
+                device,
+            ),
             windows,
             e0: s.e0 as f32,
             price_dt: column(price_dt.into_iter(), device),
@@ -144,7 +158,7 @@ impl<'a> Objective<'a> {
         (v2g, rate * self.dt_h as f32, depth)
     }
 
-    /// Σ_w of the depth fade w(x_w, D_w), D_w = max_τ − min_τ of the window's energies.
+    /// Σ_w of the window fade w(x_w, Θ_w, D_w), D_w = max_τ − min_τ of the window's energies.
     fn depth_fade(&self, x: Tensor<2>) -> Tensor<1> {
         let zero = Tensor::<1>::zeros([1], &self.device);
         if self.windows.is_empty() {
@@ -152,20 +166,23 @@ impl<'a> Objective<'a> {
         }
         let start = Tensor::<2>::ones([1, 1], &self.device) * self.e0;
         let energy = Tensor::cat(
-            vec![start, self.energy_map.clone().matmul(x) + self.e0],
+            vec![start, self.energy_map.clone().matmul(x.clone()) + self.e0],
             0,
         );
+        let moved = self.moved_map.clone().matmul(x);
         let tau = DEPTH_SOFTNESS as f32;
         // τ·ln(mean(exp(v/τ))), shifted by the (constant) max against overflow.
         let log_mean_exp = |v: Tensor<2>| {
             let top = v.clone().max().detach();
             ((v - top.clone().reshape([1, 1])) / tau).exp().mean().log() * tau + top
         };
-        self.windows.iter().fold(zero, |total, (first, points)| {
+        let windows = self.windows.iter().enumerate();
+        windows.fold(zero, |total, (w, (first, points))| {
             let e = energy.clone().narrow(0, points.start, points.len());
             let depth = (log_mean_exp(e.clone()) + log_mean_exp(e.neg())).reshape([1, 1]);
             let x = self.x.clone().narrow(0, *first, 1);
-            match self.model.window_fade_of(x, depth) {
+            let moved = moved.clone().narrow(0, w, 1);
+            match self.model.window_fade_of(x, depth, moved) {
                 Some(fade) => total + fade.reshape([1]),
                 None => total,
             }

@@ -81,17 +81,27 @@ impl std::fmt::Debug for OmegaQp {
 
 impl OmegaQp {
     /// The QP with the objective ½·zᵀPz + qᵀz (`P` upper triangular, n × n with n ≥ 3T:
-    /// columns beyond Ω's 3T are free variables), solved to the absolute and relative
+    /// columns beyond Ω's 3T are further variables, tied to Ω's by the equations
+    /// `links` (each Σ coefficient·variable = 0)), solved to the absolute and relative
     /// duality gap `gap`; later solves may change P's values on this pattern.
-    pub fn new(bounds: &Bounds, P: CscMatrix<f64>, q: &[f64], gap: f64) -> Result<Self, QpFailed> {
+    pub fn new(
+        bounds: &Bounds,
+        P: CscMatrix<f64>,
+        q: &[f64],
+        links: &[Vec<(usize, f64)>],
+        gap: f64,
+    ) -> Result<Self, QpFailed> {
         let steps = bounds.steps;
         let columns = Columns { steps };
         let mut rows = Rows::default();
         rows.energy_balance(bounds, &columns);
+        for link in links {
+            rows.push(link, 0.0);
+        }
         rows.bounds(bounds, &columns);
         let A = rows.matrix(P.n.max(columns.len()));
         let cones = [
-            SupportedConeT::ZeroConeT(steps),
+            SupportedConeT::ZeroConeT(steps + links.len()),
             SupportedConeT::NonnegativeConeT(bound_rows(bounds) * steps),
         ];
         let solver = DefaultSolver::new(&P, q, &A, &rows.b, &cones, settings(gap))

@@ -25,7 +25,7 @@ impl Projector {
             CscMatrix::new_from_triplets(n, n, (0..x).collect(), (0..x).collect(), vec![1.0; x]);
         let q = vec![0.0; n];
         Ok(Self {
-            qp: OmegaQp::new(bounds, identity, &q, PROJECTION_GAP)?,
+            qp: OmegaQp::new(bounds, identity, &q, &[], PROJECTION_GAP)?,
             q,
         })
     }

@@ -22,9 +22,11 @@ pub struct FadeTargets {
     input: NetInput,
     /// `[intervals, rows]`: hours of each row counted in each cumulative fade.
     accumulate: Tensor<2>,
-    /// `[windows, n_x]` normalised x and `[windows, 1]` depth of every 24-h window.
+    /// `[windows, n_x]` normalised x and `[windows, 1]` depth and charge moved of every 24-h
+    /// window.
     window_x: Tensor<2>,
     window_depth: Tensor<2>,
+    window_moved: Tensor<2>,
     /// `[intervals, windows]`: 1 where a window's fade counts in a cumulative fade.
     accumulate_windows: Tensor<2>,
     /// `[intervals, 1]`: measured cumulative fade.
@@ -39,6 +41,7 @@ impl FadeTargets {
         let mut conditions = Conditions::default();
         let mut windows = Conditions::default();
         let mut depth = Vec::new();
+        let mut moved = Vec::new();
         let mut measured = Vec::new();
         // (first row, first window, first interval, cell)
         let mut blocks: Vec<(usize, usize, usize, &PreparedCell)> = Vec::new();
@@ -47,6 +50,7 @@ impl FadeTargets {
             conditions.extend(&row_conditions(cell));
             windows.extend(&window_conditions(cell));
             depth.extend_from_slice(&cell.windows.depth);
+            moved.extend_from_slice(&cell.windows.moved);
             measured.extend(cell.curve.relative().iter().skip(1).map(|q| 1.0 - q));
         }
         let (rows, n_windows, intervals) = (conditions.len(), windows.len(), measured.len());
@@ -80,6 +84,7 @@ impl FadeTargets {
             accumulate: Tensor::from_data(TensorData::new(accumulate, [intervals, rows]), device),
             window_x: norm.x(&windows, device),
             window_depth: column(depth.into_iter(), device),
+            window_moved: column(moved.into_iter(), device),
             accumulate_windows: Tensor::from_data(
                 TensorData::new(accumulate_windows, [intervals, n_windows]),
                 device,
@@ -99,7 +104,11 @@ impl FadeTargets {
     pub fn loss<N: RateNet>(&self, model: &FadeModel<N>) -> Tensor<1> {
         let rate = model.rate_of(&self.input);
         let mut predicted = self.accumulate.clone().matmul(rate);
-        if let Some(wear) = model.window_fade_of(self.window_x.clone(), self.window_depth.clone()) {
+        if let Some(wear) = model.window_fade_of(
+            self.window_x.clone(),
+            self.window_depth.clone(),
+            self.window_moved.clone(),
+        ) {
             predicted = predicted + self.accumulate_windows.clone().matmul(wear);
         }
         let error = (predicted - self.measured.clone()) / self.scale;

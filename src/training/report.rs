@@ -60,7 +60,12 @@ fn network<N: RateNet>(
     move |cell| {
         Ok((
             model.rates(&conditions(cell), device)?,
-            model.window_fades(&window_conditions(cell), &cell.windows.depth, device)?,
+            model.window_fades(
+                &window_conditions(cell),
+                &cell.windows.depth,
+                &cell.windows.moved,
+                device,
+            )?,
         ))
     }
 }
