@@ -141,7 +141,7 @@ fn exported_json_reproduces_the_f64_model_to_1e9_and_burn_to_f32_precision() {
     );
     assert!(out.status.success(), "{}", common::stderr(&out));
     let model: Value = serde_json::from_str(&std::fs::read_to_string(&out_path).unwrap()).unwrap();
-    assert_eq!(model["format"], "v2g-picnn/3");
+    assert_eq!(model["format"], "v2g-picnn/4");
     assert_eq!(
         model["inputs"]["x"],
         serde_json::json!(["age_days", "temperature_c", "efc"])

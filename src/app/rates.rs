@@ -185,10 +185,7 @@ pub fn run(checkpoint: &Path, query: &RateQuery, out: &Path, json: bool) -> Resu
                 .collect();
             println!(
                 "\n{}",
-                report::table(
-                    &["depth /day", "depth fade", "depth fade per EFC"],
-                    &body
-                )
+                report::table(&["depth /day", "depth fade", "depth fade per EFC"], &body)
             );
         }
         println!("{} written", png.display());

@@ -1,7 +1,7 @@
 //! The exchange form of a trained model (`v2g export`): every weight of both PICNNs with
 //! its shape, the activations, the normalisation and the units, as one JSON document.
 //!
-//! Schema (`format` = `v2g-picnn/3`), with `Dense = {d_in, d_out, weight, bias}` computing
+//! Schema (`format` = `v2g-picnn/4`), with `Dense = {d_in, d_out, weight, bias}` computing
 //! `out = in · W + b`, `W` row-major `[d_in][d_out]`, `bias` absent (null) for W⁽ᶻ⁾ and W⁽ʸ⁾:
 //!
 //! ```text
@@ -16,15 +16,18 @@
 //! output          rate = rate_scale_per_h · (g(x, y_soc) + (f(x, y) + f(x, 2y₀ − y))/2 − f(x, y₀))
 //!                 g = calendar, f = cycling, y₀ = (0 − c_rate.mean)/c_rate.std,
 //!                 y_soc = 0 when soc is not an input; fraction of Q₀ per hour
+//! depth           {beta, gamma, kappa} | absent: the window term of a model with the `depth`
+//!                 input, window_fade = rate_scale_per_h · exp(log_scale(cycling_scale)) ·
+//!                 beta · ((Θ + kappa·D + ε)^gamma − ε^gamma) per 24-h window (new in /4)
 //! ```
 
 use serde::{Deserialize, Serialize};
 
-use super::fade_net::THROUGHPUT_SMOOTHING;
+use super::fade_net::{DEPTH_SMOOTHING, THROUGHPUT_SMOOTHING};
 use super::normalization::Normalization;
 use super::weights::FadeWeights;
 
-pub const FORMAT: &str = "v2g-picnn/3";
+pub const FORMAT: &str = "v2g-picnn/4";
 
 /// The convex input of each network.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -79,17 +82,34 @@ impl ExportedModel {
             "c_rate",
             "1/h, charging power / capacity (positive = charging)",
         ));
-        Self {
-            format: FORMAT.to_string(),
-            formula: vec![
+        let mut formula = vec![
                 "x = (age_days, temperature_c[, efc]) normalised: v ↦ (ln(1 + v) − mean)/std where normalization.<input>.log1p, else (v − mean)/std; y_soc and y likewise for soc and c_rate".to_string(),
                 "log_scale(s) = s.out_bias + Σ_j s.power[j]·x[s.power_columns[j]] + Σ_i Σ_k s.out[i][k]·tanh(x[s.columns[i]]·s.weight[i][k] + s.bias[i][k])".to_string(),
                 "calendar = exp(log_scale(calendar_scale) + soc_exponent·y_soc)   (soc_exponent null: no soc input, the term is 0)".to_string(),
                 "f(y) = the PICNN `cycling` with non-convex input u_0 = [1]: u_{i+1} = tanh(u_i · x_path[i].W + x_path[i].b); z_1 = softplus(layers[0].y(y ⊙ layers[0].y_gate(u_0)) + layers[0].u(u_0)); z_{i+1} = softplus(layers[i].z(z_i ⊙ relu(layers[i].gate(u_i))) + layers[i].y(y ⊙ layers[i].y_gate(u_i)) + layers[i].u(u_i)); f = z_k".to_string(),
                 format!("cycling = exp(log_scale(cycling_scale)) · (throughput·(√(c_rate² + δ²) − δ) + (f(y) + f(2·y0 − y))/2 − f(y0)), δ = {THROUGHPUT_SMOOTHING} /h, y0 = y at c_rate = 0"),
                 "rate_per_h = normalization.rate_scale_per_h · (calendar + cycling)".to_string(),
+            ];
+        if weights.depth.is_some() {
+            units.push(pair("window", "24 h from the session's start"));
+            units.push(pair(
+                "D",
+                "a window's max − min of the state of charge, per unit",
+            ));
+            units.push(pair(
+                "Θ",
+                "a window's charge moved in and out, per unit of capacity",
+            ));
+            formula.push(format!("window_fade = normalization.rate_scale_per_h · exp(log_scale(cycling_scale)) · depth.beta · ((Θ + depth.kappa·D + ε)^depth.gamma − ε^depth.gamma) per window, ε = {DEPTH_SMOOTHING}; fraction of Q0"));
+        }
+        Self {
+            format: FORMAT.to_string(),
+            formula,
+            activations: vec![
+                pair("x_path", "tanh"),
+                pair("z", "softplus(a) = ln(1 + e^a)"),
+                pair("gate", "relu"),
             ],
-            activations: vec![pair("x_path", "tanh"), pair("z", "softplus(a) = ln(1 + e^a)"), pair("gate", "relu")],
             inputs: Interface {
                 x,
                 y: ConvexInputs {

@@ -39,7 +39,12 @@ pub trait RateNet: Module + Clone + Send + 'static {
     fn rate(&self, input: &NetInput) -> Tensor<2>;
     /// The wear of 24-h windows `[windows, 1]` from their normalised x, depths and charge
     /// moved; None for a network without a window term.
-    fn window_wear(&self, _x: Tensor<2>, _depth: Tensor<2>, _moved: Tensor<2>) -> Option<Tensor<2>> {
+    fn window_wear(
+        &self,
+        _x: Tensor<2>,
+        _depth: Tensor<2>,
+        _moved: Tensor<2>,
+    ) -> Option<Tensor<2>> {
         None
     }
     /// Restores the network's constraints after an optimiser step.

@@ -80,7 +80,7 @@ pub const DEPTH_HOURS: f64 = 24.0;
 use burn::module::{Module, Param};
 use burn::nn::Initializer;
 use burn::tensor::activation::softplus;
-use burn::tensor::{Device, Int, Tensor};
+use burn::tensor::{Device, Int, Tensor, TensorData};
 
 use super::fade::{TensorReadError, scalar};
 use super::picnn::{Picnn, PicnnConfig};
@@ -130,10 +130,15 @@ pub fn scale_terms(n_x: usize) -> (Vec<TermSpec>, Vec<TermSpec>) {
     (calendar, cycling)
 }
 
-/// Initial (θ_β, θ_γ, θ_κ) from XP env.
+/// θ_β of the window term's first step: β = DEPTH_HOURS·e⁻⁴ ≈ 0.44 h. From θ_β = 0
+/// (β = 24 h) the first epochs put the wear of the whole fit on the reference days' full
+/// cycles and training stalls: 5.0e-3 training loss against 6.6e-4 on the default data.
+const DEPTH_START: f32 = -4.0;
+
+/// The initial (θ_β, θ_γ, θ_κ): β ≈ 0.44 h, γ = 1 + ln 2, κ = 1.
 fn depth_start(device: &Device) -> Param<Tensor<1>> {
-    let v: Vec<f32> = std::env::var("XP_INIT").map(|s| s.split(',').map(|x| x.parse().unwrap()).collect()).unwrap_or(vec![0.0,0.0,0.0]);
-    Param::from_tensor(Tensor::from_data(burn::tensor::TensorData::new(v, [3]), device))
+    let start = TensorData::new(vec![DEPTH_START, 0.0, 0.0], [3]);
+    Param::from_tensor(Tensor::from_data(start, device))
 }
 
 /// The parts of the model.
@@ -197,9 +202,7 @@ impl FadeNetConfig {
             cycling_scale: additive_scale(&cycling_terms, self.scale_width, device),
             throughput: Initializer::Zeros.init_with([1], Some(1), Some(1), device),
             cycling: convex.init(device),
-            depth: self
-                .depth
-                .then(|| depth_start(device)),
+            depth: self.depth.then(|| depth_start(device)),
         }
     }
 }
@@ -258,7 +261,12 @@ impl FadeNet {
     /// The window wear w(x, Θ, D) (before the rate scale), `[windows, 1]`, from the
     /// windows' normalised x `[windows, n_x]`, depths D and charge moved Θ `[windows, 1]`;
     /// None without a window term.
-    pub fn window_wear(&self, x: Tensor<2>, depth: Tensor<2>, moved: Tensor<2>) -> Option<Tensor<2>> {
+    pub fn window_wear(
+        &self,
+        x: Tensor<2>,
+        depth: Tensor<2>,
+        moved: Tensor<2>,
+    ) -> Option<Tensor<2>> {
         let theta = self.depth.as_ref()?.val();
         let beta = (theta.clone().narrow(0, 0, 1).exp() * DEPTH_HOURS as f32).reshape([1, 1]);
         let gamma = (softplus(theta.clone().narrow(0, 1, 1), 1.0) + 1.0).reshape([1, 1]);

@@ -293,7 +293,8 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
         })
         .collect();
     if let Some(windows) = DepthWindows::new(weights.depth, &cycling_scale, s.dt_h) {
-        let depth_price = (1.0 - s.rho) * s.gamma_eur_per_kwh * s.capacity_kwh * norm.rate_scale_per_h;
+        let depth_price =
+            (1.0 - s.rho) * s.gamma_eur_per_kwh * s.capacity_kwh * norm.rate_scale_per_h;
         let d = windows.weights();
         for (points, b) in windows.points().iter().zip(windows.scale()) {
             let energies: Vec<Affine> = points
@@ -440,7 +441,10 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
     for window in &depth_cones {
         let n_exp = 2 * window.energies.len();
         depth_exponential += n_exp;
-        cones.extend(std::iter::repeat_n(SupportedConeT::ExponentialConeT(), n_exp));
+        cones.extend(std::iter::repeat_n(
+            SupportedConeT::ExponentialConeT(),
+            n_exp,
+        ));
         cones.push(SupportedConeT::NonnegativeConeT(2));
         cones.push(SupportedConeT::PowerConeT(1.0 / window.gamma));
     }

@@ -182,8 +182,7 @@ impl WindowCurvature {
         let square = |w: &[f64]| w.iter().zip(v).map(|(w, v)| w * v * v).sum::<f64>();
         let (mp, mq) = (dot(&self.p), dot(&self.q));
         let du = moved + self.kappa * (mp - mq);
-        self.spread * (square(&self.p) - mp * mp + square(&self.q) - mq * mq)
-            + self.bend * du * du
+        self.spread * (square(&self.p) - mp * mp + square(&self.q) - mq * mq) + self.bend * du * du
     }
 }
 
@@ -217,11 +216,18 @@ mod tests {
     fn the_smooth_depth_is_zero_at_rest_and_within_its_bound_of_the_swing() {
         let w = windows();
         let rest = w.states(&[0.5; 7], &[0.0, 0.0]);
-        assert!(rest.iter().all(|s| s.depth.abs() < 1e-15 && s.wear.abs() < 1e-15));
+        assert!(
+            rest.iter()
+                .all(|s| s.depth.abs() < 1e-15 && s.wear.abs() < 1e-15)
+        );
         let energy = [0.5, 0.9, 0.2, 0.4, 0.4, 0.6, 0.45];
         let bound = 2.0 * DEPTH_SOFTNESS * 4f64.ln();
         for (s, swing) in w.states(&energy, &[1.5, 0.35]).iter().zip([0.7, 0.2]) {
-            assert!(s.depth <= swing + 1e-12 && s.depth >= swing - bound, "{} vs {swing}", s.depth);
+            assert!(
+                s.depth <= swing + 1e-12 && s.depth >= swing - bound,
+                "{} vs {swing}",
+                s.depth
+            );
         }
     }
 

@@ -63,7 +63,12 @@ fn model(
         .iter()
         .zip(&curvature.soc)
         .fold(0.0f64, |m, (d, h)| m.max(d + h))
-        .max(curvature.depth.iter().fold(0.0f64, |m, w| m.max(w.spread + w.bend)))
+        .max(
+            curvature
+                .depth
+                .iter()
+                .fold(0.0f64, |m, w| m.max(w.spread + w.bend)),
+        )
         * gain
         * gain;
     let slope = gradient.iter().fold(0.0f64, |m, g| m.max(g.abs())) / bounds.p_max_kw;
@@ -200,7 +205,12 @@ fn pattern(steps: usize, windows: &[Range<usize>], values: Vec<f64>) -> CscMatri
     for (w, points) in windows.iter().enumerate() {
         let (m, n_col, theta) = depth_columns(&columns, w);
         for (column, extra) in [(m, vec![]), (n_col, vec![m])] {
-            rowval.extend(points.clone().filter(|&i| i > 0).map(|i| columns.energy(i - 1)));
+            rowval.extend(
+                points
+                    .clone()
+                    .filter(|&i| i > 0)
+                    .map(|i| columns.energy(i - 1)),
+            );
             rowval.extend(extra);
             rowval.push(column);
             colptr.push(rowval.len());

@@ -408,8 +408,7 @@ fn run_day(
         day.throughput_kwh = schedule.throughput_kwh;
         day.e_final = schedule.energy_pu.last().copied().unwrap_or(e0);
         day.warnings = schedule.warnings.clone();
-        session_fade =
-            schedule.fade.iter().sum::<f64>() + schedule.depth_fade.iter().sum::<f64>();
+        session_fade = schedule.fade.iter().sum::<f64>() + schedule.depth_fade.iter().sum::<f64>();
         moved_kwh += schedule
             .energy_pu
             .windows(2)

@@ -1,0 +1,164 @@
+//! The window term (the `depth` input): trained, priced and certified like the rest of J.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use v2g::checkpoint::load_model;
+use v2g::schedule::certify::{Method, solve};
+use v2g::schedule::session::Session;
+use v2g::schedule::{Algorithm, Scheduler};
+
+/// A checkpoint with the window term, trained once per test binary (the test config with
+/// `depth` among the inputs).
+fn depth_checkpoint() -> &'static Path {
+    static DIR: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    DIR.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap().keep();
+        let config = common::test_config(&dir);
+        let text = std::fs::read_to_string(&config).unwrap();
+        let with_depth = text.replace("\"soc\", \"c_rate\"", "\"soc\", \"depth\", \"c_rate\"");
+        assert_ne!(text, with_depth, "the test config lists its inputs");
+        std::fs::write(&config, with_depth).unwrap();
+        let out = common::v2g(
+            &dir,
+            &["train", "--config", config.to_str().unwrap(), "--quiet"],
+        );
+        assert!(out.status.success(), "{}", common::stderr(&out));
+        dir.join("ckpt")
+    })
+}
+
+#[test]
+fn the_cone_program_certifies_both_algorithms_with_the_window_term() {
+    let dir = tempfile::tempdir().unwrap();
+    let session_path = common::session_with(dir.path(), "", "");
+    let (model, device) = load_model(depth_checkpoint()).unwrap();
+    for (algorithm, tolerance) in [(Algorithm::Newton, 1e-6), (Algorithm::Fista, 1e-4)] {
+        let scheduler = Scheduler::new(&model, device.clone())
+            .unwrap()
+            .with_algorithm(algorithm);
+        for rho in [0.0, 0.5, 1.0] {
+            let session = Session::load(&session_path).unwrap().with_rho(rho).unwrap();
+            let report = solve(&scheduler, &session, "session.toml", Method::Both).unwrap();
+            let gap = report.gap_rel.unwrap();
+            let diff = report.pgd_vs_conic_rel.unwrap();
+            assert!(gap <= 1e-5, "ρ = {rho}: relative gap {gap}");
+            assert!(
+                diff.abs() <= tolerance,
+                "ρ = {rho}, {algorithm:?} vs conic {diff}"
+            );
+            assert!(report.schedule.converged, "ρ = {rho}, {algorithm:?}");
+        }
+    }
+}
+
+#[test]
+fn degradation_prices_the_window_fade_which_grows_with_cycling() {
+    let dir = tempfile::tempdir().unwrap();
+    let session = common::session_with(dir.path(), "", "");
+    let checkpoint = depth_checkpoint().to_str().unwrap();
+    let run = |rho: &str| -> serde_json::Value {
+        let out = common::v2g(
+            dir.path(),
+            &[
+                "schedule",
+                "--checkpoint",
+                checkpoint,
+                "--session",
+                session.to_str().unwrap(),
+                "--rho",
+                rho,
+                "--json",
+            ],
+        );
+        assert!(out.status.success(), "{}", common::stderr(&out));
+        serde_json::from_str(&common::stdout(&out)).unwrap()
+    };
+    let sum = |v: &serde_json::Value| -> f64 {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .sum()
+    };
+    let (calm, v2g) = (run("0"), run("1"));
+    let file = &Session::load(&session).unwrap().file;
+    let price = file.gamma_eur_per_kwh * file.capacity_kwh;
+    for report in [&calm, &v2g] {
+        // One 24-h window for the default day; θ2 prices the rate fade and the window fade.
+        assert_eq!(report["depth_fade"].as_array().unwrap().len(), 1);
+        assert!(sum(&report["depth_fade"]) > 0.0);
+        let fade = sum(&report["fade"]) + sum(&report["depth_fade"]);
+        let priced = report["degradation_cost_eur"].as_f64().unwrap();
+        assert!(
+            (price * fade - priced).abs() <= 1e-9 * priced,
+            "{priced} vs {}",
+            price * fade
+        );
+    }
+    // V2G cycles deeper and moves more charge than charging to e_des: a larger window fade.
+    assert!(sum(&v2g["depth"]) > sum(&calm["depth"]));
+    assert!(sum(&v2g["depth_fade"]) > sum(&calm["depth_fade"]));
+}
+
+#[test]
+fn rates_lists_the_window_fade_growing_with_depth_and_only_for_such_a_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let args = |checkpoint: &Path| -> serde_json::Value {
+        let out = common::v2g(
+            dir.path(),
+            &[
+                "rates",
+                "--checkpoint",
+                checkpoint.to_str().unwrap(),
+                "--age-days",
+                "200",
+                "--efc",
+                "120",
+                "--celsius",
+                "20",
+                "--json",
+                "--out",
+                dir.path().to_str().unwrap(),
+            ],
+        );
+        assert!(out.status.success(), "{}", common::stderr(&out));
+        serde_json::from_str(&common::stdout(&out)).unwrap()
+    };
+    let depths = args(depth_checkpoint())["depths"]
+        .as_array()
+        .unwrap()
+        .clone();
+    assert!(depths.len() >= 5);
+    let fades: Vec<f64> = depths
+        .iter()
+        .map(|d| d["depth_fade"].as_f64().unwrap())
+        .collect();
+    assert!(
+        fades[0] > 0.0 && fades.windows(2).all(|w| w[1] > w[0]),
+        "{fades:?}"
+    );
+    assert!(
+        args(common::shared_checkpoint())["depths"]
+            .as_array()
+            .unwrap()
+            .is_empty()
+    );
+}
+
+#[test]
+fn the_window_term_needs_the_throughput_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = common::test_config(dir.path());
+    let text = std::fs::read_to_string(&config).unwrap();
+    let broken = text.replace(
+        "\"efc\", \"soc\", \"c_rate\"",
+        "\"soc\", \"depth\", \"c_rate\"",
+    );
+    std::fs::write(&config, broken).unwrap();
+    let out = common::v2g(dir.path(), &["train", "--config", config.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    common::assert_input_error(&out, &["model.inputs", "add efc"]);
+    assert!(!dir.path().join("ckpt").exists());
+}
