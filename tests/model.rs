@@ -120,7 +120,7 @@ fn trained_checkpoint_reloads_with_identical_predictions_and_beats_the_floor() {
     .unwrap();
     let conditions = v2g::training::evaluate::conditions(&cells[0]);
     let reloaded = loaded.model.rates(&conditions, &cpu).unwrap();
-    let score = v2g::training::evaluate::score(&cells[0], &reloaded).unwrap();
+    let score = v2g::training::evaluate::score(&cells[0], &reloaded, &[]).unwrap();
     assert_eq!(
         score.predicted_ah, held_out.predicted_ah,
         "reloaded model predicts differently"
