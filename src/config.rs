@@ -193,7 +193,12 @@ impl Default for ModelConfig {
         Self {
             hidden: vec![32, 8, 1],
             scale_width: None,
-            inputs: INPUTS.iter().map(|s| s.to_string()).collect(),
+            // The window term is opt-in (README, "The window term").
+            inputs: INPUTS
+                .iter()
+                .filter(|i| **i != "depth")
+                .map(|s| s.to_string())
+                .collect(),
         }
     }
 }

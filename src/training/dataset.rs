@@ -104,11 +104,14 @@ impl FadeTargets {
     pub fn loss<N: RateNet>(&self, model: &FadeModel<N>) -> Tensor<1> {
         let rate = model.rate_of(&self.input);
         let mut predicted = self.accumulate.clone().matmul(rate);
-        if let Some(wear) = model.window_fade_of(
-            self.window_x.clone(),
-            self.window_depth.clone(),
-            self.window_moved.clone(),
-        ) {
+        // A cell shorter than a day has no window (and burn cannot broadcast zero rows).
+        if self.window_depth.dims()[0] > 0
+            && let Some(wear) = model.window_fade_of(
+                self.window_x.clone(),
+                self.window_depth.clone(),
+                self.window_moved.clone(),
+            )
+        {
             predicted = predicted + self.accumulate_windows.clone().matmul(wear);
         }
         let error = (predicted - self.measured.clone()) / self.scale;
