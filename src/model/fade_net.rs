@@ -258,6 +258,11 @@ impl FadeNet {
         (calendar, cycling)
     }
 
+    /// Whether the model has a window term.
+    pub fn has_window_term(&self) -> bool {
+        self.depth.is_some()
+    }
+
     /// The window wear w(x, Θ, D) (before the rate scale), `[windows, 1]`, from the
     /// windows' normalised x `[windows, n_x]`, depths D and charge moved Θ `[windows, 1]`;
     /// None without a window term.

@@ -72,22 +72,28 @@ fn log_mean_exp(v: impl Iterator<Item = f64> + Clone) -> (f64, Vec<f64>) {
     (value, weights.into_iter().map(|w| w / sum).collect())
 }
 
+/// The point ranges in e₀ … e_T of the 24-h windows of `steps` intervals of `dt_h` hours.
+pub fn window_points(steps: usize, dt_h: f64) -> Vec<Range<usize>> {
+    let per_window = ((WINDOW_H / dt_h).round() as usize).max(1);
+    (0..steps)
+        .step_by(per_window)
+        .map(|start| start..(start + per_window).min(steps) + 1)
+        .collect()
+}
+
 impl DepthWindows {
     /// The windows of a session of `steps` intervals of `dt_h` hours with the cycling scale
     /// B of each interval; None for a model without a window term.
     pub fn new(weights: Option<DepthWeights>, cycling_scale: &[f64], dt_h: f64) -> Option<Self> {
         let weights = weights?;
-        let steps = cycling_scale.len();
-        let per_window = ((WINDOW_H / dt_h).round() as usize).max(1);
-        let (mut points, mut scale) = (Vec::new(), Vec::new());
-        let mut start = 0;
-        while start < steps {
-            let end = (start + per_window).min(steps);
-            points.push(start..end + 1);
-            let b = &cycling_scale[start..end];
-            scale.push(b.iter().sum::<f64>() / b.len() as f64);
-            start = end;
-        }
+        let points = window_points(cycling_scale.len(), dt_h);
+        let scale = points
+            .iter()
+            .map(|r| {
+                let b = &cycling_scale[r.start..r.end - 1];
+                b.iter().sum::<f64>() / b.len() as f64
+            })
+            .collect();
         Some(Self {
             weights,
             points,

@@ -18,7 +18,7 @@
 use burn::tensor::{Device, Tensor, TensorData};
 use serde::{Deserialize, Serialize};
 
-use super::depth::{DEPTH_SOFTNESS, DepthWindows};
+use super::depth::{DEPTH_SOFTNESS, window_points};
 use super::session::Session;
 use crate::model::fade::{TensorReadError, column, scalar, values};
 use crate::model::{Conditions, FadeModel, FadeNet, StateScales};
@@ -109,14 +109,12 @@ impl<'a> Objective<'a> {
                 rate_map[t * n + side * steps + t] = gain / s.dt_h as f32;
             }
         }
-        let windows = model
-            .net
-            .weights()
-            .ok()
-            .and_then(|w| DepthWindows::new(w.depth, &vec![1.0; steps], s.dt_h))
-            .map_or_else(Vec::new, |d| {
-                d.points().iter().map(|r| (r.start, r.clone())).collect()
-            });
+        let windows: Vec<(usize, std::ops::Range<usize>)> = if model.net.has_window_term() {
+            let points = window_points(steps, s.dt_h);
+            points.into_iter().map(|r| (r.start, r)).collect()
+        } else {
+            Vec::new()
+        };
         let mut moved_map = vec![0.0f32; windows.len().max(1) * n];
         for (w, (_, points)) in windows.iter().enumerate() {
             for t in points.start..points.end - 1 {
