@@ -38,7 +38,8 @@ use crate::model::normalization::Affine;
 use crate::model::weights::FadeWeights;
 
 /// The Hessian of J in the energy path: ∇²J = Eᵀ·(diag(`energy_step`) on Δe +
-/// diag(`soc`) on s)·E, E the (linear) map from the schedule to the energy path.
+/// diag(`soc`) on s)·E, E the (linear) map from the schedule to the energy path, plus each
+/// window's block of the window term (`depth`, in its energies and charge moved).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Curvature {
     /// ∂²J/∂Δeₜ² of the cycling part, € per pu².
