@@ -102,6 +102,18 @@ pub const REFERENCES_SCHEMA: [(&str, DataType); 6] = [
     ("relative_capacity", DataType::Float64),
 ];
 
+/// The values of a frame's column as f64.
+pub fn f64_column(frame: &DataFrame, name: &str) -> PolarsResult<Vec<f64>> {
+    let column = frame.column(name)?.cast(&DataType::Float64)?;
+    Ok(column.f64()?.into_no_null_iter().collect())
+}
+
+/// The values of a frame's column as u32.
+pub fn u32_column(frame: &DataFrame, name: &str) -> PolarsResult<Vec<u32>> {
+    let column = frame.column(name)?.cast(&DataType::UInt32)?;
+    Ok(column.u32()?.into_no_null_iter().collect())
+}
+
 /// Reads a CSV with a header row, parsing the `columns` with their types (a value that does
 /// not parse is an error naming the file); every column must be present and free of
 /// missing values.

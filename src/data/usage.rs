@@ -17,6 +17,7 @@ use polars::prelude::*;
 
 use super::cell::Cell;
 use super::reference::CapacityCurve;
+use super::tables::{f64_column, u32_column};
 
 /// Widths of the grouping bins.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -254,19 +255,14 @@ impl UsageTable {
 
     /// Reads the table back from a frame with the columns of [`USAGE_SCHEMA`].
     pub fn from_frame(frame: &DataFrame) -> PolarsResult<Self> {
-        let f64s = |name: &str| -> PolarsResult<Vec<f64>> {
-            let column = frame.column(name)?.cast(&DataType::Float64)?;
-            Ok(column.f64()?.into_no_null_iter().collect())
-        };
-        let interval = frame.column("interval")?.cast(&DataType::UInt32)?;
         Ok(Self {
-            interval: interval.u32()?.into_no_null_iter().collect(),
-            hours: f64s("hours")?,
-            age_days: f64s("age_days")?,
-            temperature_c: f64s("temperature_c")?,
-            efc: f64s("efc")?,
-            soc: f64s("soc")?,
-            c_rate: f64s("c_rate")?,
+            interval: u32_column(frame, "interval")?,
+            hours: f64_column(frame, "hours")?,
+            age_days: f64_column(frame, "age_days")?,
+            temperature_c: f64_column(frame, "temperature_c")?,
+            efc: f64_column(frame, "efc")?,
+            soc: f64_column(frame, "soc")?,
+            c_rate: f64_column(frame, "c_rate")?,
         })
     }
 }

@@ -13,6 +13,8 @@
 
 use polars::prelude::*;
 
+use super::tables::{f64_column, u32_column};
+
 use super::usage::Piece;
 
 /// Length of a depth window, s.
@@ -141,18 +143,13 @@ impl WindowTable {
 
     /// Reads the table back from a frame with the columns of [`WINDOW_SCHEMA`].
     pub fn from_frame(frame: &DataFrame) -> PolarsResult<Self> {
-        let f64s = |name: &str| -> PolarsResult<Vec<f64>> {
-            let column = frame.column(name)?.cast(&DataType::Float64)?;
-            Ok(column.f64()?.into_no_null_iter().collect())
-        };
-        let interval = frame.column("interval")?.cast(&DataType::UInt32)?;
         Ok(Self {
-            interval: interval.u32()?.into_no_null_iter().collect(),
-            age_days: f64s("age_days")?,
-            temperature_c: f64s("temperature_c")?,
-            efc: f64s("efc")?,
-            depth: f64s("depth")?,
-            moved: f64s("moved")?,
+            interval: u32_column(frame, "interval")?,
+            age_days: f64_column(frame, "age_days")?,
+            temperature_c: f64_column(frame, "temperature_c")?,
+            efc: f64_column(frame, "efc")?,
+            depth: f64_column(frame, "depth")?,
+            moved: f64_column(frame, "moved")?,
         })
     }
 }
