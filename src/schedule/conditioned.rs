@@ -166,20 +166,16 @@ impl<'a> Conditioned<'a> {
         Some(windows.states(&self.bounds.energy(x), &windows.moved(&per_interval)))
     }
 
-    /// The window fade of each 24-h window (fraction of Q₀; empty without a window term).
-    pub fn depth_fade(&self, x: &[f64]) -> Vec<f64> {
-        self.window_states(x).map_or_else(Vec::new, |states| {
-            states
-                .iter()
-                .map(|s| s.wear * self.depth_fade_per_output)
-                .collect()
-        })
-    }
-
-    /// The depth of each 24-h window (smooth extremes; empty without a window term).
-    pub fn depths(&self, x: &[f64]) -> Vec<f64> {
+    /// The fade (fraction of Q₀) and the smooth depth of each 24-h window (both empty without
+    /// a window term).
+    pub fn windows(&self, x: &[f64]) -> (Vec<f64>, Vec<f64>) {
         self.window_states(x)
-            .map_or_else(Vec::new, |states| states.iter().map(|s| s.depth).collect())
+            .map_or_else(Default::default, |states| {
+                states
+                    .iter()
+                    .map(|s| (s.wear * self.depth_fade_per_output, s.depth))
+                    .unzip()
+            })
     }
 
     /// g(c) for a plain or dual C-rate c (1/h): dual numbers carry g' and g''.
@@ -226,12 +222,12 @@ impl<'a> Conditioned<'a> {
         self.soc.map_or(0.0, |a| 1.0 / a.std)
     }
 
-    /// θ1, θ2 and the rate fade of each interval (fraction of Q₀); θ2 includes the depth
-    /// fade ([`Self::depth_fade`]).
+    /// θ1, θ2 and the rate fade of each interval (fraction of Q₀); θ2 includes the window
+    /// fade ([`Self::windows`]).
     pub fn evaluate(&self, x: &[f64]) -> (Costs, Vec<f64>) {
         let (c_rate, calendar) = self.path(x);
         let cycling: Vec<f64> = c_rate.iter().map(|&c| self.shape(c)).collect();
-        let depth: f64 = self.depth_fade(x).iter().sum();
+        let depth: f64 = self.windows(x).0.iter().sum();
         self.costs(x, &calendar, &cycling, depth)
     }
 

@@ -222,6 +222,8 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
     let mut throughput_cones: Vec<(usize, usize, f64)> = Vec::new();
     // Calendar epigraphs: (log A + κ·y_soc, 1, t_cal) ∈ K_exp, with t_cal's cost.
     let mut calendar_cones: Vec<(Affine, usize, f64)> = Vec::new();
+    // B(xₜ) per interval, read again by the window term.
+    let mut cycling_scale = Vec::with_capacity(steps);
     for t in 0..steps {
         let x = evaluator.x(&CellState {
             age_days: s.age_days,
@@ -259,6 +261,7 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
         }
         // Cycling part: B(x)·[½·(f(y) + f(2y₀ − y)) − f(y₀)].
         let b = weights.cycling_scale.log_scale(&x).exp();
+        cycling_scale.push(b);
         for sign in [1.0, -1.0] {
             let c_y = Affine {
                 terms: vec![
@@ -282,16 +285,6 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
     // Window term: per window hi, lo, (u, v) per energy and t, with t's cost.
     let mut depth_cones: Vec<DepthCones> = Vec::new();
     let mut depth_costs: Vec<(usize, f64)> = Vec::new();
-    let cycling_scale: Vec<f64> = (0..steps)
-        .map(|t| {
-            let x = evaluator.x(&CellState {
-                age_days: s.age_days,
-                temperature_c: session.temperature_c[t],
-                efc: s.efc.unwrap_or(0.0),
-            });
-            weights.cycling_scale.log_scale(&x).exp()
-        })
-        .collect();
     if let Some(windows) = DepthWindows::new(weights.depth, &cycling_scale, s.dt_h) {
         let depth_price =
             (1.0 - s.rho) * s.gamma_eur_per_kwh * s.capacity_kwh * norm.rate_scale_per_h;

@@ -295,6 +295,7 @@ pub fn describe(prepared: &Prepared, x: Vec<f64>) -> Schedule {
     let session = &prepared.session;
     let bounds = &prepared.bounds;
     let (costs, fade): (Costs, Vec<f64>) = prepared.objective.evaluate(&x);
+    let (depth_fade, depth) = prepared.objective.windows(&x);
     let throughput_kwh: f64 = x.iter().map(|p| p.abs() * session.file.dt_h).sum();
     let (charge, discharge) = bounds.split(&x);
     let schedule_wear_eur = costs.degradation_cost_eur - prepared.idle_degradation_eur;
@@ -310,8 +311,8 @@ pub fn describe(prepared: &Prepared, x: Vec<f64>) -> Schedule {
         import_eur_per_kwh: session.import_eur_per_kwh.clone(),
         export_eur_per_kwh: session.export_eur_per_kwh.clone(),
         fade,
-        depth_fade: prepared.objective.depth_fade(&x),
-        depth: prepared.objective.depths(&x),
+        depth_fade,
+        depth,
         tariff_eur_per_kwh: session.tariff_eur_per_kwh.clone(),
         temperature_c: session.temperature_c.clone(),
         v2g_cost_eur: costs.v2g_cost_eur,
