@@ -106,7 +106,7 @@ fn agreement(
                 .and_then(|session| conic::solve(model, &session).ok())
                 .map(|c| {
                     let mut certified = n.clone();
-                    certified.objective_eur = c.objective_eur;
+                    certified.objective_eur = c.schedule_objective_eur;
                     (relative(n, &certified), c.gap_rel)
                 });
             (vs_plain, exact)

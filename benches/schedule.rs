@@ -67,7 +67,7 @@ fn schedule(c: &mut Criterion) {
                 exact.iterations,
                 exact.gap_rel,
                 exact.exponential_cones,
-                newton.objective_eur - exact.objective_eur
+                newton.objective_eur - exact.schedule_objective_eur
             );
             group.bench_function(format!("conic T={steps}"), |b| {
                 b.iter(|| conic::solve(&model, &long).expect("conic"))

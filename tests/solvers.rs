@@ -42,6 +42,16 @@ impl Project for UnitBox {
             exact: true,
         })
     }
+
+    fn minimize_linear(&mut self, cost: &[f64]) -> Result<QpSolution, QpFailed> {
+        Ok(QpSolution {
+            point: cost
+                .iter()
+                .map(|c| if *c > 0.0 { -1.0 } else { 1.0 })
+                .collect(),
+            exact: true,
+        })
+    }
 }
 
 #[test]
@@ -90,4 +100,40 @@ fn fista_stops_with_a_status_when_the_objective_is_not_finite() {
     assert!(!result.converged);
     assert!(result.stopped_by.unwrap().contains("not finite"));
     assert!(result.objective.is_finite());
+}
+
+#[test]
+fn fista_does_not_stop_on_a_small_gradient_mapping_while_j_is_far_from_its_minimum() {
+    // J(u) = ½·10⁶·(u₀ − ½)² + u₁/10 on [−1, 1]²: from (−1, 1), ‖∇J(u₀)‖ ≈ 1.5e6 puts the
+    // gradient-mapping threshold at 0.15, above the flat coordinate's slope 0.1. The
+    // gradient-mapping test passes once u₀ has settled, with u₁ still near 1 (J 0.2 above its
+    // minimum); the Frank–Wolfe certificate keeps the method going to the corner u₁ = −1.
+    struct StiffAndFlat;
+    impl SmoothObjective for StiffAndFlat {
+        fn value(&self, u: &[f64]) -> Result<f64, ObjectiveError> {
+            Ok(0.5e6 * (u[0] - 0.5).powi(2) + 0.1 * u[1])
+        }
+        fn value_and_gradient(&self, u: &[f64]) -> Result<(f64, Vec<f64>), ObjectiveError> {
+            Ok((self.value(u)?, vec![1e6 * (u[0] - 0.5), 0.1]))
+        }
+    }
+    let settings = PgdSettings {
+        max_iterations: 20_000,
+        projection_accuracy_kw: 0.0,
+        ..PgdSettings::default()
+    };
+    let result = solve(&StiffAndFlat, &mut UnitBox, &[-1.0, 1.0], &settings).unwrap();
+    assert!(result.converged, "{:?}", result.stopped_by);
+    assert!(result.timings.certificates >= 1);
+    assert!(
+        (result.power_kw[0] - 0.5).abs() < 1e-6,
+        "{:?}",
+        result.power_kw
+    );
+    // The minimum is J = −0.1; the certificate allows 5e-7 of |J|.
+    assert!(
+        result.objective + 0.1 <= 5e-7 * 0.1,
+        "J = {}",
+        result.objective
+    );
 }

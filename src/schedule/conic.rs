@@ -49,6 +49,7 @@ use clarabel::solver::{
 };
 use serde::Serialize;
 
+use super::conditioned::Conditioned;
 use super::depth::{DEPTH_SOFTNESS, DepthWindows};
 use super::feasible::Bounds;
 use super::omega::{Columns, Rows, bound_rows};
@@ -89,11 +90,17 @@ struct DepthCones {
 pub struct ConicResult {
     /// The schedule x = (P⁺, P⁻), kW.
     pub schedule: Vec<f64>,
-    /// Primal objective J, €.
+    /// Primal objective J, €: the program's cost, whose epigraph variables may be slack.
     pub objective_eur: f64,
+    /// J of `schedule` itself (the f64 evaluator), €: at most `objective_eur`.
+    pub schedule_objective_eur: f64,
     /// Dual objective: a lower bound on J over Ω, €.
     pub lower_bound_eur: f64,
-    /// (primal − dual)/|primal|.
+    /// The certified gap of `schedule`: (J(schedule) − dual)/max(|J|, ρ·|θ1| + (1 − ρ)·|θ2|),
+    /// θ1 and θ2 of the schedule, the scale of every comparison of J (where V2G revenue
+    /// cancels wear, |J| alone is near 0 and would ask for digits J does not have). J of
+    /// the schedule rather than the primal objective: clarabel's `AlmostSolved` can leave
+    /// the epigraphs up to 2e-6 of J above the schedule's own cost (1000-session fleet bench).
     pub gap_rel: f64,
     #[serde(serialize_with = "status_name")]
     pub status: SolverStatus,
@@ -459,11 +466,18 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
     }
     let info = &solver.info;
     let (primal, dual) = (info.cost_primal + constant, info.cost_dual + constant);
+    let schedule = solver.solution.x[..2 * steps].to_vec();
+    let j = Conditioned::new(&evaluator, session);
+    let (value, scale) = (
+        j.evaluate(&schedule).0.objective(s.rho),
+        j.cost_scale(&schedule),
+    );
     Ok(ConicResult {
-        schedule: solver.solution.x[..2 * steps].to_vec(),
+        schedule,
         objective_eur: primal,
+        schedule_objective_eur: value,
         lower_bound_eur: dual,
-        gap_rel: (primal - dual).abs() / primal.abs().max(1e-12),
+        gap_rel: (value - dual).max(0.0) / scale.max(1e-12),
         status,
         iterations: info.iterations,
         solve_ms: clock.elapsed().as_secs_f64() * 1e3,

@@ -30,11 +30,11 @@ pub struct NewtonSettings {
     /// Stop when the predicted decrease is ≤ tolerance·max(1e-3, |J|) (default 1e-10).
     pub tolerance: f64,
     /// Also stop right after a full step whose predicted decrease was ≤ this·max(1e-3, |J|)
-    /// and matched the actual decrease to 10 % (default 1e-5): the model is then accurate and
-    /// what is left is of the order of the next decrease (4 to 150 times smaller in the
-    /// traces of the default and a week-long session), so the confirming QP is skipped.
-    /// Against 1e-6: the same agreement with the cone program on the 1000-session fleet
-    /// bench, and one step fewer in 427 of 1000 random May-2024 sessions (none more).
+    /// and matched the actual decrease to 10 % (default 1e-6): the model is then accurate and
+    /// what is left is of the order of the next decrease, so the confirming QP is skipped.
+    /// That remainder was 4 to 150 times smaller in the traces of the default and a
+    /// week-long session, but only 4.4 times in ev-532 of the 1000-session fleet bench,
+    /// which at 1e-5 stopped 1.95e-6 (of J's scale) above the certified optimum.
     pub final_step_tolerance: f64,
 }
 
@@ -43,7 +43,7 @@ impl Default for NewtonSettings {
         Self {
             max_iterations: 50,
             tolerance: 1e-10,
-            final_step_tolerance: 1e-5,
+            final_step_tolerance: 1e-6,
         }
     }
 }

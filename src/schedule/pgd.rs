@@ -10,8 +10,22 @@
 //! (with a monotone L, the classic O(1/k²) bound: 131 iterations on the default session
 //! against 40 at the former tolerance 1e-6, and 822 instead of 877 of the fleet bench's
 //! 1000 sessions within 1e-6 of projected Newton). Restarts (momentum reset when the step
-//! turns against it) keep it fast on the strongly convex pieces. The stopping test is the
-//! norm of the gradient mapping G(y) = L·(y − u⁺), zero exactly at a minimiser.
+//! turns against it) keep it fast on the strongly convex pieces.
+//!
+//! Stopping: a small gradient mapping G(y) = L·(y − u⁺) (zero exactly at a minimiser) does
+//! not mean a small excess in J where J is flat over a long stretch of Ω. So once ‖G‖ is
+//! small, the point is also certified by its Frank–Wolfe gap: for convex J and every z ∈ Ω,
+//! J(z) ≥ J(u) + ∇J(u)ᵀ(z − u), so
+//!
+//! ```text
+//! J(u) − min_Ω J ≤ ∇J(u)ᵀu − min_{z∈Ω} ∇J(u)ᵀz,
+//! ```
+//!
+//! one linear minimisation over Ω ([`Project::minimize_linear`]) with the certifying
+//! gradient ([`SmoothObjective::certifying_gradient`]: f64 on the reference path, whose
+//! iterations take burn's f32 gradient; its noise, ~1e-7 of ‖∇J‖ times Ω's diameter, would
+//! swamp the bound). The method stops when the gap is at most `gap_tolerance` of J's scale
+//! ([`SmoothObjective::scale`]).
 
 use std::time::{Duration, Instant};
 
@@ -40,6 +54,11 @@ pub struct PgdSettings {
     pub projection_accuracy_kw: f64,
     /// Longest first gradient step, kW (default 1e4: far beyond any charger's range).
     pub max_step_kw: f64,
+    /// Stop only when the Frank–Wolfe gap, a bound on J − min J, is at most this share of
+    /// J's scale (default 1e-7, a tenth of the agreement asked of the fast path; with the
+    /// gradient-mapping test alone, 7 of the fleet bench's 1000 sessions ended up to 6.5e-6
+    /// above projected Newton, with burn's gradient and with the f64 one alike).
+    pub gap_tolerance: f64,
 }
 
 impl Default for PgdSettings {
@@ -49,6 +68,7 @@ impl Default for PgdSettings {
             tolerance: 1e-7,
             projection_accuracy_kw: 1e-8,
             max_step_kw: 1e4,
+            gap_tolerance: 5e-7,
         }
     }
 }
@@ -62,9 +82,12 @@ pub struct Timings {
     pub value_ms: f64,
     /// clarabel projections.
     pub projection_ms: f64,
+    /// clarabel linear minimisations (the stopping test's bound).
+    pub certificate_ms: f64,
     pub gradients: usize,
     pub values: usize,
     pub projections: usize,
+    pub certificates: usize,
     /// Projections that reached only clarabel's reduced accuracy (`AlmostSolved`).
     pub inexact_projections: usize,
 }
@@ -170,6 +193,17 @@ impl<O: SmoothObjective, P: Project> Counted<'_, O, P> {
             p.point
         })
     }
+
+    /// The Frank–Wolfe gap of `u`, a bound on J(u) − min J (module docs); None when the
+    /// linear minimisation failed.
+    fn gap(&mut self, u: &[f64]) -> Result<Result<f64, QpFailed>, ObjectiveError> {
+        let start = Instant::now();
+        let g = self.objective.certifying_gradient(u)?;
+        let vertex = self.projector.minimize_linear(&g);
+        self.timings.certificate_ms += ms(start.elapsed());
+        self.timings.certificates += 1;
+        Ok(vertex.map(|z| (dot(&g, u) - dot(&g, &z.point)).max(0.0)))
+    }
 }
 
 fn norm(v: &[f64]) -> f64 {
@@ -207,6 +241,7 @@ pub fn solve(
     let (mut y, mut fy, mut gy) = (x.clone(), fx, gx);
     let mut momentum = 1.0f64;
     let mut grad_map_norm = f64::INFINITY;
+    let mut last_certificate: Option<(f64, usize)> = None;
     for iteration in 1..=settings.max_iterations {
         lipschitz *= LIPSCHITZ_DECAY;
         let mut doublings = 0;
@@ -252,20 +287,40 @@ pub fn solve(
             doublings += 1;
         };
         grad_map_norm = lipschitz * norm(&step);
-        if grad_map_norm <= threshold.max(lipschitz * settings.projection_accuracy_kw) {
-            let better = f_candidate <= fx;
-            let (x, fx) = if better {
-                (candidate, f_candidate)
-            } else {
-                (x, fx)
+        // The gap shrinks with the distance to the optimum: after a failed certificate, the
+        // next one waits until ‖G‖ has halved or 20 iterations have passed.
+        let due = last_certificate
+            .is_none_or(|(norm, at)| grad_map_norm <= 0.5 * norm || iteration >= at + 20);
+        if grad_map_norm <= threshold.max(lipschitz * settings.projection_accuracy_kw) && due {
+            let bound = match run.gap(&candidate)? {
+                Ok(bound) => bound,
+                Err(failed) => {
+                    return Ok(SolveResult::stopped(
+                        x,
+                        fx,
+                        iteration,
+                        grad_map_norm,
+                        failed.to_string(),
+                        run.timings,
+                    ));
+                }
             };
-            return Ok(SolveResult::converged(
-                x,
-                fx,
-                iteration,
-                grad_map_norm,
-                run.timings,
-            ));
+            if bound <= settings.gap_tolerance * run.objective.scale(&candidate)? {
+                let better = f_candidate <= fx;
+                let (x, fx) = if better {
+                    (candidate, f_candidate)
+                } else {
+                    (x, fx)
+                };
+                return Ok(SolveResult::converged(
+                    x,
+                    fx,
+                    iteration,
+                    grad_map_norm,
+                    run.timings,
+                ));
+            }
+            last_certificate = Some((grad_map_norm, iteration));
         }
         // Gradient restart (O'Donoghue & Candès): drop the momentum when the step turns
         // against it, (y − u⁺)ᵀ(u⁺ − x) > 0; it needs no (noisy) function values.

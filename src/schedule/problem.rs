@@ -11,6 +11,15 @@ pub trait SmoothObjective {
     fn value(&self, power_kw: &[f64]) -> Result<f64, ObjectiveError>;
     /// J(u) and ∇J(u), €/kW.
     fn value_and_gradient(&self, power_kw: &[f64]) -> Result<(f64, Vec<f64>), ObjectiveError>;
+    /// The size of J's terms at u, €, against which a solver's accuracy is measured: where
+    /// terms of opposite sign cancel, |J| alone would demand digits J does not have.
+    fn scale(&self, power_kw: &[f64]) -> Result<f64, ObjectiveError> {
+        Ok(self.value(power_kw)?.abs())
+    }
+    /// ∇J(u) as accurately as this objective has it, for an optimality certificate.
+    fn certifying_gradient(&self, power_kw: &[f64]) -> Result<Vec<f64>, ObjectiveError> {
+        Ok(self.value_and_gradient(power_kw)?.1)
+    }
 }
 
 /// An objective that also gives its Hessian, in the factors the Newton step's QP takes.
@@ -18,14 +27,18 @@ pub trait SecondOrder: SmoothObjective {
     fn curvature(&self, power_kw: &[f64]) -> Curvature;
 }
 
-/// The Euclidean projection onto a closed convex set.
+/// The oracles of a closed, bounded convex set.
 pub trait Project {
+    /// The Euclidean projection of `v` onto the set.
     fn project(&mut self, v: &[f64]) -> Result<QpSolution, QpFailed>;
+    /// A point of the set minimising `cost`ᵀz.
+    fn minimize_linear(&mut self, cost: &[f64]) -> Result<QpSolution, QpFailed>;
 }
 
 /// J's values from one implementation and its gradient from another: the reference path
 /// takes ∇J from burn's autodiff (f32) and J from the f64 evaluator, whose values the
-/// backtracking test can compare to 1e-12 instead of burn's ~1e-7 noise.
+/// backtracking test can compare to 1e-12 instead of burn's ~1e-7 noise. The stopping
+/// test's certificate and scale come from the values' implementation too.
 pub struct ExactValues<'o, V, G> {
     pub values: &'o V,
     pub gradients: &'o G,
@@ -39,5 +52,13 @@ impl<V: SmoothObjective, G: SmoothObjective> SmoothObjective for ExactValues<'_,
     fn value_and_gradient(&self, power_kw: &[f64]) -> Result<(f64, Vec<f64>), ObjectiveError> {
         let (_, gradient) = self.gradients.value_and_gradient(power_kw)?;
         Ok((self.values.value(power_kw)?, gradient))
+    }
+
+    fn scale(&self, power_kw: &[f64]) -> Result<f64, ObjectiveError> {
+        self.values.scale(power_kw)
+    }
+
+    fn certifying_gradient(&self, power_kw: &[f64]) -> Result<Vec<f64>, ObjectiveError> {
+        self.values.certifying_gradient(power_kw)
     }
 }
