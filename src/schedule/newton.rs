@@ -29,12 +29,13 @@ pub struct NewtonSettings {
     pub max_iterations: usize,
     /// Stop when the predicted decrease is ≤ tolerance·max(1e-3, |J|) (default 1e-10).
     pub tolerance: f64,
-    /// Also stop right after a full step whose predicted decrease was ≤ this·max(1e-3, |J|)
-    /// and matched the actual decrease to 10 % (default 1e-6): the model is then accurate and
-    /// what is left is of the order of the next decrease, so the confirming QP is skipped.
-    /// That remainder was 4 to 150 times smaller in the traces of the default and a
-    /// week-long session, but only 4.4 times in ev-532 of the 1000-session fleet bench,
-    /// which at 1e-5 stopped 1.95e-6 (of J's scale) above the certified optimum.
+    /// Also stop right after a full step whose predicted decrease was ≤ this·max(1e-3, |J|),
+    /// matched the actual decrease to 10 % and was at most a tenth of the step before's
+    /// (default 1e-5): the model is then accurate, convergence is in its quadratic phase and
+    /// what is left is far below this decrease, so the confirming QP is skipped. Without
+    /// the tenth, ev-532 of the 1000-session fleet bench stopped 1.95e-6 (of J's scale)
+    /// above the certified optimum: its decreases 1.3e-4, 6.7e-5, 1.2e-5 €, … shrank
+    /// linearly. A tolerance of 1e-6 instead costs one more step in the default session.
     pub final_step_tolerance: f64,
 }
 
@@ -43,7 +44,7 @@ impl Default for NewtonSettings {
         Self {
             max_iterations: 50,
             tolerance: 1e-10,
-            final_step_tolerance: 1e-6,
+            final_step_tolerance: 1e-5,
         }
     }
 }
@@ -86,6 +87,8 @@ pub fn solve(
     let mut timings = Timings::default();
     let mut u = start.to_vec();
     let mut decrease = f64::INFINITY;
+    // The previous step's predicted decrease.
+    let mut previous = f64::INFINITY;
     for iteration in 1..=settings.max_iterations {
         let clock = Instant::now();
         let (value, gradient) = objective.value_and_gradient(&u)?;
@@ -152,8 +155,13 @@ pub fn solve(
         timings.value_ms += ms(clock.elapsed());
         let actual = value - next_value;
         let accurate = halvings == 0 && (actual - decrease).abs() <= 0.1 * decrease;
+        let quadratic = decrease <= 0.1 * previous;
+        previous = decrease;
         u = next;
-        if accurate && decrease <= settings.final_step_tolerance * value.abs().max(1e-3) {
+        if accurate
+            && quadratic
+            && decrease <= settings.final_step_tolerance * value.abs().max(1e-3)
+        {
             return Ok(SolveResult::converged(
                 u, next_value, iteration, decrease, timings,
             ));
