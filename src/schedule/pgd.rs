@@ -243,22 +243,26 @@ pub fn solve(
     let mut grad_map_norm = f64::INFINITY;
     let mut last_certificate: Option<(f64, usize)> = None;
     for iteration in 1..=settings.max_iterations {
+        // Ends the solve at the best point so far, with the reason.
+        macro_rules! stop {
+            ($why:expr) => {
+                return Ok(SolveResult::stopped(
+                    x,
+                    fx,
+                    iteration,
+                    grad_map_norm,
+                    $why,
+                    run.timings,
+                ))
+            };
+        }
         lipschitz *= LIPSCHITZ_DECAY;
         let mut doublings = 0;
         let (candidate, f_candidate, step) = loop {
             let target: Vec<f64> = y.iter().zip(&gy).map(|(u, g)| u - g / lipschitz).collect();
             let candidate = match run.project(&target) {
                 Ok(c) => c,
-                Err(failed) => {
-                    return Ok(SolveResult::stopped(
-                        x,
-                        fx,
-                        iteration,
-                        grad_map_norm,
-                        failed.to_string(),
-                        run.timings,
-                    ));
-                }
+                Err(failed) => stop!(failed.to_string()),
             };
             let step: Vec<f64> = candidate.iter().zip(&y).map(|(a, b)| a - b).collect();
             let f_candidate = run.value(&candidate)?;
@@ -268,14 +272,7 @@ pub fn solve(
                 } else {
                     format!("objective not finite ({f_candidate}) at a trial point")
                 };
-                return Ok(SolveResult::stopped(
-                    x,
-                    fx,
-                    iteration,
-                    grad_map_norm,
-                    why,
-                    run.timings,
-                ));
+                stop!(why);
             }
             let model = fy + dot(&gy, &step) + 0.5 * lipschitz * dot(&step, &step);
             // Values are f64 (the reference path's gradient is f32, its values are not): the
@@ -294,16 +291,7 @@ pub fn solve(
         if grad_map_norm <= threshold.max(lipschitz * settings.projection_accuracy_kw) && due {
             let bound = match run.gap(&candidate)? {
                 Ok(bound) => bound,
-                Err(failed) => {
-                    return Ok(SolveResult::stopped(
-                        x,
-                        fx,
-                        iteration,
-                        grad_map_norm,
-                        failed.to_string(),
-                        run.timings,
-                    ));
-                }
+                Err(failed) => stop!(failed.to_string()),
             };
             if bound <= settings.gap_tolerance * run.objective.scale(&candidate)? {
                 let better = f_candidate <= fx;
