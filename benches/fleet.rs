@@ -159,6 +159,15 @@ fn agreement(
             rows[i].id
         );
     }
+    let widest = largest(
+        checks
+            .iter()
+            .enumerate()
+            .filter_map(|(i, c)| c.1.map(|e| (i, e.1))),
+    );
+    if let Some((i, gap)) = widest {
+        println!("  largest gap {gap:.2e} at {}", rows[i].id);
+    }
 }
 
 /// The session (index) with the largest |difference|.

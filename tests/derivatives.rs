@@ -77,15 +77,18 @@ proptest! {
             prop_assert!((fd - gradient[i]).abs() <= 1e-6 * scale, "i = {i}: {fd} vs {}", gradient[i]);
         }
 
-        // burn's autodiff through the network (f32).
+        // burn's autodiff through the network, in f64: the same function as the fast path's
+        // (same weights; values agree to 1e-13 of J's terms, gradients, through other
+        // formulas for the same derivatives, to 5e-9 of their scale in these cases; with
+        // the former f32 reference path the bounds were 1e-5 and 1e-3).
         let (plain_value, plain_gradient) = plain.value_and_gradient(&x).unwrap();
-        // J = ρ·θ1 + (1 − ρ)·θ2 can cancel to far below its terms, whose size sets f32's error.
+        // J = ρ·θ1 + (1 − ρ)·θ2 can cancel to far below its terms, whose size sets the error.
         let theta1 = fast.with_rho(1.0).value(&x).unwrap();
         let theta2 = fast.with_rho(0.0).value(&x).unwrap();
         let terms = (rho * theta1.abs() + (1.0 - rho) * theta2.abs()).max(value.abs()).max(1e-2);
-        prop_assert!((plain_value - value).abs() <= 1e-5 * terms, "{plain_value} vs {value} (terms {terms})");
+        prop_assert!((plain_value - value).abs() <= 1e-12 * terms, "{plain_value} vs {value} (terms {terms})");
         let diff = max_abs(plain_gradient.iter().zip(&gradient).map(|(a, b)| a - b));
-        prop_assert!(diff <= 1e-3 * scale, "autodiff differs by {diff} (scale {scale})");
+        prop_assert!(diff <= 1e-7 * scale, "autodiff differs by {diff} (scale {scale})");
 
         // H·v from the curvature factors, Eᵀ(D·Δd + Mᵀh·M·Δd), against
         // (∇J(x + εv) − ∇J(x − εv))/2ε.

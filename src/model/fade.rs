@@ -6,7 +6,7 @@
 use burn::module::Module;
 use std::collections::HashMap;
 
-use burn::tensor::{Device, Int, Tensor, TensorData};
+use burn::tensor::{Device, Int, Tensor, TensorCreationOptions, TensorData};
 
 use super::fade_net::{DistinctRates, FadeNet, NetInput};
 use super::mlp::Mlp;
@@ -113,37 +113,45 @@ pub struct FadeModel<N> {
     pub norm: Normalization,
 }
 
-pub(crate) fn column(values: impl Iterator<Item = f64>, device: &Device) -> Tensor<2> {
-    let data: Vec<f32> = values.map(|v| v as f32).collect();
+/// A `[n, 1]` tensor of `values` in the float type `options` ask for (the device's default,
+/// f32, unless given).
+pub(crate) fn column(
+    values: impl Iterator<Item = f64>,
+    options: impl Into<TensorCreationOptions>,
+) -> Tensor<2> {
+    let data: Vec<f64> = values.collect();
     let n = data.len();
-    Tensor::from_data(TensorData::new(data, [n, 1]), device)
+    Tensor::from_data(TensorData::new(data, [n, 1]), options)
 }
 
 impl Normalization {
     /// Normalised x `[batch, n_x]` of raw conditions (a graph leaf: reusable across backward
     /// passes).
-    pub fn x(&self, conditions: &Conditions, device: &Device) -> Tensor<2> {
+    pub fn x(
+        &self,
+        conditions: &Conditions,
+        options: impl Into<TensorCreationOptions>,
+    ) -> Tensor<2> {
         let n = conditions.len();
         let efc = |i: usize| conditions.efc.get(i).copied().unwrap_or(0.0);
-        let data: Vec<f32> = (0..n)
+        let data: Vec<f64> = (0..n)
             .flat_map(|i| self.x_row(conditions.age_days[i], conditions.temperature_c[i], efc(i)))
-            .map(|v| v as f32)
             .collect();
-        Tensor::from_data(TensorData::new(data, [n, self.n_x()]), device)
+        Tensor::from_data(TensorData::new(data, [n, self.n_x()]), options)
     }
 
     /// The calendar part's convex input `[batch, 1]` from a raw state-of-charge tensor
     /// (zeros when soc is not an input).
     pub fn soc_tensor(&self, soc: Tensor<2>) -> Tensor<2> {
         match &self.soc {
-            Some(a) => (soc - a.mean as f32) / a.std as f32,
+            Some(a) => (soc - a.mean) / a.std,
             None => soc.zeros_like(),
         }
     }
 
     /// The C-rate normalised.
     fn c_tensor(&self, c: Tensor<2>) -> Tensor<2> {
-        (c - self.c_rate.mean as f32) / self.c_rate.std as f32
+        (c - self.c_rate.mean) / self.c_rate.std
     }
 
     /// Normalised inputs from x (normalised) and raw state-of-charge and C-rate tensors
@@ -162,7 +170,7 @@ impl Normalization {
             },
             c: c_norm,
             c_raw: c,
-            c_zero: self.c_zero() as f32,
+            c_zero: self.c_zero(),
         }
     }
 
@@ -195,7 +203,7 @@ impl Normalization {
             },
             c: self.c_tensor(c.clone()),
             c_raw: c,
-            c_zero: self.c_zero() as f32,
+            c_zero: self.c_zero(),
         }
     }
 }
@@ -203,7 +211,7 @@ impl Normalization {
 impl<N: RateNet> FadeModel<N> {
     /// Fade rate `[batch, 1]` (fraction of Q₀ per hour).
     pub fn rate_of(&self, input: &NetInput) -> Tensor<2> {
-        self.net.rate(input) * self.norm.rate_scale_per_h as f32
+        self.net.rate(input) * self.norm.rate_scale_per_h
     }
 
     /// The fade of windows `[windows, 1]` (fraction of Q₀ each) from their normalised x,
@@ -214,7 +222,7 @@ impl<N: RateNet> FadeModel<N> {
         depth: Tensor<2>,
         moved: Tensor<2>,
     ) -> Option<Tensor<2>> {
-        Some(self.net.window_wear(x, depth, moved)? * self.norm.rate_scale_per_h as f32)
+        Some(self.net.window_wear(x, depth, moved)? * self.norm.rate_scale_per_h)
     }
 
     /// The fade of each window of raw conditions (`c_rate` and `soc` unread) with its depth

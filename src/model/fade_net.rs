@@ -84,6 +84,7 @@ use burn::tensor::{Device, Int, Tensor, TensorData};
 
 use super::fade::{TensorReadError, scalar};
 use super::picnn::{Picnn, PicnnConfig};
+use super::precision::in_f64;
 use super::scale::{AdditiveScale, TermSpec, Trend, additive_scale};
 use super::weights::{DepthWeights, FadeWeights};
 
@@ -170,7 +171,7 @@ pub struct NetInput {
     /// The batch's C-rates without repeats, where the cycling part is evaluated.
     pub rates: DistinctRates,
     /// The normalised C-rate of 0.
-    pub c_zero: f32,
+    pub c_zero: f64,
 }
 
 /// The distinct C-rates of a batch and each row's place among them. The cycling shape depends
@@ -233,8 +234,7 @@ impl FadeNet {
     pub fn parts_at(&self, scales: &StateScales, input: &NetInput) -> (Tensor<2>, Tensor<2>) {
         // The convex nets' non-convex input is the constant 1: their x path, gates and
         // y-gates are computed once ([1, ·]) and broadcast over the batch.
-        let device = input.c.device();
-        let one = Tensor::<2>::ones([1, 1], &device);
+        let one = Tensor::<2>::ones([1, 1], (&input.c.device(), input.c.dtype()));
         let mut log_calendar = scales.log_calendar.clone();
         if let Some(theta) = &self.soc_exponent {
             let kappa = softplus(theta.val(), 1.0).reshape([1, 1]);
@@ -251,7 +251,7 @@ impl FadeNet {
         let even = (both.clone().narrow(0, 0, n) + both.narrow(0, n, n)) * 0.5;
         let f0 = self.cycling.forward(one.clone(), one * input.c_zero);
         let a = softplus(self.throughput.val(), 1.0).reshape([1, 1]);
-        let delta = THROUGHPUT_SMOOTHING as f32;
+        let delta = THROUGHPUT_SMOOTHING;
         let hinge = (rates.c_raw.clone().powi_scalar(2) + delta * delta).sqrt() - delta;
         let shape = (even - f0 + hinge * a).select(0, rates.index.clone());
         let cycling = scales.log_cycling.clone().exp() * shape;
@@ -273,10 +273,10 @@ impl FadeNet {
         moved: Tensor<2>,
     ) -> Option<Tensor<2>> {
         let theta = self.depth.as_ref()?.val();
-        let beta = (theta.clone().narrow(0, 0, 1).exp() * DEPTH_HOURS as f32).reshape([1, 1]);
+        let beta = (theta.clone().narrow(0, 0, 1).exp() * DEPTH_HOURS).reshape([1, 1]);
         let gamma = (softplus(theta.clone().narrow(0, 1, 1), 1.0) + 1.0).reshape([1, 1]);
         let kappa = theta.narrow(0, 2, 1).exp().reshape([1, 1]);
-        let eps = DEPTH_SMOOTHING as f32;
+        let eps = DEPTH_SMOOTHING;
         let u = moved + depth * kappa + eps;
         // (u + ε)^γ − ε^γ as exp(γ·ln(u + ε)) − exp(γ·ln ε): differentiable in γ.
         let swing = (u.log() * gamma.clone()).exp() - (gamma * eps.ln()).exp();
@@ -291,16 +291,19 @@ impl FadeNet {
         }
     }
 
-    /// The weights as plain numbers.
+    /// The weights as plain numbers; the values derived from parameters (softplus(θ) and
+    /// the like) are computed in f64, so the f64 evaluator and burn's f64 reference path
+    /// evaluate the same function.
     pub fn weights(&self) -> Result<FadeWeights, TensorReadError> {
+        let net = in_f64(self.clone());
         let positive = |theta: &Param<Tensor<1>>| scalar(softplus(theta.val(), 1.0));
         Ok(FadeWeights {
-            calendar_scale: self.calendar_scale.weights()?,
-            soc_exponent: self.soc_exponent.as_ref().map(positive).transpose()?,
-            cycling_scale: self.cycling_scale.weights()?,
-            throughput: positive(&self.throughput)?,
-            cycling: self.cycling.weights()?,
-            depth: self
+            calendar_scale: net.calendar_scale.weights()?,
+            soc_exponent: net.soc_exponent.as_ref().map(positive).transpose()?,
+            cycling_scale: net.cycling_scale.weights()?,
+            throughput: positive(&net.throughput)?,
+            cycling: net.cycling.weights()?,
+            depth: net
                 .depth
                 .as_ref()
                 .map(|theta| -> Result<DepthWeights, TensorReadError> {

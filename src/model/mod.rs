@@ -9,6 +9,7 @@ pub mod ids;
 pub mod mlp;
 pub mod normalization;
 pub mod picnn;
+pub mod precision;
 pub mod rate_query;
 pub mod scale;
 pub mod weights;

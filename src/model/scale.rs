@@ -142,10 +142,11 @@ impl AdditiveScale {
     fn slopes(&self) -> Option<Tensor<2>> {
         self.power.as_ref().map(|p| {
             let theta = p.val();
-            let signs: Vec<f32> = self.power_signs.iter().map(|&s| f32::from(s)).collect();
+            let signs: Vec<f64> = self.power_signs.iter().map(|&s| f64::from(s)).collect();
             let n = signs.len();
+            let options = (&theta.device(), theta.dtype());
             softplus(theta.clone(), 1.0)
-                * Tensor::<2>::from_data(TensorData::new(signs, [n, 1]), &theta.device())
+                * Tensor::<2>::from_data(TensorData::new(signs, [n, 1]), options)
         })
     }
 

@@ -448,18 +448,36 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
         cones.push(SupportedConeT::NonnegativeConeT(2));
         cones.push(SupportedConeT::PowerConeT(1.0 / window.gamma));
     }
-    let settings = DefaultSettingsBuilder::default()
-        .verbose(false)
-        // Iterative refinement off: the default session's program takes 35 instead of 80 ms
-        // at the same tolerances (gap 5.9e-8 against 2.4e-8, Newton's J within 6e-10 of it
-        // either way); on the 1000-session fleet bench the gap is ≤ 1e-6 on 991 sessions
-        // instead of 989, and at most 1.3e-5 of |J| instead of 1.8e-4.
-        .iterative_refinement_enable(false)
-        .build()
-        .expect("valid clarabel settings");
-    let mut solver = DefaultSolver::new(&P, &q, &A, &rows.b, &cones, settings)
-        .map_err(|e| ConicError::Setup(e.to_string()))?;
-    solver.solve();
+    let solve = |max_step_fraction: f64| -> Result<DefaultSolver<f64>, ConicError> {
+        let settings = DefaultSettingsBuilder::default()
+            .verbose(false)
+            // Iterative refinement off: the default session's program takes 35 instead of
+            // 80 ms at the same tolerances (gap 5.9e-8 against 2.4e-8, Newton's J within
+            // 6e-10 of it either way); on the 1000-session fleet bench the gap is ≤ 1e-6 on
+            // 991 sessions instead of 989, and at most 1.3e-5 of |J| instead of 1.8e-4.
+            .iterative_refinement_enable(false)
+            .max_step_fraction(max_step_fraction)
+            .build()
+            .expect("valid clarabel settings");
+        let mut solver = DefaultSolver::new(&P, &q, &A, &rows.b, &cones, settings)
+            .map_err(|e| ConicError::Setup(e.to_string()))?;
+        solver.solve();
+        Ok(solver)
+    };
+    let mut solver = solve(0.99)?;
+    if solver.solution.status == SolverStatus::AlmostSolved {
+        // Stalled at clarabel's reduced accuracy (on the fleet bench with gaps up to 1.3e-6
+        // of J's scale). Shorter steps (0.9 of the way to the cones' boundaries instead of
+        // clarabel's 0.99) keep the iterates better centred: the five largest of those gaps
+        // then end `Solved`, and the largest gap of the fleet is 1.9e-8.
+        let retry = solve(0.9)?;
+        if matches!(
+            retry.solution.status,
+            SolverStatus::Solved | SolverStatus::AlmostSolved
+        ) {
+            solver = retry;
+        }
+    }
     let status = solver.solution.status;
     if !matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
         return Err(ConicError::Failed { status });

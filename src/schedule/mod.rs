@@ -137,10 +137,10 @@ pub struct Scheduler<'a> {
 }
 
 /// The solver state of a prepared session.
-enum Method<'a> {
+enum Method {
     Newton(NewtonStep),
     Fista {
-        objective: Box<Objective<'a>>,
+        objective: Box<Objective>,
         projector: Projector,
     },
 }
@@ -151,7 +151,7 @@ pub struct Prepared<'a> {
     pub bounds: Bounds,
     /// J in f64: the costs every output reports.
     pub objective: Conditioned<'a>,
-    method: Method<'a>,
+    method: Method,
     /// θ2 at zero power.
     pub idle_degradation_eur: f64,
     /// Session conditions outside the model's training range.

@@ -13,14 +13,18 @@
 //! windows, Θ_w the charge moved and D_w the smooth swing of the energy path in window w
 //! ([`super::depth`]).
 //!
-//! Value and gradient come from one burn autodiff pass through the loaded network.
+//! Value and gradient come from one burn autodiff pass through the loaded network, in f64:
+//! the trained f32 weights are cast once per session ([`crate::model::precision`]), so the
+//! reference gradient carries no f32 rounding (~1e-7 of ‖∇J‖, enough to keep the stopping
+//! test's certificate in [`super::pgd`] from resolving the optimum).
 
-use burn::tensor::{Device, Tensor, TensorData};
+use burn::tensor::{DType, Device, Tensor, TensorData};
 use serde::{Deserialize, Serialize};
 
 use super::depth::{DEPTH_SOFTNESS, window_points};
 use super::session::Session;
 use crate::model::fade::{TensorReadError, column, scalar, values};
+use crate::model::precision::in_f64;
 use crate::model::{Conditions, FadeModel, FadeNet, StateScales};
 
 /// Both costs of a schedule, €.
@@ -45,9 +49,13 @@ pub enum ObjectiveError {
     NoGradient,
 }
 
+/// The float type of the reference path.
+const PRECISION: DType = DType::F64;
+
 /// J of one session, ready to evaluate on the autodiff device.
-pub struct Objective<'a> {
-    model: &'a FadeModel<FadeNet>,
+pub struct Objective {
+    /// The session's network, its parameters in f64.
+    model: FadeModel<FadeNet>,
     device: Device,
     rho: f64,
     /// `[T, n_x]` normalised non-convex inputs per interval.
@@ -65,7 +73,7 @@ pub struct Objective<'a> {
     windows: Vec<(usize, std::ops::Range<usize>)>,
     /// `[windows, 2T]` each window's charge moved Θ_w = Σₜ (k⁺·P⁺ₜ + k⁻·P⁻ₜ) per kW.
     moved_map: Tensor<2>,
-    e0: f32,
+    e0: f64,
     /// `[2T, 1]` α⁺ₜ·dt for P⁺, −α⁻ₜ·dt for P⁻.
     price_dt: Tensor<2>,
     dt_h: f64,
@@ -73,9 +81,14 @@ pub struct Objective<'a> {
     fade_price_eur: f64,
 }
 
-impl<'a> Objective<'a> {
+impl Objective {
     /// `model` must be in validation mode (constant weights) on the autodiff `device`.
-    pub fn new(model: &'a FadeModel<FadeNet>, session: &Session, device: &Device) -> Self {
+    pub fn new(model: &FadeModel<FadeNet>, session: &Session, device: &Device) -> Self {
+        let model = FadeModel {
+            net: in_f64(model.net.clone()),
+            norm: model.norm.clone(),
+        };
+        let f64s = (device, PRECISION);
         let s = &session.file;
         let steps = session.steps;
         let conditions = Conditions {
@@ -89,14 +102,11 @@ impl<'a> Objective<'a> {
         let export = session.export_eur_per_kwh.iter().map(|a| -a * s.dt_h);
         let price_dt: Vec<f64> = import.chain(export).collect();
         // Δeⱼ = k⁺·P⁺ⱼ − k⁻·P⁻ⱼ; sₜ − e₀ = Σ_{j<t} Δeⱼ + Δeₜ/2; cₜ = Δeₜ/dt.
-        let gains = [
-            session.charge_gain() as f32,
-            -session.discharge_gain() as f32,
-        ];
+        let gains = [session.charge_gain(), -session.discharge_gain()];
         let n = 2 * steps;
-        let mut soc_map = vec![0.0f32; steps * n];
-        let mut rate_map = vec![0.0f32; steps * n];
-        let mut energy_map = vec![0.0f32; steps * n];
+        let mut soc_map = vec![0.0; steps * n];
+        let mut rate_map = vec![0.0; steps * n];
+        let mut energy_map = vec![0.0; steps * n];
         for t in 0..steps {
             for (side, gain) in gains.iter().enumerate() {
                 for j in 0..t {
@@ -106,7 +116,7 @@ impl<'a> Objective<'a> {
                     energy_map[t * n + side * steps + j] = *gain;
                 }
                 soc_map[t * n + side * steps + t] = 0.5 * gain;
-                rate_map[t * n + side * steps + t] = gain / s.dt_h as f32;
+                rate_map[t * n + side * steps + t] = gain / s.dt_h;
             }
         }
         let windows: Vec<(usize, std::ops::Range<usize>)> = if model.net.has_window_term() {
@@ -115,29 +125,30 @@ impl<'a> Objective<'a> {
         } else {
             Vec::new()
         };
-        let mut moved_map = vec![0.0f32; windows.len().max(1) * n];
+        let mut moved_map = vec![0.0; windows.len().max(1) * n];
         for (w, (_, points)) in windows.iter().enumerate() {
             for t in points.start..points.end - 1 {
                 moved_map[w * n + t] = gains[0];
                 moved_map[w * n + steps + t] = -gains[1];
             }
         }
+        let x = model.norm.x(&conditions, f64s);
         Self {
-            model,
             device: device.clone(),
             rho: s.rho,
-            x: model.norm.x(&conditions, device),
-            scales: model.net.state_scales(model.norm.x(&conditions, device)),
-            soc_map: Tensor::from_data(TensorData::new(soc_map, [steps, n]), device),
-            rate_map: Tensor::from_data(TensorData::new(rate_map, [steps, n]), device),
-            energy_map: Tensor::from_data(TensorData::new(energy_map, [steps, n]), device),
+            scales: model.net.state_scales(x.clone()),
+            x,
+            soc_map: Tensor::from_data(TensorData::new(soc_map, [steps, n]), f64s),
+            rate_map: Tensor::from_data(TensorData::new(rate_map, [steps, n]), f64s),
+            energy_map: Tensor::from_data(TensorData::new(energy_map, [steps, n]), f64s),
             moved_map: Tensor::from_data(
                 TensorData::new(moved_map, [windows.len().max(1), n]),
-                device,
+                f64s,
             ),
             windows,
-            e0: s.e0 as f32,
-            price_dt: column(price_dt.into_iter(), device),
+            e0: s.e0,
+            price_dt: column(price_dt.into_iter(), f64s),
+            model,
             dt_h: s.dt_h,
             fade_price_eur: s.gamma_eur_per_kwh * s.capacity_kwh,
         }
@@ -151,24 +162,24 @@ impl<'a> Objective<'a> {
         let c_rate = self.rate_map.clone().matmul(x.clone());
         let input = self.model.norm.input(self.x.clone(), soc, c_rate);
         let (calendar, cycling) = self.model.net.parts_at(&self.scales, &input);
-        let rate = (calendar + cycling) * self.model.norm.rate_scale_per_h as f32;
+        let rate = (calendar + cycling) * self.model.norm.rate_scale_per_h;
         let depth = self.depth_fade(x);
-        (v2g, rate * self.dt_h as f32, depth)
+        (v2g, rate * self.dt_h, depth)
     }
 
     /// Σ_w of the window fade w(x_w, Θ_w, D_w), D_w = max_τ − min_τ of the window's energies.
     fn depth_fade(&self, x: Tensor<2>) -> Tensor<1> {
-        let zero = Tensor::<1>::zeros([1], &self.device);
+        let zero = Tensor::<1>::zeros([1], (&self.device, PRECISION));
         if self.windows.is_empty() {
             return zero;
         }
-        let start = Tensor::<2>::ones([1, 1], &self.device) * self.e0;
+        let start = Tensor::<2>::ones([1, 1], (&self.device, PRECISION)) * self.e0;
         let energy = Tensor::cat(
             vec![start, self.energy_map.clone().matmul(x.clone()) + self.e0],
             0,
         );
         let moved = self.moved_map.clone().matmul(x);
-        let tau = DEPTH_SOFTNESS as f32;
+        let tau = DEPTH_SOFTNESS;
         // τ·ln(mean(exp(v/τ))), shifted by the (constant) max against overflow.
         let log_mean_exp = |v: Tensor<2>| {
             let top = v.clone().max().detach();
@@ -189,7 +200,8 @@ impl<'a> Objective<'a> {
 
     /// θ1, θ2 and the fade of each interval (fraction of Q₀), without a gradient.
     pub fn evaluate(&self, power_kw: &[f64]) -> Result<(Costs, Vec<f64>), TensorReadError> {
-        let (v2g, fade, depth) = self.terms(column(power_kw.iter().copied(), &self.device));
+        let power = column(power_kw.iter().copied(), (&self.device, PRECISION));
+        let (v2g, fade, depth) = self.terms(power);
         let fade = values(fade)?;
         let costs = Costs {
             v2g_cost_eur: scalar(v2g)?,
@@ -199,17 +211,16 @@ impl<'a> Objective<'a> {
     }
 }
 
-impl super::problem::SmoothObjective for Objective<'_> {
+impl super::problem::SmoothObjective for Objective {
     fn value(&self, power_kw: &[f64]) -> Result<f64, ObjectiveError> {
         Ok(self.evaluate(power_kw)?.0.objective(self.rho))
     }
 
     /// J(u) and ∇J(u) (€/kW) by reverse-mode autodiff.
     fn value_and_gradient(&self, power_kw: &[f64]) -> Result<(f64, Vec<f64>), ObjectiveError> {
-        let u = column(power_kw.iter().copied(), &self.device).require_grad();
+        let u = column(power_kw.iter().copied(), (&self.device, PRECISION)).require_grad();
         let (v2g, fade, depth) = self.terms(u.clone());
-        let j = v2g * self.rho as f32
-            + (fade.sum() + depth) * ((1.0 - self.rho) * self.fade_price_eur) as f32;
+        let j = v2g * self.rho + (fade.sum() + depth) * ((1.0 - self.rho) * self.fade_price_eur);
         let value = scalar(j.clone())?;
         let grads = j.backward();
         let gradient = u.grad(&grads).ok_or(ObjectiveError::NoGradient)?;

@@ -21,11 +21,11 @@
 //! J(u) − min_Ω J ≤ ∇J(u)ᵀu − min_{z∈Ω} ∇J(u)ᵀz,
 //! ```
 //!
-//! one linear minimisation over Ω ([`Project::minimize_linear`]) with the certifying
-//! gradient ([`SmoothObjective::certifying_gradient`]: f64 on the reference path, whose
-//! iterations take burn's f32 gradient; its noise, ~1e-7 of ‖∇J‖ times Ω's diameter, would
-//! swamp the bound). The method stops when the gap is at most `gap_tolerance` of J's scale
-//! ([`SmoothObjective::scale`]).
+//! one linear minimisation over Ω ([`Project::minimize_linear`]). The method stops when the
+//! gap is at most `gap_tolerance` of J's scale ([`SmoothObjective::scale`]). The bound needs
+//! an accurate gradient: with f32 gradients (noise ~1e-7 of ‖∇J‖, times Ω's diameter) it
+//! stalled at 2.5e-7 of J in the default session at ρ = 0, where J itself was within
+//! 2.4e-12 of the optimum.
 
 use std::time::{Duration, Instant};
 
@@ -198,7 +198,7 @@ impl<O: SmoothObjective, P: Project> Counted<'_, O, P> {
     /// linear minimisation failed.
     fn gap(&mut self, u: &[f64]) -> Result<Result<f64, QpFailed>, ObjectiveError> {
         let start = Instant::now();
-        let g = self.objective.certifying_gradient(u)?;
+        let (_, g) = self.objective.value_and_gradient(u)?;
         let vertex = self.projector.minimize_linear(&g);
         self.timings.certificate_ms += ms(start.elapsed());
         self.timings.certificates += 1;
@@ -275,8 +275,7 @@ pub fn solve(
                 stop!(why);
             }
             let model = fy + dot(&gy, &step) + 0.5 * lipschitz * dot(&step, &step);
-            // Values are f64 (the reference path's gradient is f32, its values are not): the
-            // slack only absorbs rounding.
+            // Values are f64: the slack only absorbs rounding.
             if f_candidate <= model + VALUE_SLACK * fy.abs().max(1e-3) {
                 break (candidate, f_candidate, step);
             }

@@ -16,10 +16,6 @@ pub trait SmoothObjective {
     fn scale(&self, power_kw: &[f64]) -> Result<f64, ObjectiveError> {
         Ok(self.value(power_kw)?.abs())
     }
-    /// ∇J(u) as accurately as this objective has it, for an optimality certificate.
-    fn certifying_gradient(&self, power_kw: &[f64]) -> Result<Vec<f64>, ObjectiveError> {
-        Ok(self.value_and_gradient(power_kw)?.1)
-    }
 }
 
 /// An objective that also gives its Hessian, in the factors the Newton step's QP takes.
@@ -36,9 +32,9 @@ pub trait Project {
 }
 
 /// J's values from one implementation and its gradient from another: the reference path
-/// takes ∇J from burn's autodiff (f32) and J from the f64 evaluator, whose values the
-/// backtracking test can compare to 1e-12 instead of burn's ~1e-7 noise. The stopping
-/// test's certificate and scale come from the values' implementation too.
+/// takes ∇J from burn's autodiff and J from the f64 evaluator, which computes the same
+/// values (to 1e-13) without a pass through burn for each backtracking test. J's scale
+/// comes from the values' implementation too.
 pub struct ExactValues<'o, V, G> {
     pub values: &'o V,
     pub gradients: &'o G,
@@ -56,9 +52,5 @@ impl<V: SmoothObjective, G: SmoothObjective> SmoothObjective for ExactValues<'_,
 
     fn scale(&self, power_kw: &[f64]) -> Result<f64, ObjectiveError> {
         self.values.scale(power_kw)
-    }
-
-    fn certifying_gradient(&self, power_kw: &[f64]) -> Result<Vec<f64>, ObjectiveError> {
-        self.values.certifying_gradient(power_kw)
     }
 }
