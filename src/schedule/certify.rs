@@ -4,6 +4,7 @@
 use anyhow::Result;
 use clarabel::solver::SolverStatus;
 
+use super::objective::Costs;
 use super::session::Session;
 use super::{Schedule, Scheduler, conic, describe};
 
@@ -74,10 +75,11 @@ pub fn solve(
     report.conic_solve_ms = Some(certified.solve_ms);
     report.schedule = match pgd {
         Some(pgd) => {
-            let rho = session.file.rho;
-            let terms =
-                rho * exact.v2g_cost_eur.abs() + (1.0 - rho) * exact.degradation_cost_eur.abs();
-            let scale = exact.objective_eur.abs().max(terms).max(1e-12);
+            let costs = Costs {
+                v2g_cost_eur: exact.v2g_cost_eur,
+                degradation_cost_eur: exact.degradation_cost_eur,
+            };
+            let scale = costs.scale(session.file.rho).max(1e-12);
             report.pgd_vs_conic_rel = Some((pgd.objective_eur - exact.objective_eur) / scale);
             pgd
         }

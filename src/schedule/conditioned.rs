@@ -222,15 +222,6 @@ impl<'a> Conditioned<'a> {
         self.soc.map_or(0.0, |a| 1.0 / a.std)
     }
 
-    /// The size of J's terms at x, max(|J|, ρ·|θ1| + (1 − ρ)·|θ2|), €: the scale every
-    /// comparison of J is relative to.
-    pub fn cost_scale(&self, x: &[f64]) -> f64 {
-        let costs = self.evaluate(x).0;
-        let terms = self.rho * costs.v2g_cost_eur.abs()
-            + (1.0 - self.rho) * costs.degradation_cost_eur.abs();
-        costs.objective(self.rho).abs().max(terms)
-    }
-
     /// θ1, θ2 and the rate fade of each interval (fraction of Q₀); θ2 includes the window
     /// fade ([`Self::windows`]).
     pub fn evaluate(&self, x: &[f64]) -> (Costs, Vec<f64>) {
@@ -300,7 +291,7 @@ impl SmoothObjective for Conditioned<'_> {
     }
 
     fn scale(&self, x: &[f64]) -> Result<f64, ObjectiveError> {
-        Ok(self.cost_scale(x))
+        Ok(self.evaluate(x).0.scale(self.rho))
     }
 
     fn value_and_gradient(&self, x: &[f64]) -> Result<(f64, Vec<f64>), ObjectiveError> {

@@ -485,11 +485,8 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
     let info = &solver.info;
     let (primal, dual) = (info.cost_primal + constant, info.cost_dual + constant);
     let schedule = solver.solution.x[..2 * steps].to_vec();
-    let j = Conditioned::new(&evaluator, session);
-    let (value, scale) = (
-        j.evaluate(&schedule).0.objective(s.rho),
-        j.cost_scale(&schedule),
-    );
+    let costs = Conditioned::new(&evaluator, session).evaluate(&schedule).0;
+    let (value, scale) = (costs.objective(s.rho), costs.scale(s.rho));
     Ok(ConicResult {
         schedule,
         objective_eur: primal,

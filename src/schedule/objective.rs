@@ -38,6 +38,13 @@ impl Costs {
     pub fn objective(&self, rho: f64) -> f64 {
         rho * self.v2g_cost_eur + (1.0 - rho) * self.degradation_cost_eur
     }
+
+    /// The size of J's terms, max(|J|, ρ·|θ1| + (1 − ρ)·|θ2|), €: the scale every comparison
+    /// of J is relative to (where V2G revenue cancels wear, |J| alone is near 0).
+    pub fn scale(&self, rho: f64) -> f64 {
+        let terms = rho * self.v2g_cost_eur.abs() + (1.0 - rho) * self.degradation_cost_eur.abs();
+        self.objective(rho).abs().max(terms)
+    }
 }
 
 /// ∇J could not be formed: the autodiff graph gave no gradient for the power.

@@ -55,7 +55,7 @@ pub struct PgdSettings {
     /// Longest first gradient step, kW (default 1e4: far beyond any charger's range).
     pub max_step_kw: f64,
     /// Stop only when the Frank–Wolfe gap, a bound on J − min J, is at most this share of
-    /// J's scale (default 1e-7, a tenth of the agreement asked of the fast path; with the
+    /// J's scale (default 5e-7, half the agreement asked of the fast path; with the
     /// gradient-mapping test alone, 7 of the fleet bench's 1000 sessions ended up to 6.5e-6
     /// above projected Newton, with burn's gradient and with the f64 one alike).
     pub gap_tolerance: f64,
