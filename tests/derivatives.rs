@@ -13,7 +13,7 @@ use v2g::model::evaluator::RateEvaluator;
 use v2g::schedule::conditioned::Conditioned;
 use v2g::schedule::feasible::Bounds;
 use v2g::schedule::objective::Objective;
-use v2g::schedule::problem::SmoothObjective;
+use v2g::schedule::problem::{SecondOrder, SmoothObjective};
 use v2g::schedule::series::SeriesCache;
 use v2g::schedule::session::{Session, SessionFile, TariffSource, TemperatureSource};
 
@@ -92,7 +92,9 @@ proptest! {
 
         // H·v from the curvature factors, Eᵀ(D·Δd + Mᵀh·M·Δd), against
         // (∇J(x + εv) − ∇J(x − εv))/2ε.
-        let curvature = fast.curvature(&x);
+        let (second_value, second_gradient, curvature) = fast.second_order(&x).unwrap();
+        prop_assert_eq!(second_value, value);
+        prop_assert_eq!(&second_gradient, &gradient);
         let steps = bounds.energy_steps(&direction);
         let mut before = 0.0;
         let soc_part: Vec<f64> = steps.iter().zip(&curvature.soc).map(|(d, h)| {

@@ -1,23 +1,26 @@
 """v2g against the Python stack on the same network and the same session.
 
-The trained network comes from `v2g export`; the session (prices, temperatures, bounds) from
-`v2g schedule --json` and the session file. The script rebuilds J in JAX and Ω in CVXPY and
+Both sides run in this one Python process, warm: v2g through its Python package (`python/`,
+the same Rust library as the CLI, called in-process), the Python stack after its jit
+compilation and CVXPY's first canonicalisation. The trained network comes from
+`Model.export()` (what `v2g export` writes); the session (prices, temperatures, bounds) from
+`Model.schedule()` and the session file. The script rebuilds J in JAX and Ω in CVXPY and
 measures
 
 1. one projected-gradient iteration in Python: `jax.jit(jax.value_and_grad(J))` plus the
    Euclidean projection onto Ω as a parametrised CVXPY problem solved by Clarabel; against
    one iteration of v2g's projected Newton (gradient, curvature and one Newton-step QP) and of
    its FISTA reference path (burn autodiff gradient and projection), from the solve timings
-   that `v2g schedule --json` reports;
+   that each schedule reports (`solve_ms` over its iterations);
 2. the exact problem: the cone program in CVXPY (`cp.logistic` for softplus, `cp.exp` for the
    calendar part, a second-order cone for the throughput term) solved by Clarabel, against
-   `v2g schedule --method conic`.
+   the same cone program in v2g (`method="conic"`).
 
 It checks that both sides solve the same problem: J of v2g's schedule evaluated by the JAX
 rebuild equals v2g's J, and the CVXPY optimum equals v2g's certified optimum.
 
     python3 -m venv .bench-venv && .bench-venv/bin/pip install -r bench/python/requirements.txt
-    cargo build --release
+    .bench-venv/bin/pip install ./python      # v2g's package, a release build (about 10 min)
     .bench-venv/bin/python bench/python/compare.py --checkpoint checkpoints/picnn
 
 Prints a table; `--json` prints the figures as one JSON object.
@@ -27,11 +30,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import statistics
-import subprocess
-import sys
-import tempfile
 import time
 import tomllib
 
@@ -39,16 +38,10 @@ import cvxpy as cp
 import jax
 import jax.numpy as jnp
 import numpy as np
+import v2g
 
 jax.config.update("jax_enable_x64", True)
 DELTA = 0.02  # THROUGHPUT_SMOOTHING of the model
-
-
-def run_v2g(binary, *args):
-    done = subprocess.run([binary, *args], capture_output=True, text=True)
-    if done.returncode != 0:
-        sys.exit(f"v2g {' '.join(args)} failed:\n{done.stderr}")
-    return done.stdout
 
 
 def affine(stats, value):
@@ -213,7 +206,6 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--checkpoint", default="checkpoints/picnn")
     parser.add_argument("--session", default="configs/session.toml")
-    parser.add_argument("--v2g", default="target/release/v2g", help="the v2g binary")
     parser.add_argument("--repeats", type=int, default=30)
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--match-settings", action="store_true",
@@ -221,66 +213,61 @@ def main():
                              "projection at v2g's tolerances) instead of Clarabel's defaults")
     args = parser.parse_args()
 
-    with tempfile.TemporaryDirectory() as tmp:
-        exported = os.path.join(tmp, "weights.json")
-        run_v2g(args.v2g, "export", "--checkpoint", args.checkpoint, "--out", exported)
-        with open(exported) as f:
-            weights = json.load(f)
+    model = v2g.Model.load(args.checkpoint)
+    weights = model.export()
 
-        def schedule(*extra):
-            out = run_v2g(args.v2g, "schedule", "--checkpoint", args.checkpoint, "--session", args.session,
-                          "--json", "--out", tmp, *extra)
-            return json.loads(out)
+    def schedule(**options):
+        return model.schedule(args.session, **options)
 
-        first = schedule()
-        with open(args.session, "rb") as f:
-            session = tomllib.load(f)
-        problem = Problem(weights, session, first)
-        steps = problem.steps
+    first = schedule()
+    with open(args.session, "rb") as f:
+        session = tomllib.load(f)
+    problem = Problem(weights, session, first)
+    steps = problem.steps
 
-        # Same J: v2g's schedule evaluated by the rebuild.
-        x_v2g = np.concatenate([first["charge_kw"], first["discharge_kw"]])
-        j = jax.jit(problem.j_jax)
-        value_and_grad = jax.jit(jax.value_and_grad(problem.j_jax))
-        j_rebuilt = float(j(x_v2g))
+    # Same J: v2g's schedule evaluated by the rebuild.
+    x_v2g = np.concatenate([first["charge_kw"], first["discharge_kw"]])
+    j = jax.jit(problem.j_jax)
+    value_and_grad = jax.jit(jax.value_and_grad(problem.j_jax))
+    j_rebuilt = float(j(x_v2g))
 
-        # One projected-gradient iteration in Python: value and gradient, then the projection.
-        target = cp.Parameter(2 * steps)
-        z = cp.Variable(2 * steps)
-        projection = cp.Problem(cp.Minimize(cp.sum_squares(z - target)), problem.omega(z))
-        point = x_v2g + 0.5
+    # One projected-gradient iteration in Python: value and gradient, then the projection.
+    target = cp.Parameter(2 * steps)
+    z = cp.Variable(2 * steps)
+    projection = cp.Problem(cp.Minimize(cp.sum_squares(z - target)), problem.omega(z))
+    point = x_v2g + 0.5
 
-        # v2g's settings: src/schedule/projection.rs with omega_qp.rs, and src/schedule/conic.rs.
-        projection_settings = dict(iterative_refinement_enable=False, tol_gap_abs=1e-12,
-                                   tol_gap_rel=1e-12, tol_feas=1e-11) if args.match_settings else {}
-        conic_settings = dict(iterative_refinement_enable=False) if args.match_settings else {}
+    # v2g's settings: src/schedule/projection.rs with omega_qp.rs, and src/schedule/conic.rs.
+    projection_settings = dict(iterative_refinement_enable=False, tol_gap_abs=1e-12,
+                               tol_gap_rel=1e-12, tol_feas=1e-11) if args.match_settings else {}
+    conic_settings = dict(iterative_refinement_enable=False) if args.match_settings else {}
 
-        def python_iteration():
-            value, grad = value_and_grad(point)
-            grad.block_until_ready()
-            target.value = point - 1.0 * np.asarray(grad)
-            projection.solve(solver=cp.CLARABEL, **projection_settings)
+    def python_iteration():
+        value, grad = value_and_grad(point)
+        grad.block_until_ready()
+        target.value = point - 1.0 * np.asarray(grad)
+        projection.solve(solver=cp.CLARABEL, **projection_settings)
 
-        def cvxpy_exact():
-            program, x = problem.cone_program()
-            program.solve(solver=cp.CLARABEL, **conic_settings)
-            return program
+    def cvxpy_exact():
+        program, x = problem.cone_program()
+        program.solve(solver=cp.CLARABEL, **conic_settings)
+        return program
 
-        python_iteration()  # jit compilation and CVXPY's first canonicalisation
-        program = cvxpy_exact()
-        # The two sides alternate, so that both see the machine in the same state.
-        newton, fista, conic = [], [], []
-        gradient_ms, iteration_ms, cvxpy_wall_ms, cvxpy_solver_ms = [], [], [], []
-        for round in range(args.repeats):
-            newton.append(schedule())
-            gradient_ms.append(median_ms(lambda: value_and_grad(point)[1].block_until_ready(), 5))
-            iteration_ms.append(median_ms(python_iteration, 3))
-            if round % 5 == 0:
-                fista.append(schedule("--algorithm", "fista"))
-                conic.append(schedule("--method", "conic"))
-                cvxpy_wall_ms.append(median_ms(cvxpy_exact, 1))
-                cvxpy_solver_ms.append(program.solver_stats.solve_time * 1e3)
-                program = cvxpy_exact()
+    python_iteration()  # jit compilation and CVXPY's first canonicalisation
+    program = cvxpy_exact()
+    # The two sides alternate, so that both see the machine in the same state.
+    newton, fista, conic = [], [], []
+    gradient_ms, iteration_ms, cvxpy_wall_ms, cvxpy_solver_ms = [], [], [], []
+    for round in range(args.repeats):
+        newton.append(schedule())
+        gradient_ms.append(median_ms(lambda: value_and_grad(point)[1].block_until_ready(), 5))
+        iteration_ms.append(median_ms(python_iteration, 3))
+        if round % 5 == 0:
+            fista.append(schedule(algorithm="fista"))
+            conic.append(schedule(method="conic"))
+            cvxpy_wall_ms.append(median_ms(cvxpy_exact, 1))
+            cvxpy_solver_ms.append(program.solver_stats.solve_time * 1e3)
+            program = cvxpy_exact()
 
     per_iteration = lambda r: r["solve_ms"] / max(r["iterations"], 1)
     figures = {

@@ -24,7 +24,7 @@
 //! ∂J/∂Δeⱼ as Σ_{t>j} ∂/∂eₜ, the one in the charge moved Θ_w enters ∂J/∂P±ⱼ with the gains
 //! k±, and its Hessian is kept per window ([`Curvature::depth`]).
 
-use num_dual::{Dual2_64, Dual64, DualNum};
+use num_dual::{Dual2_64, DualNum};
 
 use super::depth::{DepthWindows, WindowCurvature, WindowState};
 use super::feasible::Bounds;
@@ -81,9 +81,6 @@ pub struct Conditioned<'a> {
     /// scale: relative fade per unit of network output of a window's term.
     depth_fade_per_output: f64,
 }
-
-/// Value and slope of a function at one point.
-type Jet1 = (f64, f64);
 
 impl<'a> Conditioned<'a> {
     pub fn new(evaluator: &'a RateEvaluator, session: &Session) -> Self {
@@ -188,15 +185,10 @@ impl<'a> Conditioned<'a> {
             - self.f0
     }
 
-    /// g'(c).
-    fn shape_slope(&self, c: f64) -> Jet1 {
-        let out = self.shape(Dual64::from_re(c).derivative());
-        (out.re, out.eps)
-    }
-
-    /// g''(c).
-    fn shape_curvature(&self, c: f64) -> f64 {
-        self.shape(Dual2_64::from_re(c).derivative()).v2
+    /// g(c), g'(c) and g''(c).
+    fn shape_jet(&self, c: f64) -> (f64, f64, f64) {
+        let out = self.shape(Dual2_64::from_re(c).derivative());
+        (out.re, out.v1, out.v2)
     }
 
     /// The C-rate cₜ = Δeₜ/dt and calₜ = Aₜ·exp(κ·yₜ) (network output units) per interval.
@@ -254,35 +246,6 @@ impl<'a> Conditioned<'a> {
         };
         (costs, fade)
     }
-
-    /// The Hessian's factors at `x`.
-    pub fn curvature(&self, x: &[f64]) -> Curvature {
-        let w = self.wear_weight();
-        let slope = self.kappa * self.soc_slope();
-        let (c_rate, calendar) = self.path(x);
-        let per_step = 1.0 / (self.dt_h * self.dt_h);
-        let wd = self.depth_weight();
-        let depth = self.depth.as_ref().map_or_else(Vec::new, |d| {
-            let states = self.window_states(x).unwrap_or_default();
-            d.curvature(&states)
-                .into_iter()
-                .map(|c| WindowCurvature {
-                    spread: wd * c.spread,
-                    bend: wd * c.bend,
-                    ..c
-                })
-                .collect()
-        });
-        Curvature {
-            energy_step: c_rate
-                .iter()
-                .zip(&self.cycling_scale)
-                .map(|(&c, b)| w * b * self.shape_curvature(c) * per_step)
-                .collect(),
-            soc: calendar.iter().map(|cal| w * cal * slope * slope).collect(),
-            depth,
-        }
-    }
 }
 
 impl SmoothObjective for Conditioned<'_> {
@@ -295,18 +258,28 @@ impl SmoothObjective for Conditioned<'_> {
     }
 
     fn value_and_gradient(&self, x: &[f64]) -> Result<(f64, Vec<f64>), ObjectiveError> {
+        let (value, gradient, _) = self.second_order(x)?;
+        Ok((value, gradient))
+    }
+}
+
+impl SecondOrder for Conditioned<'_> {
+    fn second_order(&self, x: &[f64]) -> Result<(f64, Vec<f64>, Curvature), ObjectiveError> {
+        // One pass over the intervals (second-order dual numbers carry g, g' and g'' at
+        // once) and one over the windows.
         let w = self.wear_weight();
         let (c_rate, calendar) = self.path(x);
         let soc_gain = self.kappa * self.soc_slope();
         let steps = c_rate.len();
         let wd = self.depth_weight();
+        let states = self.window_states(x);
         // The window term's ∂/∂eₜ (points) and ∂/∂Θ (intervals), €.
         let mut depth_gradient = vec![0.0; steps + 1];
         let mut moved_gradient = vec![0.0; steps];
         let mut depth_units = 0.0;
-        if let (Some(windows), Some(states)) = (&self.depth, self.window_states(x)) {
+        if let (Some(windows), Some(states)) = (&self.depth, &states) {
             let kappa = windows.weights().kappa;
-            for (r, state) in windows.points().iter().zip(&states) {
+            for (r, state) in windows.points().iter().zip(states) {
                 depth_units += state.wear;
                 for (k, i) in r.clone().enumerate() {
                     depth_gradient[i] += wd * state.slope * kappa * (state.p[k] - state.q[k]);
@@ -316,12 +289,15 @@ impl SmoothObjective for Conditioned<'_> {
                 }
             }
         }
+        let per_step = 1.0 / (self.dt_h * self.dt_h);
+        let mut energy_step = vec![0.0; steps];
         let mut later_depth = 0.0; // Σ_{t>j} ∂(depth term)/∂eₜ
         let mut later = 0.0; // Σ_{t>j} calₜ
         let mut gradient = vec![0.0; 2 * steps];
         let mut cycling = vec![0.0; steps];
         for j in (0..steps).rev() {
-            let (g, dg) = self.shape_slope(c_rate[j]);
+            let (g, dg, d2g) = self.shape_jet(c_rate[j]);
+            energy_step[j] = w * self.cycling_scale[j] * d2g * per_step;
             cycling[j] = g;
             later_depth += depth_gradient[j + 1];
             let step = w
@@ -338,12 +314,26 @@ impl SmoothObjective for Conditioned<'_> {
             .costs(x, &calendar, &cycling, depth_fade)
             .0
             .objective(self.rho);
-        Ok((value, gradient))
-    }
-}
-
-impl SecondOrder for Conditioned<'_> {
-    fn curvature(&self, x: &[f64]) -> Curvature {
-        Conditioned::curvature(self, x)
+        let depth = match (&self.depth, &states) {
+            (Some(d), Some(states)) => d
+                .curvature(states)
+                .into_iter()
+                .map(|c| WindowCurvature {
+                    spread: wd * c.spread,
+                    bend: wd * c.bend,
+                    ..c
+                })
+                .collect(),
+            _ => Vec::new(),
+        };
+        let curvature = Curvature {
+            energy_step,
+            soc: calendar
+                .iter()
+                .map(|cal| w * cal * soc_gain * soc_gain)
+                .collect(),
+            depth,
+        };
+        Ok((value, gradient, curvature))
     }
 }

@@ -91,8 +91,7 @@ pub fn solve(
     let mut previous = f64::INFINITY;
     for iteration in 1..=settings.max_iterations {
         let clock = Instant::now();
-        let (value, gradient) = objective.value_and_gradient(&u)?;
-        let curvature = objective.curvature(&u);
+        let (value, gradient, curvature) = objective.second_order(&u)?;
         timings.gradient_ms += ms(clock.elapsed());
         timings.gradients += 1;
 

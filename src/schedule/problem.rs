@@ -20,7 +20,8 @@ pub trait SmoothObjective {
 
 /// An objective that also gives its Hessian, in the factors the Newton step's QP takes.
 pub trait SecondOrder: SmoothObjective {
-    fn curvature(&self, power_kw: &[f64]) -> Curvature;
+    /// J(u), ∇J(u) and ∇²J(u), computed together (a Newton step needs all three).
+    fn second_order(&self, power_kw: &[f64]) -> Result<(f64, Vec<f64>, Curvature), ObjectiveError>;
 }
 
 /// The oracles of a closed, bounded convex set.
