@@ -242,11 +242,14 @@ def main():
                                tol_gap_rel=1e-12, tol_feas=1e-11) if args.match_settings else {}
     conic_settings = dict(iterative_refinement_enable=False) if args.match_settings else {}
 
+    projection_solver_ms = []
+
     def python_iteration():
         value, grad = value_and_grad(point)
         grad.block_until_ready()
         target.value = point - 1.0 * np.asarray(grad)
         projection.solve(solver=cp.CLARABEL, **projection_settings)
+        projection_solver_ms.append(projection.solver_stats.solve_time * 1e3)
 
     def cvxpy_exact():
         program, x = problem.cone_program()
@@ -278,6 +281,7 @@ def main():
         "j_cvxpy_eur": float(program.value),
         "python_gradient_ms": statistics.median(gradient_ms),
         "python_iteration_ms": statistics.median(iteration_ms),
+        "python_projection_solver_ms": statistics.median(projection_solver_ms),
         "v2g_newton_iteration_ms": statistics.median(per_iteration(r) for r in newton),
         "v2g_newton_iterations": newton[0]["iterations"],
         "v2g_newton_solve_ms": statistics.median(r["solve_ms"] for r in newton),
@@ -294,15 +298,15 @@ def main():
           f"optimum: v2g cone program {f['j_conic_v2g_eur']:.9f} €, CVXPY {f['j_cvxpy_eur']:.9f} €")
     rows = [
         ("one iteration", f"Newton {f['v2g_newton_iteration_ms']:.3f} ms, FISTA {f['v2g_fista_iteration_ms']:.3f} ms",
-         f"{f['python_iteration_ms']:.3f} ms (gradient {f['python_gradient_ms']:.3f} ms)",
+         f"{f['python_iteration_ms']:.3f} ms (gradient {f['python_gradient_ms']:.3f} ms, Clarabel {f['python_projection_solver_ms']:.3f} ms)",
          f"{f['python_iteration_ms'] / f['v2g_newton_iteration_ms']:.1f}x, {f['python_iteration_ms'] / f['v2g_fista_iteration_ms']:.1f}x"),
         ("exact problem", f"{f['v2g_conic_solve_ms']:.1f} ms", f"{f['cvxpy_exact_wall_ms']:.1f} ms (solver {f['cvxpy_exact_solver_ms']:.1f} ms)",
          f"{f['cvxpy_exact_wall_ms'] / f['v2g_conic_solve_ms']:.1f}x"),
         ("whole schedule", f"Newton {f['v2g_newton_solve_ms']:.2f} ms ({f['v2g_newton_iterations']} steps)", "—", "—"),
     ]
-    print(f"{'measure':<16}{'v2g':<36}{'Python (JAX + CVXPY + Clarabel)':<40}ratio")
+    print(f"{'measure':<16}{'v2g':<36}{'Python (JAX + CVXPY + Clarabel)':<60}ratio")
     for row in rows:
-        print(f"{row[0]:<16}{row[1]:<36}{row[2]:<40}{row[3]}")
+        print(f"{row[0]:<16}{row[1]:<36}{row[2]:<60}{row[3]}")
 
 
 if __name__ == "__main__":
