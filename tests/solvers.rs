@@ -137,3 +137,87 @@ fn fista_does_not_stop_on_a_small_gradient_mapping_while_j_is_far_from_its_minim
         result.objective
     );
 }
+
+/// A QP rebound to another session's constraints (`OmegaQp::rebind`, the fleet's and the
+/// trade-off's reuse of clarabel's set-up) solves that session's problem: the projection it
+/// gives equals the one of a QP built for the session. A different layout is refused.
+#[test]
+fn a_rebound_qp_solves_the_new_sessions_problem() {
+    use clarabel::algebra::CscMatrix;
+    use v2g::schedule::feasible::Bounds;
+    use v2g::schedule::omega_qp::OmegaQp;
+
+    let first = Bounds {
+        steps: 8,
+        p_max_kw: 22.0,
+        discharge_max_kw: 22.0,
+        charge_gain: 0.9 * 0.25 / 50.0,
+        discharge_gain: 0.25 / (0.9 * 50.0),
+        e0: 0.5,
+        e_min: 0.2,
+        e_max: 0.9,
+        final_lo: 0.68,
+        final_hi: 0.72,
+    };
+    let second = Bounds {
+        p_max_kw: 11.0,
+        discharge_max_kw: 11.0,
+        charge_gain: 0.95 * 0.25 / 60.0,
+        discharge_gain: 0.25 / (0.95 * 60.0),
+        e0: 0.6,
+        final_lo: 0.79,
+        final_hi: 0.81,
+        ..first.clone()
+    };
+    let (n, x) = (3 * first.steps, 2 * first.steps);
+    let identity =
+        || CscMatrix::new_from_triplets(n, n, (0..x).collect(), (0..x).collect(), vec![1.0; x]);
+    // min ½‖z − v‖²: q = −v on the powers.
+    let q: Vec<f64> = (0..n)
+        .map(|i| {
+            if i < x {
+                -(3.0 + (i as f64).sin() * 4.0)
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let mut reused = OmegaQp::new(&first, identity(), &q, &[], 1e-12).unwrap();
+    let before = reused.solve(None, &q).unwrap().point;
+    assert!(reused.rebind(&second, &[]));
+    let after = reused.solve(None, &q).unwrap().point;
+    let fresh = OmegaQp::new(&second, identity(), &q, &[], 1e-12)
+        .unwrap()
+        .solve(None, &q)
+        .unwrap()
+        .point;
+    let gap = after
+        .iter()
+        .zip(&fresh)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(gap <= 1e-6, "rebound {after:?} vs built {fresh:?}");
+    assert!(
+        second.violation(&after) <= 1e-8,
+        "outside the new Ω: {after:?}"
+    );
+    let final_energy = |b: &Bounds, p: &[f64]| *b.energy(p).last().unwrap();
+    assert!(
+        (final_energy(&first, &before) - 0.70).abs() <= 0.021
+            && (final_energy(&second, &after) - 0.80).abs() <= 0.011,
+        "each solve ends in its own session's target window"
+    );
+    let longer = Bounds {
+        steps: 9,
+        ..second.clone()
+    };
+    assert!(!reused.rebind(&longer, &[]), "another T is another layout");
+    let restricted = Bounds {
+        discharge_max_kw: 5.0,
+        ..second
+    };
+    assert!(
+        !reused.rebind(&restricted, &[]),
+        "a discharge limit below p_max adds a row per interval"
+    );
+}

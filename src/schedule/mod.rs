@@ -159,6 +159,14 @@ pub struct Prepared<'a> {
 }
 
 impl Prepared<'_> {
+    /// The Newton solver state, for [`Scheduler::prepare_reusing`] (None for FISTA).
+    pub fn into_newton_step(self) -> Option<NewtonStep> {
+        match self.method {
+            Method::Newton(step) => Some(step),
+            Method::Fista { .. } => None,
+        }
+    }
+
     /// [`Bounds::without_round_trips`] at the session's prices.
     pub fn without_round_trips(&self, x: &[f64]) -> Vec<f64> {
         let session = &self.session;
@@ -201,12 +209,27 @@ impl<'a> Scheduler<'a> {
     /// Checks the session's inputs and Ω, and builds J and the solver state of `session`
     /// (`path` names the session in errors).
     pub fn prepare(&self, session: &Session, path: &str) -> Result<Prepared<'_>> {
+        self.prepare_reusing(session, path, None)
+    }
+
+    /// [`Self::prepare`] with the Newton solver state of an earlier session, whose QP is
+    /// reused when its layout fits ([`NewtonStep::reuse`]): sessions of one length skip
+    /// clarabel's set-up ([`Prepared::into_newton_step`] hands it back).
+    pub fn prepare_reusing(
+        &self,
+        session: &Session,
+        path: &str,
+        previous: Option<NewtonStep>,
+    ) -> Result<Prepared<'_>> {
         range::require_inputs(&self.model.norm, session, path)?;
         let warnings = range::warnings(&self.model.norm, session);
         let bounds = Bounds::of(session);
         bounds.check()?;
         let method = match self.algorithm {
-            Algorithm::Newton => Method::Newton(NewtonStep::new(&bounds)),
+            Algorithm::Newton => Method::Newton(match previous {
+                Some(step) => step.reuse(&bounds),
+                None => NewtonStep::new(&bounds),
+            }),
             Algorithm::Fista => Method::Fista {
                 objective: Box::new(Objective::new(self.model, session, &self.device)),
                 projector: Projector::new(&bounds)?,

@@ -44,6 +44,8 @@ pub struct NewtonStep {
     bounds: Bounds,
     /// Built at the first step, so that clarabel's equilibration sees the real Hessian.
     qp: Option<OmegaQp>,
+    /// The depth windows (point ranges) the QP was built for.
+    windows: Vec<Range<usize>>,
 }
 
 /// P's values in the pattern's order (column by column: μ for each of the 2T powers; then
@@ -225,7 +227,22 @@ impl NewtonStep {
         Self {
             bounds: bounds.clone(),
             qp: None,
+            windows: Vec::new(),
         }
+    }
+
+    /// This step's solver for another session (`bounds`): its QP is kept, with new
+    /// constraint data, when the layout is the same ([`OmegaQp::rebind`]), and built anew
+    /// at the first step otherwise.
+    pub fn reuse(mut self, bounds: &Bounds) -> Self {
+        let links = moved_rows(bounds, &self.windows);
+        if let Some(qp) = &mut self.qp
+            && !qp.rebind(bounds, &links)
+        {
+            self.qp = None;
+        }
+        self.bounds = bounds.clone();
+        self
     }
 
     /// The minimiser over Ω of the quadratic model of J at `point` (a point of Ω).
@@ -236,12 +253,11 @@ impl NewtonStep {
         curvature: &Curvature,
     ) -> Result<QpSolution, QpFailed> {
         let (values, q) = model(&self.bounds, point, gradient, curvature);
+        let windows: Vec<Range<usize>> = curvature.depth.iter().map(|w| w.points.clone()).collect();
         match &mut self.qp {
-            Some(qp) => qp.solve(Some(&values), &q),
-            None => {
+            Some(qp) if windows == self.windows => qp.solve(Some(&values), &q),
+            _ => {
                 let steps = self.bounds.steps;
-                let windows: Vec<Range<usize>> =
-                    curvature.depth.iter().map(|w| w.points.clone()).collect();
                 let qp = self.qp.insert(OmegaQp::new(
                     &self.bounds,
                     pattern(steps, &windows, values),
@@ -249,6 +265,7 @@ impl NewtonStep {
                     &moved_rows(&self.bounds, &windows),
                     STEP_GAP,
                 )?);
+                self.windows = windows;
                 qp.solve(None, &q)
             }
         }

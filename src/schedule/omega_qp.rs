@@ -118,6 +118,37 @@ impl OmegaQp {
         })
     }
 
+    /// Takes the constraints of another session with the same layout (T, the bound rows and
+    /// the links' pattern: the same sparsity of A), keeping clarabel's symbolic factorisation
+    /// and allocations, so the next solve skips the set-up (about 0.17 ms at T = 48). False,
+    /// and nothing changed, when the layout differs or clarabel refuses the update.
+    pub fn rebind(&mut self, bounds: &Bounds, links: &[Vec<(usize, f64)>]) -> bool {
+        let columns = Columns {
+            steps: bounds.steps,
+        };
+        let mut rows = Rows::default();
+        rows.energy_balance(bounds, &columns);
+        for link in links {
+            rows.push(link, 0.0);
+        }
+        rows.bounds(bounds, &columns);
+        // As many columns as the rows use, so that another layout is compared, not indexed.
+        let used = rows.cols.iter().max().map_or(0, |c| c + 1);
+        let A = rows.matrix(self.A.n.max(columns.len()).max(used));
+        let same = (A.m, A.n) == (self.A.m, self.A.n)
+            && A.colptr == self.A.colptr
+            && A.rowval == self.A.rowval;
+        if !same
+            || self.solver.update_A(&A.nzval).is_err()
+            || self.solver.update_b(&rows.b).is_err()
+        {
+            return false;
+        }
+        self.A = A;
+        self.b = rows.b;
+        true
+    }
+
     /// Minimises with new q and, when `p_values` is given, new values of P (in the order
     /// of the pattern's entries).
     pub fn solve(&mut self, p_values: Option<&[f64]>, q: &[f64]) -> Result<QpSolution, QpFailed> {

@@ -76,10 +76,13 @@ pub fn tradeoff(
     let mut curve = Vec::with_capacity(points);
     let mut warm: Option<Vec<f64>> = None;
     let mut last: Option<Schedule> = None;
+    // Ω does not depend on ρ: one Newton QP serves every point.
+    let mut step = None;
     for i in 0..points {
         let rho = i as f64 / (points - 1) as f64;
-        let mut prepared = scheduler.prepare(&session.with_rho(rho)?, path)?;
+        let mut prepared = scheduler.prepare_reusing(&session.with_rho(rho)?, path, step)?;
         let schedule = scheduler.solve(&mut prepared, warm.as_deref())?;
+        step = prepared.into_newton_step();
         progress(&schedule);
         curve.push(TradeoffRow::of(format!("rho={rho:.2}"), &schedule));
         warm = Some(schedule.point());
