@@ -138,8 +138,8 @@ fn fista_does_not_stop_on_a_small_gradient_mapping_while_j_is_far_from_its_minim
     );
 }
 
-/// A QP rebound to another session's constraints (`OmegaQp::rebind`, the fleet's and the
-/// trade-off's reuse of clarabel's set-up) solves that session's problem: the projection it
+/// A QP rebound to another session's constraints (`OmegaQp::rebind`, the trade-off's reuse
+/// of clarabel's set-up across ρ) solves that session's problem: the projection it
 /// gives equals the one of a QP built for the session. A different layout is refused.
 #[test]
 fn a_rebound_qp_solves_the_new_sessions_problem() {

@@ -14,7 +14,6 @@ use polars::prelude::*;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::newton_step::NewtonStep;
 use super::series::{SeriesCache, parse_timestamp};
 use super::session::{Session, SessionFile};
 use super::{Schedule, Scheduler};
@@ -310,11 +309,9 @@ pub fn schedule_fleet(
             || {
                 let model = model.clone();
                 let evaluator = RateEvaluator::new(&model);
-                // The previous row's Newton state: rows of one length reuse its QP.
-                let step: Option<NewtonStep> = None;
-                (model, evaluator, step)
+                (model, evaluator)
             },
-            |(model, evaluator, step), row| {
+            |(model, evaluator), row| {
                 let scheduler = match evaluator {
                     Ok(evaluator) => {
                         Scheduler::with_evaluator(model, evaluator.clone(), device.clone())
@@ -345,12 +342,7 @@ pub fn schedule_fleet(
                     })
                     .and_then(|session| {
                         scheduler
-                            .prepare_reusing(&session, &label.display().to_string(), step.take())
-                            .and_then(|mut prepared| {
-                                let schedule = scheduler.solve(&mut prepared, None);
-                                *step = prepared.into_newton_step();
-                                schedule
-                            })
+                            .schedule(&session, &label.display().to_string())
                             .map_err(|e| {
                                 let kind = if e.is::<super::feasible::Infeasible>() {
                                     FleetStatus::Infeasible

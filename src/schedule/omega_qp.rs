@@ -121,7 +121,10 @@ impl OmegaQp {
     /// Takes the constraints of another session with the same layout (T, the bound rows and
     /// the links' pattern: the same sparsity of A), keeping clarabel's symbolic factorisation
     /// and allocations, so the next solve skips the set-up (about 0.17 ms at T = 48). False,
-    /// and nothing changed, when the layout differs or clarabel refuses the update.
+    /// and nothing changed, when the layout differs or clarabel refuses the update. The
+    /// equilibration stays that of the first data, so a result depends (by ~1e-9 €) on what
+    /// was solved before: reuse only in a fixed order (the trade-off's ρ values), not across
+    /// a fleet's rows, whose results must not depend on how they are spread over workers.
     pub fn rebind(&mut self, bounds: &Bounds, links: &[Vec<(usize, f64)>]) -> bool {
         let columns = Columns {
             steps: bounds.steps,
