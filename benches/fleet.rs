@@ -14,7 +14,6 @@ use v2g::model::{FadeModel, FadeNet};
 use v2g::schedule::fleet::{
     FleetResult, FleetRow, FleetStatus, prepare_base, read_rows, schedule_fleet,
 };
-use v2g::schedule::objective::Costs;
 use v2g::schedule::series::SeriesCache;
 use v2g::schedule::session::{Session, SessionFile};
 use v2g::schedule::{Algorithm, Schedule, conic};
@@ -73,11 +72,8 @@ fn fleet(c: &mut Criterion) {
 
 /// (J − J_ref)/scale with scale = max(|J_ref|, ρ·|θ1| + (1 − ρ)·|θ2|), as `--method both`.
 fn relative(j: &Schedule, reference: &Schedule) -> f64 {
-    let costs = Costs {
-        v2g_cost_eur: reference.v2g_cost_eur,
-        degradation_cost_eur: reference.degradation_cost_eur,
-    };
-    (j.objective_eur - reference.objective_eur) / costs.scale(reference.rho).max(1e-12)
+    let scale = reference.costs().scale(reference.rho);
+    (j.objective_eur - reference.objective_eur) / scale.max(1e-12)
 }
 
 /// The fast path (Newton on J in f64) against the plain path (FISTA with burn's autodiff) and

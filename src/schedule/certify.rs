@@ -4,7 +4,6 @@
 use anyhow::Result;
 use clarabel::solver::SolverStatus;
 
-use super::objective::Costs;
 use super::session::Session;
 use super::{Schedule, Scheduler, conic, describe};
 
@@ -75,11 +74,7 @@ pub fn solve(
     report.conic_solve_ms = Some(certified.solve_ms);
     report.schedule = match pgd {
         Some(pgd) => {
-            let costs = Costs {
-                v2g_cost_eur: exact.v2g_cost_eur,
-                degradation_cost_eur: exact.degradation_cost_eur,
-            };
-            let scale = costs.scale(session.file.rho).max(1e-12);
+            let scale = exact.costs().scale(session.file.rho).max(1e-12);
             report.pgd_vs_conic_rel = Some((pgd.objective_eur - exact.objective_eur) / scale);
             pgd
         }

@@ -115,6 +115,14 @@ pub struct Schedule {
 }
 
 impl Schedule {
+    /// θ1 and θ2.
+    pub fn costs(&self) -> Costs {
+        Costs {
+            v2g_cost_eur: self.v2g_cost_eur,
+            degradation_cost_eur: self.degradation_cost_eur,
+        }
+    }
+
     /// The schedule as the solvers' variable x = (P⁺, P⁻): a warm start.
     pub fn point(&self) -> Vec<f64> {
         self.charge_kw

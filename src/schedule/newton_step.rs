@@ -235,9 +235,8 @@ impl NewtonStep {
     /// constraint data, when the layout is the same ([`OmegaQp::rebind`]), and built anew
     /// at the first step otherwise.
     pub fn reuse(mut self, bounds: &Bounds) -> Self {
-        let links = moved_rows(bounds, &self.windows);
         if let Some(qp) = &mut self.qp
-            && !qp.rebind(bounds, &links)
+            && !qp.rebind(bounds, &moved_rows(bounds, &self.windows))
         {
             self.qp = None;
         }

@@ -59,6 +59,20 @@ fn settings(gap: f64) -> DefaultSettings<f64> {
         .expect("valid clarabel settings")
 }
 
+/// Ω's rows: the energy balance (ZeroCone), then the `links`, then the bounds.
+fn constraint_rows(bounds: &Bounds, links: &[Vec<(usize, f64)>]) -> Rows {
+    let columns = Columns {
+        steps: bounds.steps,
+    };
+    let mut rows = Rows::default();
+    rows.energy_balance(bounds, &columns);
+    for link in links {
+        rows.push(link, 0.0);
+    }
+    rows.bounds(bounds, &columns);
+    rows
+}
+
 /// The reusable QP solver of one session.
 pub struct OmegaQp {
     steps: usize,
@@ -92,14 +106,8 @@ impl OmegaQp {
         gap: f64,
     ) -> Result<Self, QpFailed> {
         let steps = bounds.steps;
-        let columns = Columns { steps };
-        let mut rows = Rows::default();
-        rows.energy_balance(bounds, &columns);
-        for link in links {
-            rows.push(link, 0.0);
-        }
-        rows.bounds(bounds, &columns);
-        let A = rows.matrix(P.n.max(columns.len()));
+        let rows = constraint_rows(bounds, links);
+        let A = rows.matrix(P.n.max(Columns { steps }.len()));
         let cones = [
             SupportedConeT::ZeroConeT(steps + links.len()),
             SupportedConeT::NonnegativeConeT(bound_rows(bounds) * steps),
@@ -126,18 +134,10 @@ impl OmegaQp {
     /// was solved before: reuse only in a fixed order (the trade-off's ρ values), not across
     /// a fleet's rows, whose results must not depend on how they are spread over workers.
     pub fn rebind(&mut self, bounds: &Bounds, links: &[Vec<(usize, f64)>]) -> bool {
-        let columns = Columns {
-            steps: bounds.steps,
-        };
-        let mut rows = Rows::default();
-        rows.energy_balance(bounds, &columns);
-        for link in links {
-            rows.push(link, 0.0);
-        }
-        rows.bounds(bounds, &columns);
+        let rows = constraint_rows(bounds, links);
         // As many columns as the rows use, so that another layout is compared, not indexed.
         let used = rows.cols.iter().max().map_or(0, |c| c + 1);
-        let A = rows.matrix(self.A.n.max(columns.len()).max(used));
+        let A = rows.matrix(self.A.n.max(used));
         let same = (A.m, A.n) == (self.A.m, self.A.n)
             && A.colptr == self.A.colptr
             && A.rowval == self.A.rowval;
