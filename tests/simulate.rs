@@ -90,8 +90,23 @@ fn orderings_hold_on_a_fixed_week() {
     let results = week(&profile);
     let net = |i: usize| results[i].iter().map(|d| d.net_cost_eur).sum::<f64>();
     let (uncontrolled, smart, price_only) = (net(0), net(1), net(3));
-    assert!(price_only <= smart + 1e-6, "{price_only} > {smart}");
-    assert!(smart <= uncontrolled + 1e-6, "{smart} > {uncontrolled}");
+    // Smart and price-only are ρ = 1 optima (J = θ1, the net cost), each day's within 1e-6
+    // of its scale |θ1| of the optimum (Newton's agreement with the cone program on the
+    // fleet bench), so their weeks may differ by that much either way: where V2G does not
+    // pay, the two schedules coincide and only that noise is left (about 2e-6 € here).
+    let tolerance = 1e-6
+        * results[1]
+            .iter()
+            .map(|d| d.net_cost_eur.abs().max(1e-3))
+            .sum::<f64>();
+    assert!(
+        price_only <= smart + tolerance,
+        "{price_only} > {smart} + {tolerance}"
+    );
+    assert!(
+        smart <= uncontrolled + tolerance,
+        "{smart} > {uncontrolled} + {tolerance}"
+    );
 
     // Each v2g:0.5 day's own J is at most that of the smart and the uncontrolled schedule of
     // the same day (same battery, same arrival).

@@ -138,9 +138,10 @@ fn fista_does_not_stop_on_a_small_gradient_mapping_while_j_is_far_from_its_minim
     );
 }
 
-/// A QP rebound to another session's constraints (`OmegaQp::rebind`, the trade-off's reuse
-/// of clarabel's set-up across ρ) solves that session's problem: the projection it
-/// gives equals the one of a QP built for the session. A different layout is refused.
+/// A QP rebound to another session's constraints (`OmegaQp::rebind`: the trade-off reuses
+/// clarabel's set-up across ρ, the fleet across a worker's rows) solves that session's
+/// problem exactly as a QP built for it does, also when the objective's scale changes. A
+/// different layout is refused.
 #[test]
 fn a_rebound_qp_solves_the_new_sessions_problem() {
     use clarabel::algebra::CscMatrix;
@@ -159,11 +160,12 @@ fn a_rebound_qp_solves_the_new_sessions_problem() {
         final_lo: 0.68,
         final_hi: 0.72,
     };
+    // A small battery on a slow charger: data of another scale than the first session's.
     let second = Bounds {
-        p_max_kw: 11.0,
-        discharge_max_kw: 11.0,
-        charge_gain: 0.95 * 0.25 / 60.0,
-        discharge_gain: 0.25 / (0.95 * 60.0),
+        p_max_kw: 3.7,
+        discharge_max_kw: 3.7,
+        charge_gain: 0.95 * 0.25 / 6.0,
+        discharge_gain: 0.25 / (0.95 * 6.0),
         e0: 0.6,
         final_lo: 0.79,
         final_hi: 0.81,
@@ -185,18 +187,22 @@ fn a_rebound_qp_solves_the_new_sessions_problem() {
     let mut reused = OmegaQp::new(&first, identity(), &q, &[], 1e-12).unwrap();
     let before = reused.solve(None, &q).unwrap().point;
     assert!(reused.rebind(&second, &[]));
-    let after = reused.solve(None, &q).unwrap().point;
-    let fresh = OmegaQp::new(&second, identity(), &q, &[], 1e-12)
+    // The second session's objective at another scale (its Hessian, as a Newton step's
+    // changes from one session to the next): the same minimiser, other data norms.
+    let scaled = |values: &[f64]| values.iter().map(|v| 100.0 * v).collect::<Vec<f64>>();
+    let (p_second, q_second) = (scaled(&identity().nzval), scaled(&q));
+    let after = reused.solve(Some(&p_second), &q_second).unwrap().point;
+    let mut built = identity();
+    built.nzval.clone_from(&p_second);
+    let fresh = OmegaQp::new(&second, built, &q_second, &[], 1e-12)
         .unwrap()
-        .solve(None, &q)
+        .solve(None, &q_second)
         .unwrap()
         .point;
-    let gap = after
-        .iter()
-        .zip(&fresh)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f64::max);
-    assert!(gap <= 1e-6, "rebound {after:?} vs built {fresh:?}");
+    // Exactly, not only within the tolerance: a fleet's rows must not depend on the rows
+    // their worker solved before (clarabel's equilibration, if on, would keep the first
+    // session's scaling).
+    assert_eq!(after, fresh, "rebound vs built for the second session");
     assert!(
         second.violation(&after) <= 1e-8,
         "outside the new Ω: {after:?}"
@@ -213,7 +219,7 @@ fn a_rebound_qp_solves_the_new_sessions_problem() {
     };
     assert!(!reused.rebind(&longer, &[]), "another T is another layout");
     let restricted = Bounds {
-        discharge_max_kw: 5.0,
+        discharge_max_kw: 2.0,
         ..second
     };
     assert!(

@@ -14,6 +14,7 @@ use polars::prelude::*;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use super::newton_step::NewtonStep;
 use super::series::{SeriesCache, parse_timestamp};
 use super::session::{Session, SessionFile};
 use super::{Schedule, Scheduler};
@@ -291,7 +292,8 @@ pub fn prepare_base(base: &SessionFile, path: &Path) -> anyhow::Result<SeriesCac
     Ok(cache)
 }
 
-/// Schedules every row, in parallel over the cores; each worker has its own model copy.
+/// Schedules every row, in parallel over the cores; each worker has its own model copy and
+/// keeps one Newton QP for its rows (a row's result does not depend on its worker or order).
 /// `cache` holds the base session's series ([`prepare_base`]): read before the workers start,
 /// because polars' own thread pool inside rayon workers would nest stolen tasks on their
 /// stacks. `progress` is called once per row as it finishes.
@@ -309,9 +311,12 @@ pub fn schedule_fleet(
             || {
                 let model = model.clone();
                 let evaluator = RateEvaluator::new(&model);
-                (model, evaluator)
+                // The previous row's Newton state: rows of one layout reuse its QP, which
+                // solves as a fresh one would (`OmegaQp::rebind`).
+                let step: Option<NewtonStep> = None;
+                (model, evaluator, step)
             },
-            |(model, evaluator), row| {
+            |(model, evaluator, step), row| {
                 let scheduler = match evaluator {
                     Ok(evaluator) => {
                         Scheduler::with_evaluator(model, evaluator.clone(), device.clone())
@@ -342,7 +347,12 @@ pub fn schedule_fleet(
                     })
                     .and_then(|session| {
                         scheduler
-                            .schedule(&session, &label.display().to_string())
+                            .prepare_reusing(&session, &label.display().to_string(), step.take())
+                            .and_then(|mut prepared| {
+                                let schedule = scheduler.solve(&mut prepared, None);
+                                *step = prepared.into_newton_step();
+                                schedule
+                            })
                             .map_err(|e| {
                                 let kind = if e.is::<super::feasible::Infeasible>() {
                                     FleetStatus::Infeasible

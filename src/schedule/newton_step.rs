@@ -42,7 +42,7 @@ const CURVATURE_FLOOR: f64 = 1e-9;
 #[derive(Debug)]
 pub struct NewtonStep {
     bounds: Bounds,
-    /// Built at the first step, so that clarabel's equilibration sees the real Hessian.
+    /// Built at the first step, when the Hessian's depth windows (P's pattern) are known.
     qp: Option<OmegaQp>,
     /// The depth windows (point ranges) the QP was built for.
     windows: Vec<Range<usize>>,

@@ -13,7 +13,9 @@
 //! values of P on its fixed sparsity pattern, so one solver (presolve off, as data updates
 //! require) serves every iteration. The feasibility tolerance 1e-11 puts the result inside
 //! Ω to ~1e-9; the duality-gap tolerance is the caller's ([`OmegaQp::new`]); iterative
-//! refinement of the KKT solves is off.
+//! refinement of the KKT solves is off, and so is equilibration: clarabel scales a solver's
+//! data once, at set-up, and keeps that scaling through data updates, so with it a reused
+//! solver's result would depend on the data it was built from.
 
 #![allow(non_snake_case)] // P, A, b: the names of clarabel's problem data
 
@@ -55,6 +57,10 @@ fn settings(gap: f64) -> DefaultSettings<f64> {
         // The KKT systems of these small, well-scaled QPs are solved accurately enough
         // without refinement; it halves the solve time (same optimum to 1e-9, tested).
         .iterative_refinement_enable(false)
+        // Without equilibration a solve depends on its own data only, whatever the solver
+        // solved before (the fleet reuses one across its rows); the 1000-session fleet bench
+        // takes 57 638 interior-point iterations instead of 57 199 with it.
+        .equilibrate_enable(false)
         .build()
         .expect("valid clarabel settings")
 }
@@ -130,9 +136,9 @@ impl OmegaQp {
     /// the links' pattern: the same sparsity of A), keeping clarabel's symbolic factorisation
     /// and allocations, so the next solve skips the set-up (about 0.17 ms at T = 48). False,
     /// and nothing changed, when the layout differs or clarabel refuses the update. The
-    /// equilibration stays that of the first data, so a result depends (by ~1e-9 €) on what
-    /// was solved before: reuse only in a fixed order (the trade-off's ρ values), not across
-    /// a fleet's rows, whose results must not depend on how they are spread over workers.
+    /// solver has no equilibration to carry over, so the rebound QP solves exactly as a fresh
+    /// one would (tested): a fleet's results do not depend on how its rows are spread over
+    /// workers.
     pub fn rebind(&mut self, bounds: &Bounds, links: &[Vec<(usize, f64)>]) -> bool {
         let rows = constraint_rows(bounds, links);
         // As many columns as the rows use, so that another layout is compared, not indexed.
