@@ -102,8 +102,8 @@ def reference_day(day, base_c, soc_start):
     return times, np.array(s), ambient(day, base_c, times)
 
 
-def new_cell(model=None):
-    return getattr(blast.models, model or CELL_MODEL)(degradation_scalar=1)
+def new_cell(model=None, degradation_scalar=1):
+    return getattr(blast.models, model or CELL_MODEL)(degradation_scalar=degradation_scalar)
 
 
 def aged_cell(days, base_c, v2g_hours, seed, reference_tests=False, model=None):

@@ -22,10 +22,9 @@ Simulated cells: say so wherever results are shown.
 import argparse
 import warnings
 
-import blast.models
 import numpy as np
 
-from blast_check import CELL_MODEL
+from blast_check import new_cell
 from generator_windows import DAY, record, state_of_charge
 
 warnings.filterwarnings("ignore", module="blast")
@@ -40,7 +39,7 @@ def days(path):
     charge moved Θ = Σ|Δs|, the depth max − min s and the cycling loss before the day."""
     t, current, temperature, _, starts, capacities = record(path)
     soc = state_of_charge(t, current, starts, capacities)
-    cell = getattr(blast.models, CELL_MODEL)(degradation_scalar=1)
+    cell = new_cell()
     rows = []
     for day, start in enumerate(np.arange(0.0, t[-1], DAY)):
         inside = (t >= start) & (t <= start + DAY)

@@ -20,11 +20,10 @@ discharge to the next). Simulated cells: say so wherever results are shown.
 import argparse
 import warnings
 
-import blast.models
 import numpy as np
 import scipy.io
 
-from blast_check import CELL_MODEL
+from blast_check import new_cell
 
 DAY = 86400.0
 
@@ -83,7 +82,7 @@ def edges(kind, t, step, starts):
 
 def replay(t, soc, temperature, cuts, starts, model, scalar):
     """The simulated relative capacity at each reference discharge's start."""
-    cell = getattr(blast.models, model or CELL_MODEL)(degradation_scalar=scalar)
+    cell = new_cell(model, scalar)
     at_reference = []
     reference = set(starts.tolist())
     for start, end in zip(cuts[:-1], cuts[1:]):
