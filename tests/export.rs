@@ -120,7 +120,16 @@ fn rate(model: &Value, age: f64, temperature: f64, efc: f64, soc: f64, c_rate: f
     let delta = 0.02;
     let a = model["throughput"].as_f64().unwrap();
     let even = 0.5 * (f(y) + f(2.0 * y0 - y)) - f(y0);
-    let shape = a * ((c_rate * c_rate + delta * delta).sqrt() - delta) + even;
+    let hinge = (c_rate * c_rate + delta * delta).sqrt() - delta;
+    let mut shape = a * hinge + even;
+    let floor = &model["floor"];
+    if !floor.is_null() {
+        let tau = floor["softness"].as_f64().unwrap();
+        let chord = floor["slope"].as_f64().unwrap() * hinge;
+        // τ·ln(e^{u/τ} + e^{v/τ}) − τ·ln 2 without overflow.
+        let gap = (shape - chord).abs();
+        shape = shape.max(chord) + tau * ((-gap / tau).exp().ln_1p() - 2f64.ln());
+    }
     let cycling = log_scale(&model["cycling_scale"], &x).exp() * shape;
     (calendar + cycling) * n["rate_scale_per_h"].as_f64().unwrap()
 }
@@ -141,7 +150,11 @@ fn exported_json_reproduces_the_f64_model_to_1e9_and_burn_to_f32_precision() {
     );
     assert!(out.status.success(), "{}", common::stderr(&out));
     let model: Value = serde_json::from_str(&std::fs::read_to_string(&out_path).unwrap()).unwrap();
-    assert_eq!(model["format"], "v2g-picnn/4");
+    assert_eq!(model["format"], "v2g-picnn/5");
+    assert!(
+        model["floor"]["slope"].as_f64().unwrap() > 0.0,
+        "the model has a cycling floor"
+    );
     assert_eq!(
         model["inputs"]["x"],
         serde_json::json!(["age_days", "temperature_c", "efc"])

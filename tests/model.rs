@@ -176,3 +176,43 @@ fn cycling_wear_is_nonnegative_with_its_minimum_zero_at_rest() {
         }
     }
 }
+
+/// The cycling floor on the trained model: below c₀ (the C-rate under which the training
+/// cells moved 1 % of their charge) the wear per unit of smoothed throughput h(c) stays at
+/// least half of its value at c₀, where the convex shape alone keeps falling toward its flat
+/// minimum at rest.
+#[test]
+fn slow_cycling_keeps_at_least_half_the_wear_per_charge_of_c0() {
+    use v2g::model::evaluator::{CellState, RateEvaluator};
+    use v2g::model::floor::hinge;
+    let cpu = device::cpu();
+    let checkpoint = Checkpoint::load(common::shared_checkpoint(), &cpu).unwrap();
+    let model = RateEvaluator::new(&checkpoint.model).unwrap();
+    let c0 = model
+        .norm
+        .c_floor_per_h
+        .expect("a trained model has a floor");
+    assert!(c0 > 0.01 && c0 < 1.0, "c0 = {c0} /h");
+    for (age_days, temperature_c, efc) in [
+        (30.0, 10.0, 20.0),
+        (365.0, 25.0, 250.0),
+        (700.0, 30.0, 600.0),
+    ] {
+        let state = CellState {
+            age_days,
+            temperature_c,
+            efc,
+        };
+        let per_charge = |c: f64| model.parts(&state, 0.6, c).cycling_per_h / hinge(c);
+        let at_c0 = per_charge(c0);
+        for share in [0.01, 0.1, 0.3, 0.6, 0.9] {
+            for c in [share * c0, -share * c0] {
+                assert!(
+                    per_charge(c) >= 0.5 * at_c0,
+                    "at {state:?}: wear per charge {} at c = {c} /h, {at_c0} at c0 = {c0}",
+                    per_charge(c)
+                );
+            }
+        }
+    }
+}

@@ -137,6 +137,7 @@ class Problem:
         self.a = weights["throughput"]
         self.f = Picnn(weights["cycling"])
         self.f0 = float(self.f.jax(jnp.array([self.v0]))[0])
+        self.floor = weights.get("floor")  # the cycling floor: smax(u, slope·h) (src/model/floor.rs)
         self.w = (1 - self.rho) * session["gamma_eur_per_kwh"] * capacity * norm["rate_scale_per_h"] * self.dt
         eta_c = session.get("eta_charge", session.get("eta", 0.9))
         eta_d = session.get("eta_discharge", session.get("eta", 0.9))
@@ -157,7 +158,11 @@ class Problem:
         c = step / self.dt
         v = self.v0 + c / self.c_std
         mirror = 2 * self.v0 - v
-        g = self.a * (jnp.sqrt(c * c + DELTA**2) - DELTA) + 0.5 * (self.f.jax(v) + self.f.jax(mirror)) - self.f0
+        hinge = jnp.sqrt(c * c + DELTA**2) - DELTA
+        g = self.a * hinge + 0.5 * (self.f.jax(v) + self.f.jax(mirror)) - self.f0
+        if self.floor:
+            tau = self.floor["softness"]
+            g = tau * jnp.logaddexp(g / tau, self.floor["slope"] * hinge / tau) - tau * np.log(2.0)
         theta1 = jnp.sum(self.import_dt * plus - self.export_dt * minus)
         return self.rho * theta1 + self.w * jnp.sum(jnp.exp(self.log_a + self.kappa * y) + self.b * g)
 
@@ -188,6 +193,10 @@ class Problem:
         throughput = cp.norm(cp.vstack([c, DELTA * np.ones(self.steps)]), 2, axis=0) - DELTA
         even = 0.5 * (self.f.cvxpy(v, self.steps) + self.f.cvxpy(mirror, self.steps))
         g = self.a * throughput + even - self.f0
+        if self.floor:
+            tau = self.floor["softness"]
+            chord = self.floor["slope"] * throughput
+            g = tau * cp.log_sum_exp(cp.vstack([g / tau, chord / tau]), axis=0) - tau * np.log(2.0)
         theta1 = cp.sum(cp.multiply(self.import_dt, plus) - cp.multiply(self.export_dt, minus))
         wear = cp.sum(cp.exp(self.log_a + self.kappa * y) + cp.multiply(self.b, g))
         return cp.Problem(cp.Minimize(self.rho * theta1 + self.w * wear), self.omega(x)), x

@@ -13,7 +13,7 @@ pub fn run(checkpoint: &Path, out: &Path) -> Result<()> {
     let model = &checkpoint.model;
     fsio::write_json(
         out,
-        &ExportedModel::new(model.net.weights()?, model.norm.clone()),
+        &ExportedModel::new(model.weights()?, model.norm.clone()),
     )?;
     println!(
         "weights of {} written to {}",

@@ -43,7 +43,7 @@ pub struct RateEvaluator {
 impl RateEvaluator {
     pub fn new(model: &FadeModel<FadeNet>) -> Result<Self, TensorReadError> {
         Ok(Self {
-            weights: model.net.weights()?,
+            weights: model.weights()?,
             norm: model.norm.clone(),
         })
     }

@@ -1,7 +1,7 @@
 //! The exchange form of a trained model (`v2g export`): every weight of both PICNNs with
 //! its shape, the activations, the normalisation and the units, as one JSON document.
 //!
-//! Schema (`format` = `v2g-picnn/4`), with `Dense = {d_in, d_out, weight, bias}` computing
+//! Schema (`format` = `v2g-picnn/5`), with `Dense = {d_in, d_out, weight, bias}` computing
 //! `out = in · W + b`, `W` row-major `[d_in][d_out]`, `bias` absent (null) for W⁽ᶻ⁾ and W⁽ʸ⁾:
 //!
 //! ```text
@@ -19,6 +19,10 @@
 //! depth           {beta, gamma, kappa} | absent: the window term of a model with the `depth`
 //!                 input, window_fade = rate_scale_per_h · exp(log_scale(cycling_scale)) ·
 //!                 beta · ((Θ + kappa·D + ε)^gamma − ε^gamma) per 24-h window (new in /4)
+//! floor           {c_rate, slope, softness} | absent: the cycling floor, the bracket u of
+//!                 `cycling` replaced by smax(u, slope·(√(c_rate² + δ²) − δ)) with
+//!                 smax(u, v) = softness·ln(e^{u/softness} + e^{v/softness}) − softness·ln 2;
+//!                 normalization.c_floor_per_h = c_rate (new in /5)
 //! ```
 
 use serde::{Deserialize, Serialize};
@@ -27,7 +31,7 @@ use super::fade_net::{DEPTH_SMOOTHING, THROUGHPUT_SMOOTHING};
 use super::normalization::Normalization;
 use super::weights::FadeWeights;
 
-pub const FORMAT: &str = "v2g-picnn/4";
+pub const FORMAT: &str = "v2g-picnn/5";
 
 /// The convex input of each network.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -90,6 +94,9 @@ impl ExportedModel {
                 format!("cycling = exp(log_scale(cycling_scale)) · (throughput·(√(c_rate² + δ²) − δ) + (f(y) + f(2·y0 − y))/2 − f(y0)), δ = {THROUGHPUT_SMOOTHING} /h, y0 = y at c_rate = 0"),
                 "rate_per_h = normalization.rate_scale_per_h · (calendar + cycling)".to_string(),
             ];
+        if weights.floor.is_some() {
+            formula.push(format!("with floor: cycling = exp(log_scale(cycling_scale)) · smax(u, floor.slope·(√(c_rate² + δ²) − δ)), u the bracket above, smax(u, v) = floor.softness·ln(e^(u/floor.softness) + e^(v/floor.softness)) − floor.softness·ln 2, δ = {THROUGHPUT_SMOOTHING} /h"));
+        }
         if weights.depth.is_some() {
             units.push(pair("window", "24 h from the session's start"));
             units.push(pair(

@@ -11,6 +11,7 @@ use burn::tensor::{Device, Int, Tensor, TensorCreationOptions, TensorData};
 use super::fade_net::{DistinctRates, FadeNet, NetInput};
 use super::mlp::Mlp;
 use super::normalization::Normalization;
+use super::weights::FadeWeights;
 
 /// A tensor could not be read back as numbers.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -171,6 +172,7 @@ impl Normalization {
             c: c_norm,
             c_raw: c,
             c_zero: self.c_zero(),
+            floor: self.floor(),
         }
     }
 
@@ -204,7 +206,18 @@ impl Normalization {
             c: self.c_tensor(c.clone()),
             c_raw: c,
             c_zero: self.c_zero(),
+            floor: self.floor(),
         }
+    }
+}
+
+impl FadeModel<FadeNet> {
+    /// The weights as plain numbers, with the cycling floor at the normalisation's c₀.
+    pub fn weights(&self) -> Result<FadeWeights, TensorReadError> {
+        Ok(self
+            .net
+            .weights()?
+            .with_floor(self.norm.floor(), self.norm.c_zero()))
     }
 }
 

@@ -3,9 +3,13 @@
 //! ```text
 //! r(x, s, c) = scale · ( r_cal(x, s) + r_cyc(x, c) )
 //! r_cal(x, s) = A(age, T) · exp(κ·s)                         > 0, convex and non-decreasing in s (κ ≥ 0)
-//! r_cyc(x, c) = B(efc) · [ a·(√(c² + δ²) − δ) + ½·(f(c) + f(−c)) − f(0) ]
-//!                                                             ≥ 0, convex and even in c, r_cyc(x, 0) = 0
+//! r_cyc(x, c) = B(efc) · smax_τ( u(c), k·(√(c² + δ²) − δ) )   ≥ 0, convex and even in c, r_cyc(x, 0) = 0
+//! u(c)        = a·(√(c² + δ²) − δ) + ½·(f(c) + f(−c)) − f(0)
 //! ```
+//!
+//! smax_τ is the cycling floor ([`super::floor`]): below the C-rate c₀ under which the training
+//! cells moved 1 % of their charge, the wear per charge does not keep falling with u but stays
+//! near that of c₀ (k = u(c₀)/(√(c₀² + δ²) − δ)). Checkpoints without c₀ (older ones) price u.
 //!
 //! x is the cell's state (age, temperature and, if used, throughput in equivalent full
 //! cycles), s the state of charge, c the C-rate. A and B are positive and log-additive in their
@@ -83,6 +87,8 @@ use burn::tensor::activation::softplus;
 use burn::tensor::{Device, Int, Tensor, TensorData};
 
 use super::fade::{TensorReadError, scalar};
+use super::floor::FLOOR_SOFTNESS;
+use super::normalization::FloorRate;
 use super::picnn::{Picnn, PicnnConfig};
 use super::precision::in_f64;
 use super::scale::{AdditiveScale, TermSpec, Trend, additive_scale};
@@ -172,6 +178,8 @@ pub struct NetInput {
     pub rates: DistinctRates,
     /// The normalised C-rate of 0.
     pub c_zero: f64,
+    /// The cycling floor's C-rate c₀ (None: no floor).
+    pub floor: Option<FloorRate>,
 }
 
 /// The distinct C-rates of a batch and each row's place among them. The cycling shape depends
@@ -249,12 +257,25 @@ impl FadeNet {
             .cycling
             .forward(one.clone(), Tensor::cat(vec![rates.c.clone(), mirrored], 0));
         let even = (both.clone().narrow(0, 0, n) + both.narrow(0, n, n)) * 0.5;
-        let f0 = self.cycling.forward(one.clone(), one * input.c_zero);
+        let f0 = self
+            .cycling
+            .forward(one.clone(), one.clone() * input.c_zero);
         let a = softplus(self.throughput.val(), 1.0).reshape([1, 1]);
         let delta = THROUGHPUT_SMOOTHING;
         let hinge = (rates.c_raw.clone().powi_scalar(2) + delta * delta).sqrt() - delta;
-        let shape = (even - f0 + hinge * a).select(0, rates.index.clone());
-        let cycling = scales.log_cycling.clone().exp() * shape;
+        let mut shape = even - f0.clone() + hinge.clone() * a.clone();
+        if let Some(floor) = input.floor {
+            // u(c₀) from the same network, then smax_τ(u, k·h) ([`super::floor`]).
+            let at = |y: f64| self.cycling.forward(one.clone(), one.clone() * y);
+            let h0 = (floor.c_rate * floor.c_rate + delta * delta).sqrt() - delta;
+            let u0 = (at(floor.y) + at(floor.mirror)) * 0.5 - f0 + a * h0;
+            let chord = hinge * (u0.clone() / h0);
+            let tau = u0 * FLOOR_SOFTNESS;
+            let gap = (shape.clone() - chord.clone()).abs();
+            let soft = (gap.clone().neg() / tau.clone()).exp().log1p() - std::f64::consts::LN_2;
+            shape = (shape + chord + gap) * 0.5 + soft * tau;
+        }
+        let cycling = scales.log_cycling.clone().exp() * shape.select(0, rates.index.clone());
         (calendar, cycling)
     }
 
@@ -291,7 +312,8 @@ impl FadeNet {
         }
     }
 
-    /// The weights as plain numbers; the values derived from parameters (softplus(θ) and
+    /// The weights as plain numbers, without the cycling floor ([`super::FadeModel::weights`]
+    /// adds it); the values derived from parameters (softplus(θ) and
     /// the like) are computed in f64, so the f64 evaluator and burn's f64 reference path
     /// evaluate the same function.
     pub fn weights(&self) -> Result<FadeWeights, TensorReadError> {
@@ -315,6 +337,8 @@ impl FadeNet {
                     })
                 })
                 .transpose()?,
+            // c₀ lives in the normalisation: FadeModel::weights adds the floor.
+            floor: None,
         })
     }
 }

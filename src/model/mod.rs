@@ -5,6 +5,7 @@ pub mod export;
 pub mod fade;
 pub mod fade_net;
 pub mod fixed_input;
+pub mod floor;
 pub mod ids;
 pub mod mlp;
 pub mod normalization;

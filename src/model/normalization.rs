@@ -79,6 +79,30 @@ pub struct Normalization {
     pub c_rate: Affine,
     /// Fade rate (fraction of Q₀ per hour) for a network output of 1.
     pub rate_scale_per_h: f64,
+    /// c₀ of the cycling floor, 1/h: the C-rate below which the training cells moved
+    /// [`FLOOR_THROUGHPUT_SHARE`] of their charge (absent in checkpoints from before the
+    /// floor: none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub c_floor_per_h: Option<f64>,
+}
+
+/// The share of the training cells' charge throughput moved below the cycling floor's c₀.
+pub const FLOOR_THROUGHPUT_SHARE: f64 = 0.01;
+
+/// The C-rate below which `share` of the rows' charge throughput ∫|c| dt was moved (None
+/// when they moved none).
+fn throughput_quantile(rows: impl Iterator<Item = (f64, f64)>, share: f64) -> Option<f64> {
+    let mut moved: Vec<(f64, f64)> = rows
+        .map(|(c, hours)| (c.abs(), c.abs() * hours))
+        .filter(|&(_, charge)| charge > 0.0)
+        .collect();
+    moved.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let total: f64 = moved.iter().map(|m| m.1).sum();
+    let mut sum = 0.0;
+    moved.into_iter().find_map(|(c, charge)| {
+        sum += charge;
+        (sum >= share * total).then_some(c)
+    })
 }
 
 impl Normalization {
@@ -101,6 +125,10 @@ impl Normalization {
             soc: inputs.soc.then(|| fit(|u| &u.soc, false)),
             c_rate: fit(|u| &u.c_rate, false),
             rate_scale_per_h: (total_fade / hours).abs().max(1e-12),
+            c_floor_per_h: throughput_quantile(
+                rows().map(|(u, i)| (u.c_rate[i], u.hours[i])),
+                FLOOR_THROUGHPUT_SHARE,
+            ),
         }
     }
 
@@ -137,4 +165,21 @@ impl Normalization {
     pub fn c_zero(&self) -> f64 {
         self.c_rate.apply(0.0)
     }
+
+    /// The cycling floor's c₀ (1/h) and its normalised ±c₀, if the model has a floor.
+    pub fn floor(&self) -> Option<FloorRate> {
+        self.c_floor_per_h.map(|c_rate| FloorRate {
+            c_rate,
+            y: self.c_rate.apply(c_rate),
+            mirror: self.c_rate.apply(-c_rate),
+        })
+    }
+}
+
+/// The C-rate c₀ of the cycling floor, raw and normalised (y of c₀ and of −c₀).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FloorRate {
+    pub c_rate: f64,
+    pub y: f64,
+    pub mirror: f64,
 }

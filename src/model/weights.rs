@@ -7,6 +7,8 @@
 use num_dual::DualNum;
 use serde::{Deserialize, Serialize};
 
+use super::floor::{CyclingFloor, hinge};
+use super::normalization::FloorRate;
 use super::scale::ScaleWeights;
 
 /// An affine map `out = in · W + b`.
@@ -134,6 +136,9 @@ pub struct FadeWeights {
     /// The window term (absent: the model has none).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub depth: Option<DepthWeights>,
+    /// The cycling floor ([`super::floor`]; absent: none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub floor: Option<CyclingFloor>,
 }
 
 /// The window term w = B(x)·β·((Θ + κ·D + ε)^γ − ε^γ) of a 24-h window
@@ -174,12 +179,25 @@ impl FadeWeights {
         self.cycling_scale.log_scale(x).exp() * self.cycling_shape(c, y, y0)
     }
 
-    /// a·(√(c² + δ²) − δ) + ½·(f(y) + f(2y₀ − y)) − f(y₀): even in c (2y₀ − y is −c).
+    /// g(c): u(c) = a·(√(c² + δ²) − δ) + ½·(f(y) + f(2y₀ − y)) − f(y₀), raised to the
+    /// floor's chord below c₀ if the model has one; even in c (2y₀ − y is −c).
     pub fn cycling_shape(&self, c: f64, y: f64, y0: f64) -> f64 {
-        let delta = super::fade_net::THROUGHPUT_SMOOTHING;
+        let u = self.unfloored_shape(c, y, y0);
+        self.floor.map_or(u, |floor| floor.apply(u, c))
+    }
+
+    /// u(c), the cycling shape without the floor.
+    fn unfloored_shape(&self, c: f64, y: f64, y0: f64) -> f64 {
         let f = |y| self.cycling.forward(&[1.0], y);
-        self.throughput * ((c * c + delta * delta).sqrt() - delta) + 0.5 * (f(y) + f(2.0 * y0 - y))
-            - f(y0)
+        self.throughput * hinge(c) + 0.5 * (f(y) + f(2.0 * y0 - y)) - f(y0)
+    }
+
+    /// These weights with the floor at `rate` ([`super::floor`]; none for None), y₀ the
+    /// normalised C-rate of 0.
+    pub fn with_floor(self, rate: Option<FloorRate>, y0: f64) -> Self {
+        let floor =
+            rate.and_then(|r| CyclingFloor::new(r.c_rate, self.unfloored_shape(r.c_rate, r.y, y0)));
+        Self { floor, ..self }
     }
 
     /// The wear of a window (before the rate scale): B(x)·β·((Θ + κ·D + ε)^γ − ε^γ), 0

@@ -32,8 +32,8 @@ use super::objective::{Costs, ObjectiveError};
 use super::problem::{SecondOrder, SmoothObjective};
 use super::session::Session;
 use crate::model::evaluator::{CellState, RateEvaluator};
-use crate::model::fade_net::THROUGHPUT_SMOOTHING;
 use crate::model::fixed_input::FixedInputPicnn;
+use crate::model::floor::hinge;
 use crate::model::normalization::Affine;
 use crate::model::weights::FadeWeights;
 
@@ -177,12 +177,14 @@ impl<'a> Conditioned<'a> {
 
     /// g(c) for a plain or dual C-rate c (1/h): dual numbers carry g' and g''.
     fn shape<D: DualNum<Primitive = f64> + Copy>(&self, c: D) -> D {
-        let delta = THROUGHPUT_SMOOTHING;
-        let root = (c * c + delta * delta).sqrt();
         let dv = c * self.dv;
-        (root - delta) * self.weights.throughput
+        let u = hinge(c) * self.weights.throughput
             + (self.cycling.forward(dv + self.v0) + self.cycling.forward(-dv + self.v0)) * 0.5
-            - self.f0
+            - self.f0;
+        match &self.weights.floor {
+            Some(floor) => floor.apply(u, c),
+            None => u,
+        }
     }
 
     /// g(c), g'(c) and g''(c).

@@ -25,6 +25,17 @@
 //! global optimality. A network with a negative W⁽ᶻ⁾ is refused: the program would bound a
 //! different, relaxed problem.
 //!
+//! The cycling floor ([`crate::model::floor`]) bounds each interval's shape by
+//! g ≥ τ·ln(e^{u/τ} + e^{v/τ}), u the bracket above (its nets' outputs and the throughput
+//! epigraph w ≥ √(c² + δ²) enter affinely) and v = k·(w − δ) the chord:
+//!
+//! ```text
+//! (u − g, τ, p_u) ∈ K_exp,  (v − g, τ, p_v) ∈ K_exp,  p_u + p_v ≤ τ
+//! ```
+//!
+//! and B·(g − τ·ln 2) in the objective; g is non-decreasing in u and v, which are
+//! non-decreasing in every epigraph variable, so the optimum is tight again.
+//!
 //! A window term ([`super::depth`]) adds per 24-h window of N energies eᵢ the smooth extremes
 //! as epigraphs, hi ≥ max_τ(e) and lo ≤ min_τ(e), and the power of u = Θ + κ·(hi − lo),
 //! Θ = Σₜ (k⁺·P⁺ₜ + k⁻·P⁻ₜ) the charge it moves:
@@ -83,6 +94,16 @@ struct DepthCones {
     weights: Vec<(usize, usize)>,
     power: usize,
     gamma: f64,
+}
+
+/// The cone rows of one interval's cycling floor: the bound g ≥ smax_τ(u, v) + τ·ln 2 of the
+/// shape u and the chord v, with the exponential cones' third entries (p_u, p_v).
+struct FloorCones {
+    shape: Affine,
+    chord: Affine,
+    bound: usize,
+    weights: (usize, usize),
+    softness: f64,
 }
 
 /// The conic solve: a schedule, its certificate and clarabel's account of it.
@@ -227,6 +248,8 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
     // Throughput epigraphs: (w, cₜ, δ) ∈ SOC, i.e. w ≥ √(c² + δ²), with w's cost.
     let delta = crate::model::fade_net::THROUGHPUT_SMOOTHING;
     let mut throughput_cones: Vec<(usize, usize, f64)> = Vec::new();
+    // Floor epigraphs: g ≥ τ·ln(e^{u/τ} + e^{v/τ}) per interval.
+    let mut floor_cones: Vec<FloorCones> = Vec::new();
     // Calendar epigraphs: (log A + κ·y_soc, 1, t_cal) ∈ K_exp, with t_cal's cost.
     let mut calendar_cones: Vec<(Affine, usize, f64)> = Vec::new();
     // B(xₜ) per interval, read again by the window term.
@@ -266,10 +289,11 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
         } else {
             constant += price * log_a.exp();
         }
-        // Cycling part: B(x)·[½·(f(y) + f(2y₀ − y)) − f(y₀)].
+        // Cycling part: B(x)·[a·(w − δ) + ½·(f(y) + f(2y₀ − y)) − f(y₀)], under the floor
+        // B(x)·smax_τ(that bracket, k·(w − δ)).
         let b = weights.cycling_scale.log_scale(&x).exp();
         cycling_scale.push(b);
-        for sign in [1.0, -1.0] {
+        let nets = [1.0, -1.0].map(|sign| {
             let c_y = Affine {
                 terms: vec![
                     (columns.plus(t), sign * dy_plus),
@@ -277,16 +301,47 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
                 ],
                 constant: y0,
             };
-            let output = epigraphs.network(&weights.cycling, &[1.0], &c_y);
-            outputs.push((output, 0.5 * price * b));
-        }
-        constant -= price * b * f0;
-        if weights.throughput > 0.0 {
+            epigraphs.network(&weights.cycling, &[1.0], &c_y)
+        });
+        let throughput = (weights.throughput > 0.0 || weights.floor.is_some()).then(|| {
             let w = epigraphs.next;
             epigraphs.next += 1;
-            let cost = price * b * weights.throughput;
-            throughput_cones.push((w, t, cost));
-            constant -= cost * delta;
+            w
+        });
+        match (weights.floor, throughput) {
+            (Some(floor), Some(w)) => {
+                let a = weights.throughput;
+                let (g, p_shape, p_chord) =
+                    (epigraphs.next, epigraphs.next + 1, epigraphs.next + 2);
+                epigraphs.next += 3;
+                throughput_cones.push((w, t, 0.0));
+                floor_cones.push(FloorCones {
+                    shape: Affine {
+                        terms: vec![(nets[0], 0.5), (nets[1], 0.5), (w, a)],
+                        constant: -f0 - a * delta,
+                    },
+                    chord: Affine {
+                        terms: vec![(w, floor.slope)],
+                        constant: -floor.slope * delta,
+                    },
+                    bound: g,
+                    weights: (p_shape, p_chord),
+                    softness: floor.softness,
+                });
+                outputs.push((g, price * b));
+                constant -= price * b * floor.softness * std::f64::consts::LN_2;
+            }
+            _ => {
+                for net in nets {
+                    outputs.push((net, 0.5 * price * b));
+                }
+                constant -= price * b * f0;
+                if let Some(w) = throughput {
+                    let cost = price * b * weights.throughput;
+                    throughput_cones.push((w, t, cost));
+                    constant -= cost * delta;
+                }
+            }
         }
     }
     // Window term: per window hi, lo, (u, v) per energy and t, with t's cost.
@@ -390,6 +445,26 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
         );
         rows.push(&[], delta);
     }
+    // (u − g, τ, p_u) and (v − g, τ, p_v) ∈ K_exp, then p_u + p_v ≤ τ: e^{(u−g)/τ} + e^{(v−g)/τ} ≤ 1.
+    for cone in &floor_cones {
+        for (expression, weight) in [(&cone.shape, cone.weights.0), (&cone.chord, cone.weights.1)] {
+            let mut first: Vec<(usize, f64)> = expression
+                .terms
+                .iter()
+                .map(|&(col, coef)| (col, -coef))
+                .collect();
+            first.push((cone.bound, 1.0));
+            rows.push(&first, expression.constant);
+            rows.push(&[], cone.softness);
+            rows.push(&[(weight, -1.0)], 0.0);
+        }
+    }
+    for cone in &floor_cones {
+        rows.push(
+            &[(cone.weights.0, 1.0), (cone.weights.1, 1.0)],
+            cone.softness,
+        );
+    }
     let tau = DEPTH_SOFTNESS;
     let kappa = weights.depth.map_or(0.0, |d| d.kappa);
     for window in &depth_cones {
@@ -437,6 +512,13 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
         SupportedConeT::SecondOrderConeT(3),
         throughput_cones.len(),
     ));
+    if !floor_cones.is_empty() {
+        cones.extend(std::iter::repeat_n(
+            SupportedConeT::ExponentialConeT(),
+            2 * floor_cones.len(),
+        ));
+        cones.push(SupportedConeT::NonnegativeConeT(floor_cones.len()));
+    }
     let mut depth_exponential = 0;
     for window in &depth_cones {
         let n_exp = 2 * window.energies.len();
@@ -497,6 +579,9 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
         iterations: info.iterations,
         solve_ms: clock.elapsed().as_secs_f64() * 1e3,
         variables: n,
-        exponential_cones: 2 * units + calendar_cones.len() + depth_exponential,
+        exponential_cones: 2 * units
+            + calendar_cones.len()
+            + 2 * floor_cones.len()
+            + depth_exponential,
     })
 }
