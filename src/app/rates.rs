@@ -136,6 +136,8 @@ pub fn run(checkpoint: &Path, query: &RateQuery, out: &Path, json: bool) -> Resu
             rows: &'a [Row],
             /// Empty for a model without a depth term.
             depths: &'a [DepthRow],
+            /// c₀ of the cycling floor, 1/h (null: a model without one).
+            floor_c_rate: Option<f64>,
             warnings: &'a [String],
         }
         let report = Report {
@@ -145,6 +147,7 @@ pub fn run(checkpoint: &Path, query: &RateQuery, out: &Path, json: bool) -> Resu
             soc: norm.soc.is_some().then_some(soc),
             rows: &rows,
             depths: &depths,
+            floor_c_rate: norm.c_floor_per_h,
             warnings: &warnings,
         };
         println!("{}", serde_json::to_string(&report)?);
@@ -172,6 +175,12 @@ pub fn run(checkpoint: &Path, query: &RateQuery, out: &Path, json: bool) -> Resu
                 &body
             )
         );
+        if let Some(c0) = norm.c_floor_per_h {
+            let share = 100.0 * crate::model::normalization::FLOOR_THROUGHPUT_SHARE;
+            println!(
+                "cycling floor: below {c0:.3} /h (slower than that the training cells moved {share} % of their charge) the wear per charge stays near that at {c0:.3} /h"
+            );
+        }
         if !depths.is_empty() {
             let body: Vec<Vec<String>> = depths
                 .iter()
