@@ -463,6 +463,8 @@ fn rates_show_calendar_and_cycling_parts() {
     let r: serde_json::Value = serde_json::from_str(common::stdout(&out).trim()).unwrap();
     let rows = r["rows"].as_array().unwrap();
     assert_eq!(rows.len(), 31);
+    let c0 = r["floor_c_rate"].as_f64().unwrap();
+    assert!(c0 > 0.0 && c0 < 1.5, "the cycling floor's c0 = {c0} /h");
     for row in rows {
         let f = |k: &str| row[k].as_f64().unwrap();
         assert!((f("rate_per_h") - f("calendar_per_h") - f("cycling_per_h")).abs() < 1e-18);

@@ -547,11 +547,16 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
         Ok(solver)
     };
     let mut solver = solve(0.99)?;
-    if solver.solution.status == SolverStatus::AlmostSolved {
+    if matches!(
+        solver.solution.status,
+        SolverStatus::AlmostSolved | SolverStatus::InsufficientProgress
+    ) {
         // Stalled at clarabel's reduced accuracy (on the fleet bench with gaps up to 1.3e-6
         // of J's scale). Shorter steps (0.9 of the way to the cones' boundaries instead of
         // clarabel's 0.99) keep the iterates better centred: the five largest of those gaps
-        // then end `Solved`, and the largest gap of the fleet is 1.9e-8.
+        // then end `Solved`, and the largest gap of the fleet is 1.9e-8. A program that
+        // stalls outright (`InsufficientProgress`: ev-724 of that bench with the cycling
+        // floor) gets the same second try; it ends `Solved` with a gap of 2.3e-9.
         let retry = solve(0.9)?;
         if matches!(
             retry.solution.status,
