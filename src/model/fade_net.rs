@@ -87,7 +87,7 @@ use burn::tensor::activation::softplus;
 use burn::tensor::{Device, Int, Tensor, TensorData};
 
 use super::fade::{TensorReadError, scalar};
-use super::floor::FLOOR_SOFTNESS;
+use super::floor::{FLOOR_SOFTNESS, hinge as hinge_at};
 use super::normalization::FloorRate;
 use super::picnn::{Picnn, PicnnConfig};
 use super::precision::in_f64;
@@ -267,8 +267,8 @@ impl FadeNet {
         if let Some(floor) = input.floor {
             // u(c₀) from the same network, then smax_τ(u, k·h) ([`super::floor`]).
             let at = |y: f64| self.cycling.forward(one.clone(), one.clone() * y);
-            let h0 = (floor.c_rate * floor.c_rate + delta * delta).sqrt() - delta;
-            let u0 = (at(floor.y) + at(floor.mirror)) * 0.5 - f0 + a * h0;
+            let h0 = hinge_at(floor.c_rate);
+            let u0 = (at(floor.y) + at(2.0 * input.c_zero - floor.y)) * 0.5 - f0 + a * h0;
             let chord = hinge * (u0.clone() / h0);
             let tau = u0 * FLOOR_SOFTNESS;
             let gap = (shape.clone() - chord.clone()).abs();

@@ -166,20 +166,18 @@ impl Normalization {
         self.c_rate.apply(0.0)
     }
 
-    /// The cycling floor's c₀ (1/h) and its normalised ±c₀, if the model has a floor.
+    /// The cycling floor's c₀ (1/h) and its normalised value, if the model has a floor.
     pub fn floor(&self) -> Option<FloorRate> {
         self.c_floor_per_h.map(|c_rate| FloorRate {
             c_rate,
             y: self.c_rate.apply(c_rate),
-            mirror: self.c_rate.apply(-c_rate),
         })
     }
 }
 
-/// The C-rate c₀ of the cycling floor, raw and normalised (y of c₀ and of −c₀).
+/// The C-rate c₀ of the cycling floor, raw and normalised (−c₀ is the mirror 2y₀ − y).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FloorRate {
     pub c_rate: f64,
     pub y: f64,
-    pub mirror: f64,
 }
