@@ -479,6 +479,36 @@ fn rates_show_calendar_and_cycling_parts() {
         }
     }
     assert!(out_dir.join("rates.png").is_file());
+
+    // The reported power laws are the rates' own growth: r_cal ∝ (1 + age)^p·e^{q·T} at
+    // rest, r_cyc ∝ (1 + efc)^p′ at a given C-rate.
+    let laws = &r["power_laws"];
+    let law = |key: &str| laws[key].as_f64().unwrap();
+    let rate_at = |age: &str, efc: &str, celsius: &str, c_rate: f64, key: &str| {
+        let mut a: [&str; 12] = args;
+        (a[4], a[6], a[8]) = (age, efc, celsius);
+        let out = v2g(dir.path(), &a);
+        assert!(out.status.success(), "{}", common::stderr(&out));
+        let r: serde_json::Value = serde_json::from_str(common::stdout(&out).trim()).unwrap();
+        let row = r["rows"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|row| row["c_rate"].as_f64() == Some(c_rate))
+            .cloned()
+            .unwrap();
+        row[key].as_f64().unwrap()
+    };
+    let base_calendar = rate_at("365", "250", "25", 0.0, "calendar_per_h");
+    let older = rate_at("730", "250", "25", 0.0, "calendar_per_h") / base_calendar;
+    assert!((older.ln() / (731f64 / 366.0).ln() - law("calendar_age_exponent")).abs() < 1e-9);
+    let warmer = rate_at("365", "250", "35", 0.0, "calendar_per_h") / base_calendar;
+    assert!((warmer.ln() / 10.0 - law("calendar_per_kelvin")).abs() < 1e-9);
+    let cycled = rate_at("365", "2000", "25", 0.3, "cycling_per_h")
+        / rate_at("365", "250", "25", 0.3, "cycling_per_h");
+    assert!((cycled.ln() / (2001f64 / 251.0).ln() - law("cycling_efc_exponent")).abs() < 1e-9);
+    assert!(law("calendar_age_exponent") < 0.0 && law("cycling_efc_exponent") < 0.0);
+
     assert_input_error(
         &v2g(
             dir.path(),

@@ -1,6 +1,7 @@
 //! `v2g rates`: what a checkpoint believes: r, r_cal and r_cyc over C-rates from −1.5 to 1.5
 //! at one cell state, the cycling fade per equivalent full cycle, the depth fade of a day's
-//! swing (for a model with a depth term), and a plot of r at three ages.
+//! swing (for a model with a depth term), the power laws of its state scales in age and
+//! throughput, and a plot of r at three ages.
 
 use std::path::Path;
 
@@ -9,6 +10,7 @@ use serde::Serialize;
 
 use crate::checkpoint::Checkpoint;
 use crate::model::evaluator::{CellState, RateEvaluator, RateParts};
+use crate::model::power_laws::PowerLaws;
 use crate::model::rate_query::RateQuery;
 use crate::plot::{self, RateCurve};
 use crate::{device, report};
@@ -126,6 +128,7 @@ pub fn run(checkpoint: &Path, query: &RateQuery, out: &Path, json: bool) -> Resu
         &curves,
     )?;
     let warnings: Vec<String> = crate::schedule::range::state_warnings(norm, &state);
+    let laws = PowerLaws::of(&model);
     if json {
         #[derive(Serialize)]
         struct Report<'a> {
@@ -138,6 +141,7 @@ pub fn run(checkpoint: &Path, query: &RateQuery, out: &Path, json: bool) -> Resu
             depths: &'a [DepthRow],
             /// c₀ of the cycling floor, 1/h (null: a model without one).
             floor_c_rate: Option<f64>,
+            power_laws: PowerLaws,
             warnings: &'a [String],
         }
         let report = Report {
@@ -148,6 +152,7 @@ pub fn run(checkpoint: &Path, query: &RateQuery, out: &Path, json: bool) -> Resu
             rows: &rows,
             depths: &depths,
             floor_c_rate: norm.c_floor_per_h,
+            power_laws: laws,
             warnings: &warnings,
         };
         println!("{}", serde_json::to_string(&report)?);
@@ -180,6 +185,15 @@ pub fn run(checkpoint: &Path, query: &RateQuery, out: &Path, json: bool) -> Resu
             println!(
                 "cycling floor: below {c0:.3} /h (slower than that the training cells moved {share} % of their charge) the wear per charge stays near that at {c0:.3} /h"
             );
+        }
+        if let (Some(p), Some(q)) = (laws.calendar_age_exponent, laws.calendar_per_kelvin) {
+            println!(
+                "calendar part ∝ (1 + age)^{p:.3} · e^({q:.4}·T): ×{:.2} per 10 K",
+                (10.0 * q).exp()
+            );
+        }
+        if let Some(p) = laws.cycling_efc_exponent {
+            println!("cycling part ∝ (1 + efc)^{p:.3} at a given C-rate");
         }
         if !depths.is_empty() {
             let body: Vec<Vec<String>> = depths

@@ -10,6 +10,7 @@ pub mod ids;
 pub mod mlp;
 pub mod normalization;
 pub mod picnn;
+pub mod power_laws;
 pub mod precision;
 pub mod rate_query;
 pub mod scale;
