@@ -11,10 +11,8 @@ This script
    windowing that reproduces the shipped cells, `generator_windows.py`) and measures the
    generator's cycling loss per EFC in the 28 days around given throughputs, and the
    log-log slope between them;
-2. reads the checkpoint's cycling fade per EFC at those throughputs and its calendar rate at
-   two ages from `v2g rates --json` (at 0.3 /h and 25 °C; B does not depend on the C-rate's
-   scale, only on efc) and prints the model's slopes, with the generator's exponents for
-   steady stress (p − 1).
+2. prints the checkpoint's exponents as `v2g rates --json` reports them (`power_laws`),
+   beside the generator's exponents for steady stress (p − 1).
 
     .venv/bin/python validation/power_laws.py --checkpoint checkpoints/picnn data/cells/sim-ev-{a,b,d}.mat
 
@@ -36,8 +34,8 @@ warnings.filterwarnings("ignore", module="blast")
 
 def generator_per_efc(path, throughputs, model):
     """The generator's cycling loss per EFC (fraction of capacity) around each throughput."""
-    t, _current, temperature, _, starts, capacities = record(path)
-    soc = state_of_charge(t, _current, starts, capacities)
+    t, current, temperature, _, starts, capacities = record(path)
+    soc = state_of_charge(t, current, starts, capacities)
     cell = new_cell(model)
     efc, moved, loss = [], [], []
     for start in np.arange(0.0, t[-1], DAY):
@@ -61,13 +59,13 @@ def generator_per_efc(path, throughputs, model):
     return np.array(rates), efc[-1]
 
 
-def model_rate(binary, checkpoint, age_days, efc, key):
+def model_power_laws(binary, checkpoint):
+    """The checkpoint's exponents (`power_laws` of `v2g rates --json`; any state will do)."""
     out = subprocess.run(
-        [binary, "rates", "--checkpoint", checkpoint, "--age-days", str(age_days),
-         "--efc", str(efc), "--celsius", "25", "--json"],
+        [binary, "rates", "--checkpoint", checkpoint, "--age-days", "365", "--efc", "250",
+         "--celsius", "25", "--json"],
         check=True, capture_output=True, text=True).stdout
-    row = next(r for r in json.loads(out)["rows"] if abs(r["c_rate"] - 0.3) < 1e-9)
-    return row[key]
+    return json.loads(out)["power_laws"]
 
 
 def slope(x, y):
@@ -82,8 +80,6 @@ def main():
     parser.add_argument("--model", default=CELL_MODEL, help="BLAST-Lite cell model class")
     parser.add_argument("--efc", type=float, nargs=2, default=[100.0, 370.0],
                         help="two throughputs inside every cell's range")
-    parser.add_argument("--ages", type=float, nargs=2, default=[365.0, 2920.0],
-                        help="two ages for the model's calendar slope, days")
     args = parser.parse_args()
     lo, hi = args.efc
     print(f"{'cell':<24}{'EFC at end':>11}{f'per EFC at {lo:g}':>18}{f'at {hi:g}':>11}{'slope':>8}")
@@ -93,17 +89,11 @@ def main():
     params = new_cell(args.model)._params_life
     p_cyc = params.get("qcyc_p", params.get("p_cyc"))
     p_cal = params.get("qcal_p", params.get("p_cal"))
-    throughputs = np.array([250.0, 2000.0])
-    cycling = np.array([model_rate(args.binary, args.checkpoint, 730, e, "cycling_per_efc")
-                        for e in throughputs])
-    ages = np.array(args.ages)
-    calendar = np.array([model_rate(args.binary, args.checkpoint, a, 250, "calendar_per_h")
-                         for a in ages])
+    laws = model_power_laws(args.binary, args.checkpoint)
     print(f"generator at steady stress: cycling per EFC ~ EFC^{p_cyc - 1:.3f}, "
           f"calendar per day ~ t^{p_cal - 1:.3f}")
-    print(f"{args.checkpoint}: cycling per EFC ~ (1 + efc)^{slope(1 + throughputs, cycling):.3f} "
-          f"(efc 250 to 2000), calendar ~ (1 + age)^{slope(1 + ages, calendar):.3f} "
-          f"(age {ages[0]:g} to {ages[1]:g} d)")
+    print(f"{args.checkpoint}: cycling per EFC ~ (1 + efc)^{laws['cycling_efc_exponent']:.3f}, "
+          f"calendar ~ (1 + age)^{laws['calendar_age_exponent']:.3f}")
 
 
 if __name__ == "__main__":
