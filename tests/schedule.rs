@@ -350,3 +350,27 @@ fn the_feasibility_check_and_the_projector_agree_at_the_boundary() {
     let (_, hi) = err.reachable.unwrap();
     assert!((hi - (0.5 + 0.18 * (1.0 - 1e-3))).abs() < 1e-9, "{hi}");
 }
+
+#[test]
+fn a_scheduler_that_solved_another_session_gives_a_fresh_schedulers_answer() {
+    let (model, device) = load_model(common::shared_checkpoint()).unwrap();
+    let first = session(|f| f.e0 = 0.3);
+    let second = session(|f| {
+        f.e0 = 0.6;
+        f.tariff.start = Some("2024-03-02T17:00:00Z".into());
+    });
+    let used = Scheduler::new(&model, device.clone()).unwrap();
+    assert!(used.steps.is_empty());
+    used.schedule(&first, "first").unwrap();
+    // The first session's Newton step waits in the pool and the second takes it over.
+    assert_eq!(used.steps.len(), 1);
+    let reused = used.schedule(&second, "second").unwrap();
+    assert_eq!(used.steps.len(), 1);
+    let fresh = Scheduler::new(&model, device)
+        .unwrap()
+        .schedule(&second, "second")
+        .unwrap();
+    assert!(reused.converged && fresh.converged);
+    assert_eq!(reused.power_kw, fresh.power_kw);
+    assert_eq!(reused.objective_eur, fresh.objective_eur);
+}

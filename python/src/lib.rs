@@ -25,6 +25,7 @@ use v2g::schedule::fleet_results::results_frame;
 use v2g::schedule::range::OutOfRange;
 use v2g::schedule::series::SeriesCache;
 use v2g::schedule::session::{Session, SessionFile};
+use v2g::schedule::step_pool::StepPool;
 use v2g::schedule::{Algorithm, Scheduler};
 
 create_exception!(
@@ -139,12 +140,15 @@ struct Model {
     device: burn::tensor::Device,
     evaluator: RateEvaluator,
     dir: PathBuf,
+    /// Newton-step QPs kept between calls.
+    steps: StepPool,
 }
 
 impl Model {
     fn scheduler(&self, algorithm: Algorithm) -> Scheduler<'_> {
         Scheduler::with_evaluator(&self.model, self.evaluator.clone(), self.device.clone())
             .with_algorithm(algorithm)
+            .with_steps(self.steps.clone())
     }
 }
 
@@ -161,6 +165,7 @@ impl Model {
                 device,
                 evaluator,
                 dir: checkpoint_dir,
+                steps: StepPool::default(),
             })
         })
     }

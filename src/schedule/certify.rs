@@ -60,11 +60,13 @@ pub fn solve(
         pgd_vs_conic_rel: None,
     };
     if method == Method::Pgd {
+        scheduler.recycle(prepared);
         report.schedule = pgd.expect("solved above");
         return Ok(report);
     }
     let certified = conic::solve(scheduler.model, session)?;
     let mut exact = describe(&prepared, prepared.without_round_trips(&certified.schedule));
+    scheduler.recycle(prepared);
     exact.iterations = certified.iterations as usize;
     exact.converged = certified.status == SolverStatus::Solved;
     exact.solve_ms = certified.solve_ms;

@@ -26,6 +26,7 @@ pub mod projection;
 pub mod range;
 pub mod series;
 pub mod session;
+pub mod step_pool;
 pub mod tradeoff;
 
 use std::time::Instant;
@@ -45,6 +46,7 @@ use objective::{Costs, Objective};
 use pgd::{PgdSettings, Timings};
 use projection::Projector;
 use session::Session;
+use step_pool::StepPool;
 
 /// How a session is optimised.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, clap::ValueEnum)]
@@ -142,6 +144,8 @@ pub struct Scheduler<'a> {
     pub algorithm: Algorithm,
     pub newton: NewtonSettings,
     pub fista: PgdSettings,
+    /// Newton steps of earlier sessions, taken over by later ones ([`StepPool`]).
+    pub steps: StepPool,
 }
 
 /// The solver state of a prepared session.
@@ -206,7 +210,13 @@ impl<'a> Scheduler<'a> {
             algorithm: Algorithm::default(),
             newton: NewtonSettings::default(),
             fista: PgdSettings::default(),
+            steps: StepPool::default(),
         }
+    }
+
+    /// The same scheduler keeping its Newton steps in `steps` (shared with other schedulers).
+    pub fn with_steps(self, steps: StepPool) -> Self {
+        Self { steps, ..self }
     }
 
     /// The same scheduler with another algorithm.
@@ -220,9 +230,11 @@ impl<'a> Scheduler<'a> {
         self.prepare_reusing(session, path, None)
     }
 
-    /// [`Self::prepare`] with the Newton solver state of an earlier session, whose QP is
-    /// reused when its layout fits ([`NewtonStep::reuse`]): sessions of one length skip
-    /// clarabel's set-up ([`Prepared::into_newton_step`] hands it back).
+    /// [`Self::prepare`] with the Newton solver state of an earlier session (or, when None,
+    /// one from the scheduler's [`StepPool`]), whose QP is reused when its layout fits
+    /// ([`NewtonStep::reuse`]): sessions of one length skip clarabel's set-up
+    /// ([`Prepared::into_newton_step`] hands it back, [`Self::recycle`] returns it to the
+    /// pool).
     pub fn prepare_reusing(
         &self,
         session: &Session,
@@ -234,7 +246,7 @@ impl<'a> Scheduler<'a> {
         let bounds = Bounds::of(session);
         bounds.check()?;
         let method = match self.algorithm {
-            Algorithm::Newton => Method::Newton(match previous {
+            Algorithm::Newton => Method::Newton(match previous.or_else(|| self.steps.take()) {
                 Some(step) => step.reuse(&bounds),
                 None => NewtonStep::new(&bounds),
             }),
@@ -311,10 +323,19 @@ impl<'a> Scheduler<'a> {
         Ok(schedule)
     }
 
+    /// Returns a prepared session's Newton step to the pool for the next session.
+    pub fn recycle(&self, prepared: Prepared) {
+        if let Some(step) = prepared.into_newton_step() {
+            self.steps.give(step);
+        }
+    }
+
     /// Prepares and optimises in one call.
     pub fn schedule(&self, session: &Session, path: &str) -> Result<Schedule> {
         let mut prepared = self.prepare(session, path)?;
-        self.solve(&mut prepared, None)
+        let schedule = self.solve(&mut prepared, None);
+        self.recycle(prepared);
+        schedule
     }
 }
 

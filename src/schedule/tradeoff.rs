@@ -76,7 +76,8 @@ pub fn tradeoff(
     let mut curve = Vec::with_capacity(points);
     let mut warm: Option<Vec<f64>> = None;
     let mut last: Option<Schedule> = None;
-    // Ω does not depend on ρ: one Newton QP serves every point.
+    // Ω does not depend on ρ: one Newton QP (the scheduler's pool's at first) serves every
+    // point.
     let mut step = None;
     for i in 0..points {
         let rho = i as f64 / (points - 1) as f64;
@@ -87,6 +88,9 @@ pub fn tradeoff(
         curve.push(TradeoffRow::of(format!("rho={rho:.2}"), &schedule));
         warm = Some(schedule.point());
         last = Some(schedule);
+    }
+    if let Some(step) = step {
+        scheduler.steps.give(step);
     }
     let prepared = scheduler.prepare(session, path)?;
     let uncontrolled = describe(&prepared, prepared.bounds.uncontrolled(session.file.e_des));
@@ -101,9 +105,11 @@ pub fn tradeoff(
             .objective(session.file.rho);
         references.push(row);
     }
+    let warnings = prepared.warnings.clone();
+    scheduler.recycle(prepared);
     Ok(Tradeoff {
         curve,
         references,
-        warnings: prepared.warnings.clone(),
+        warnings,
     })
 }
