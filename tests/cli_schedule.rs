@@ -377,9 +377,15 @@ fn temperature_given_twice() {
 /// and in the JSON; `--strict` refuses them with exit code 2.
 #[test]
 fn out_of_range_sessions_are_finite_and_warned() {
-    let cases: [(&str, &str, &str); 3] = [
-        ("age_days = 365", "age_days = 0", "age_days"),
-        ("age_days = 365", "age_days = 2900", "age_days"),
+    // Beyond the trained ages the warning names the power law that carries the rate there.
+    let cases: [(&str, &str, &str, Option<&str>); 3] = [
+        ("age_days = 365", "age_days = 0", "age_days", None),
+        (
+            "age_days = 365",
+            "age_days = 2900",
+            "age_days",
+            Some("along the model's calendar power law (1 + age)^-0."),
+        ),
         (
             "celsius = 25",
             &format!(
@@ -390,9 +396,10 @@ fn out_of_range_sessions_are_finite_and_warned() {
                     .join(", ")
             ),
             "temperature",
+            None,
         ),
     ];
-    for (from, to, needle) in cases {
+    for (from, to, needle, law) in cases {
         let dir = tempfile::tempdir().unwrap();
         let session = session_with(dir.path(), from, to);
         let out = schedule(dir.path(), &session, &["--json"]);
@@ -407,6 +414,10 @@ fn out_of_range_sessions_are_finite_and_warned() {
                 .any(|w| w.as_str().unwrap().contains(needle)),
             "{to}: {warnings:?}"
         );
+        match law {
+            Some(law) => assert!(err.contains(law), "{to}: {err}"),
+            None => assert!(!err.contains("along the model's"), "{to}: {err}"),
+        }
         assert!(err.lines().all(|l| l.starts_with("warning: ")), "{err}");
         for key in ["objective_eur", "degradation_cost_eur", "schedule_wear_eur"] {
             assert!(s[key].as_f64().is_some_and(f64::is_finite), "{to}: {key}");

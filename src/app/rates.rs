@@ -127,8 +127,8 @@ pub fn run(checkpoint: &Path, query: &RateQuery, out: &Path, json: bool) -> Resu
         ),
         &curves,
     )?;
-    let warnings: Vec<String> = crate::schedule::range::state_warnings(norm, &state);
     let laws = PowerLaws::of(&model);
+    let warnings: Vec<String> = crate::schedule::range::state_warnings(norm, &laws, &state);
     if json {
         #[derive(Serialize)]
         struct Report<'a> {

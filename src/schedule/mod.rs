@@ -37,6 +37,7 @@ use serde::Serialize;
 
 use crate::model::evaluator::RateEvaluator;
 use crate::model::fade::TensorReadError;
+use crate::model::power_laws::PowerLaws;
 use crate::model::{FadeModel, FadeNet};
 use conditioned::Conditioned;
 use feasible::Bounds;
@@ -242,7 +243,8 @@ impl<'a> Scheduler<'a> {
         previous: Option<NewtonStep>,
     ) -> Result<Prepared<'_>> {
         range::require_inputs(&self.model.norm, session, path)?;
-        let warnings = range::warnings(&self.model.norm, session);
+        let laws = PowerLaws::of(&self.evaluator);
+        let warnings = range::warnings(&self.model.norm, &laws, session);
         let bounds = Bounds::of(session);
         bounds.check()?;
         let method = match self.algorithm {

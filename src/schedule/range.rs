@@ -8,6 +8,7 @@
 use super::session::Session;
 use crate::model::Normalization;
 use crate::model::normalization::Affine;
+use crate::model::power_laws::PowerLaws;
 
 /// The session lacks an input the model needs.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -37,16 +38,29 @@ pub fn require_inputs(
     Ok(())
 }
 
-fn outside(name: &str, unit: &str, lo: f64, hi: f64, range: &Affine) -> Option<String> {
+/// A warning when [lo, hi] leaves `range`; `law` names the power law that carries the rate
+/// beyond the range's top, when the model has one for this input.
+fn outside(
+    name: &str,
+    unit: &str,
+    (lo, hi): (f64, f64),
+    range: &Affine,
+    law: Option<String>,
+) -> Option<String> {
     let tolerance = 1e-9 * (range.max - range.min).abs().max(1.0);
-    (lo < range.min - tolerance || hi > range.max + tolerance).then(|| {
+    let above = hi > range.max + tolerance;
+    (lo < range.min - tolerance || above).then(|| {
         let shown = if (hi - lo).abs() < 1e-12 {
             format!("{lo:.3}")
         } else {
             format!("{lo:.3} … {hi:.3}")
         };
+        let how = match law.filter(|_| above) {
+            Some(law) => format!(" along the model's {law}"),
+            None => String::new(),
+        };
         format!(
-            "{name} = {shown}{unit} is outside the training range {:.3} … {:.3}{unit}: the fade rate there is extrapolated",
+            "{name} = {shown}{unit} is outside the training range {:.3} … {:.3}{unit}: the fade rate there is extrapolated{how}",
             range.min, range.max
         )
     })
@@ -56,19 +70,38 @@ fn outside(name: &str, unit: &str, lo: f64, hi: f64, range: &Affine) -> Option<S
 /// throughput.
 fn state_range_warnings(
     norm: &Normalization,
+    laws: &PowerLaws,
     age_days: f64,
-    (t_lo, t_hi): (f64, f64),
+    temperatures: (f64, f64),
     efc: Option<f64>,
 ) -> Vec<String> {
+    let age_law = laws
+        .calendar_age_exponent
+        .map(|p| format!("calendar power law (1 + age)^{p:.3}"));
+    let efc_law = laws
+        .cycling_efc_exponent
+        .map(|p| format!("cycling power law (1 + efc)^{p:.3}"));
     let mut out: Vec<String> = [
-        outside("age_days", " d", age_days, age_days, &norm.age_days),
-        outside("temperature", " °C", t_lo, t_hi, &norm.temperature_c),
+        outside(
+            "age_days",
+            " d",
+            (age_days, age_days),
+            &norm.age_days,
+            age_law,
+        ),
+        outside(
+            "temperature",
+            " °C",
+            temperatures,
+            &norm.temperature_c,
+            None,
+        ),
     ]
     .into_iter()
     .flatten()
     .collect();
     if let (Some(range), Some(efc)) = (&norm.efc, efc) {
-        out.extend(outside("efc", "", efc, efc, range));
+        out.extend(outside("efc", "", (efc, efc), range, efc_law));
     }
     out
 }
@@ -76,15 +109,16 @@ fn state_range_warnings(
 /// Warnings for a cell state outside the training range.
 pub fn state_warnings(
     norm: &Normalization,
+    laws: &PowerLaws,
     state: &crate::model::evaluator::CellState,
 ) -> Vec<String> {
     let t = state.temperature_c;
-    state_range_warnings(norm, state.age_days, (t, t), Some(state.efc))
+    state_range_warnings(norm, laws, state.age_days, (t, t), Some(state.efc))
 }
 
 /// One warning per session condition outside the model's training range. The C-rate and
 /// state of charge are checked over what the session allows (the cell side of ±p_max, [e_min, e_max]).
-pub fn warnings(norm: &Normalization, session: &Session) -> Vec<String> {
+pub fn warnings(norm: &Normalization, laws: &PowerLaws, session: &Session) -> Vec<String> {
     let s = &session.file;
     let temperatures = session
         .temperature_c
@@ -92,15 +126,21 @@ pub fn warnings(norm: &Normalization, session: &Session) -> Vec<String> {
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &t| {
             (lo.min(t), hi.max(t))
         });
-    let mut out = state_range_warnings(norm, s.age_days, temperatures, s.efc);
+    let mut out = state_range_warnings(norm, laws, s.age_days, temperatures, s.efc);
     // The cell's C-rate Δe/dt at full power in either direction.
     let (up, down) = (
         session.charge_gain() * s.p_max_kw / s.dt_h,
         session.discharge_gain() * s.p_max_kw / s.dt_h,
     );
-    out.extend(outside("C-rate", " /h", -down, up, &norm.c_rate));
+    out.extend(outside("C-rate", " /h", (-down, up), &norm.c_rate, None));
     if let Some(range) = &norm.soc {
-        out.extend(outside("state of charge", " pu", s.e_min, s.e_max, range));
+        out.extend(outside(
+            "state of charge",
+            " pu",
+            (s.e_min, s.e_max),
+            range,
+            None,
+        ));
     }
     out
 }
