@@ -40,6 +40,7 @@ impl Project for UnitBox {
         Ok(QpSolution {
             point: v.iter().map(|x| x.clamp(-1.0, 1.0)).collect(),
             exact: true,
+            on_active_set: false,
         })
     }
 
@@ -50,6 +51,7 @@ impl Project for UnitBox {
                 .map(|c| if *c > 0.0 { -1.0 } else { 1.0 })
                 .collect(),
             exact: true,
+            on_active_set: false,
         })
     }
 }
@@ -226,4 +228,107 @@ fn a_rebound_qp_solves_the_new_sessions_problem() {
         !reused.rebind(&restricted, &[]),
         "a discharge limit below p_max adds a row per interval"
     );
+}
+
+/// A QP that tries the previous solution's active set (`OmegaQp::trying_active_sets`, the
+/// Newton step's) gives clarabel's minimiser: on a set that still holds (the objective
+/// moved a little, as between Newton steps), including an interval idle at e_max, where
+/// the held rows imply one another, and when the objective moves so far that the set is
+/// wrong and clarabel must solve.
+#[test]
+fn a_qp_on_the_previous_active_set_gives_clarabels_minimiser() {
+    use clarabel::algebra::CscMatrix;
+    use v2g::schedule::feasible::Bounds;
+    use v2g::schedule::omega_qp::OmegaQp;
+
+    let bounds = Bounds {
+        steps: 8,
+        p_max_kw: 22.0,
+        discharge_max_kw: 22.0,
+        charge_gain: 0.9 * 0.25 / 50.0,
+        discharge_gain: 0.25 / (0.9 * 50.0),
+        e0: 0.5,
+        e_min: 0.2,
+        e_max: 0.85,
+        final_lo: 0.2,
+        final_hi: 0.85,
+    };
+    let (n, x) = (3 * bounds.steps, 2 * bounds.steps);
+    // ½‖P⁺ − v⁺‖² + 25·‖P⁻ − v⁻‖² + 5e-4·‖e‖²: curvature on the energies, as a Newton
+    // step has; selling weighs more, so that charging into e_max is cut, not offset by
+    // selling at once.
+    let hessian = || {
+        let weight = |i: usize| match i {
+            i if i < bounds.steps => 1.0,
+            i if i < x => 50.0,
+            _ => 1e-3,
+        };
+        let weights = (0..n).map(weight).collect();
+        CscMatrix::new_from_triplets(n, n, (0..n).collect(), (0..n).collect(), weights)
+    };
+    // Full charging into e_max, two idle intervals there, then discharging to the target.
+    let net: [f64; 8] = [22.0, 22.0, 22.0, 22.0, 0.0, 0.0, -22.0, -22.0];
+    let linear = |scale: f64| -> Vec<f64> {
+        let mut q = vec![0.0; n];
+        for (t, v) in net.iter().enumerate() {
+            q[t] = -scale * v.max(0.0);
+            q[bounds.steps + t] = -50.0 * scale * (-v).max(0.0);
+        }
+        q
+    };
+    let plain = |q: &[f64]| {
+        let mut qp = OmegaQp::new(&bounds, hessian(), q, &[], 1e-12).unwrap();
+        qp.solve(None, q).unwrap().point
+    };
+    let mut trying = OmegaQp::new(&bounds, hessian(), &linear(1.0), &[], 1e-12)
+        .unwrap()
+        .trying_active_sets();
+    let mut on_active_set = 0;
+    // The last objective reverses the schedule: a wrong set, which must be refused.
+    for scale in [1.0, 1.001, 1.002, 0.999, -1.0] {
+        let q = linear(scale);
+        let solved = trying.solve(Some(&hessian().nzval), &q).unwrap();
+        on_active_set += usize::from(solved.on_active_set);
+        let reference = plain(&q);
+        // clarabel's point is accurate to about the square root of its gap: compare the
+        // objective, and the point loosely.
+        let objective = |point: &[f64]| {
+            let energy = &bounds.energy(point)[1..];
+            let z: Vec<f64> = point.iter().chain(energy).copied().collect();
+            let weights = hessian().nzval;
+            z.iter()
+                .zip(&weights)
+                .zip(&q)
+                .map(|((z, w), q)| 0.5 * w * z * z + q * z)
+                .sum::<f64>()
+        };
+        let (fast, exact) = (objective(&solved.point), objective(&reference));
+        assert!(
+            fast <= exact + 1e-10 * exact.abs(),
+            "scale {scale}: {fast} above clarabel's {exact}"
+        );
+        let gap = solved
+            .point
+            .iter()
+            .zip(&reference)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        assert!(gap <= 1e-4, "scale {scale}: {gap} kW from clarabel's");
+        assert!(bounds.violation(&solved.point) <= 1e-9, "scale {scale}");
+        if scale < 0.0 {
+            assert!(
+                !solved.on_active_set,
+                "a reversed objective has another set"
+            );
+        }
+    }
+    assert_eq!(on_active_set, 3, "the three small moves keep the set");
+    let idle = plain(&linear(1.0));
+    let energy = bounds.energy(&idle);
+    for t in [4, 5] {
+        assert!(
+            idle[t].abs() < 1e-5 && idle[bounds.steps + t].abs() < 1e-5,
+            "interval {t} idles: {idle:?}"
+        );
+        assert!((energy[t + 1] - 0.85).abs() < 1e-6, "at e_max: {energy:?}");
+    }
 }

@@ -118,7 +118,7 @@ pub fn summary(s: &Schedule) -> String {
         Algorithm::Fista => ("FISTA", "gradient-mapping norm", "projections"),
     };
     format!(
-        "{}; {name}: {} iterations, converged: {}, {stationarity} {:.2e}, {:.1} ms (gradients {:.1} ms in {}, values {:.1} ms in {}, {qp} {:.1} ms in {}{}){}{}",
+        "{}; {name}: {} iterations, converged: {}, {stationarity} {:.2e}, {:.1} ms (gradients {:.1} ms in {}, values {:.1} ms in {}, {qp} {:.1} ms in {}{}{}){}{}",
         outcome(s),
         s.iterations,
         s.converged,
@@ -130,6 +130,14 @@ pub fn summary(s: &Schedule) -> String {
         s.timings.values,
         s.timings.projection_ms,
         s.timings.projections,
+        if s.timings.on_active_set > 0 {
+            format!(
+                ", {} of them on the previous step's active set",
+                s.timings.on_active_set
+            )
+        } else {
+            String::new()
+        },
         if s.timings.certificates > 0 {
             format!(
                 ", optimality certificates {:.1} ms in {}",

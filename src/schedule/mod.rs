@@ -2,12 +2,15 @@
 //! solvers.
 //!
 //! - [`newton`] (default): projected Newton on J conditioned on the session in f64
-//!   ([`conditioned`]), each step a clarabel QP over Ω in the Hessian's metric.
+//!   ([`conditioned`]), each step a clarabel QP over Ω in the Hessian's metric; once the
+//!   steps' active set settles, a step is one linear solve on it, accepted only when its KKT
+//!   conditions hold ([`active_set`]).
 //! - [`pgd`]: the reference path, accelerated projected gradient with ∇J from burn's
 //!   autodiff through the loaded network ([`objective`]) and clarabel's Euclidean
 //!   projection; hundreds of iterations where Newton takes a handful.
 //! - [`conic`]: the exact cone program, which certifies either.
 
+pub mod active_set;
 pub mod certify;
 pub mod conditioned;
 pub mod conic;

@@ -102,6 +102,7 @@ pub fn solve(
         let target = match solved {
             Ok(s) => {
                 timings.inexact_projections += usize::from(!s.exact);
+                timings.on_active_set += usize::from(s.on_active_set);
                 s.point
             }
             Err(failed) => {

@@ -16,6 +16,8 @@
 //! keeps the step unique where J is linear in a direction (prices alone, or buying and
 //! selling at once under average losses). The minimiser is the projection onto Ω, in the
 //! Hessian's metric, of xₖ − ∇²J⁻¹·g: projected gradient descent in the Newton metric.
+//! After the first step each QP first tries the active set of the step before
+//! ([`super::active_set`]): in the default session steps 3 to 5 are solved that way.
 
 #![allow(non_snake_case)] // P: the name of clarabel's problem data
 
@@ -257,13 +259,16 @@ impl NewtonStep {
             Some(qp) if windows == self.windows => qp.solve(Some(&values), &q),
             _ => {
                 let steps = self.bounds.steps;
-                let qp = self.qp.insert(OmegaQp::new(
-                    &self.bounds,
-                    pattern(steps, &windows, values),
-                    &q,
-                    &moved_rows(&self.bounds, &windows),
-                    STEP_GAP,
-                )?);
+                let qp = self.qp.insert(
+                    OmegaQp::new(
+                        &self.bounds,
+                        pattern(steps, &windows, values),
+                        &q,
+                        &moved_rows(&self.bounds, &windows),
+                        STEP_GAP,
+                    )?
+                    .trying_active_sets(),
+                );
                 self.windows = windows;
                 qp.solve(None, &q)
             }

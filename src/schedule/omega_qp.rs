@@ -24,6 +24,7 @@ use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 
+use super::active_set::{self, Refused, Row};
 use super::feasible::Bounds;
 use super::omega::{Columns, Rows, bound_rows};
 
@@ -45,6 +46,8 @@ pub struct QpSolution {
     /// The schedule x = (P⁺, P⁻), kW.
     pub point: Vec<f64>,
     pub exact: bool,
+    /// Solved on the previous solution's active set ([`active_set`]), not by clarabel.
+    pub on_active_set: bool,
 }
 
 fn settings(gap: f64) -> DefaultSettings<f64> {
@@ -89,6 +92,16 @@ pub struct OmegaQp {
     cones: [SupportedConeT<f64>; 2],
     q: Vec<f64>,
     solver: DefaultSolver<f64>,
+    /// A's rows, and the active set of the last solution, when solves first try that set
+    /// ([`OmegaQp::trying_active_sets`]).
+    rows: Option<Vec<Row>>,
+    active: Option<Vec<usize>>,
+    /// The last solution's multipliers of every row: where several held rows imply each
+    /// other, the next solve takes the split nearest to them ([`active_set`]).
+    duals: Vec<f64>,
+    /// Set when a solve on an active set was inaccurate: the session's later steps go to
+    /// clarabel directly.
+    gave_up: bool,
 }
 
 impl std::fmt::Debug for OmegaQp {
@@ -129,7 +142,29 @@ impl OmegaQp {
             cones,
             q: q.to_vec(),
             solver,
+            rows: None,
+            active: None,
+            duals: Vec::new(),
+            gave_up: false,
         })
+    }
+
+    /// The same QP whose solves first try the previous solution's active set: a step of
+    /// projected Newton, whose successive QPs share it once the optimum's constraints are
+    /// identified. Without this, every solve is clarabel's.
+    pub fn trying_active_sets(self) -> Self {
+        Self {
+            rows: Some(active_set::rows_of(&self.A)),
+            ..self
+        }
+    }
+
+    /// Rows of the ZeroCone: the energy balance and the links.
+    fn equalities(&self) -> usize {
+        match self.cones[0] {
+            SupportedConeT::ZeroConeT(rows) => rows,
+            _ => 0,
+        }
     }
 
     /// Takes the constraints of another session with the same layout (T, the bound rows and
@@ -153,8 +188,13 @@ impl OmegaQp {
         {
             return false;
         }
+        if self.rows.is_some() {
+            self.rows = Some(active_set::rows_of(&A));
+        }
         self.A = A;
         self.b = rows.b;
+        self.active = None;
+        self.gave_up = false;
         true
     }
 
@@ -163,11 +203,36 @@ impl OmegaQp {
     pub fn solve(&mut self, p_values: Option<&[f64]>, q: &[f64]) -> Result<QpSolution, QpFailed> {
         if let Some(values) = p_values {
             self.P.nzval.copy_from_slice(values);
+        }
+        self.q.copy_from_slice(q);
+        if let (Some(rows), Some(active), false) = (&self.rows, &self.active, self.gave_up) {
+            let qp = active_set::Qp {
+                p: &self.P,
+                q: &self.q,
+                rows,
+                b: &self.b,
+                equalities: self.equalities(),
+            };
+            match qp.solve_near(active, &self.duals) {
+                Ok(solved) => {
+                    self.active = Some(solved.active);
+                    self.duals = solved.duals;
+                    return Ok(QpSolution {
+                        point: solved.z[..2 * self.steps].to_vec(),
+                        exact: true,
+                        on_active_set: true,
+                    });
+                }
+                Err(Refused::Inaccurate) => self.gave_up = true,
+                Err(Refused::WrongSet) => {}
+            }
+        }
+        // With active sets tried, clarabel may not have seen the values of earlier solves.
+        if p_values.is_some() || self.rows.is_some() {
             self.solver
                 .update_P(&self.P.nzval)
                 .map_err(|e| QpFailed::Update(e.to_string()))?;
         }
-        self.q.copy_from_slice(q);
         self.solver
             .update_q(&self.q)
             .map_err(|e| QpFailed::Update(e.to_string()))?;
@@ -189,10 +254,20 @@ impl OmegaQp {
             .map_err(|e| QpFailed::Setup(e.to_string()))?;
             self.solver.solve();
         }
-        match self.solver.solution.status {
+        let solution = &self.solver.solution;
+        if self.rows.is_some() {
+            self.active = Some(active_set::active_rows(
+                self.equalities(),
+                &solution.s,
+                &solution.z,
+            ));
+            self.duals = solution.z.clone();
+        }
+        match solution.status {
             status @ (SolverStatus::Solved | SolverStatus::AlmostSolved) => Ok(QpSolution {
-                point: self.solver.solution.x[..2 * self.steps].to_vec(),
+                point: solution.x[..2 * self.steps].to_vec(),
                 exact: status == SolverStatus::Solved,
+                on_active_set: false,
             }),
             status => Err(QpFailed::Status(status)),
         }

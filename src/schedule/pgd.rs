@@ -90,6 +90,9 @@ pub struct Timings {
     pub certificates: usize,
     /// Projections that reached only clarabel's reduced accuracy (`AlmostSolved`).
     pub inexact_projections: usize,
+    /// Newton-step QPs solved on the previous step's active set instead of by clarabel
+    /// ([`super::active_set`]).
+    pub on_active_set: usize,
 }
 
 /// The outcome of a solve: always a point of Ω (the best one found) and how it ended.
