@@ -28,6 +28,13 @@ use super::active_set::{self, Refused, Row};
 use super::feasible::Bounds;
 use super::omega::{Columns, Rows, bound_rows};
 
+/// Inaccurate solves on an active set after which a session stops trying them. In fleet
+/// sessions an inaccurate step is often followed by accurate ones; at T = 96 and 672 every
+/// step is inaccurate. `v2g fleet` on the 1000 bench sessions: 1.16 s never stopping and
+/// with this value, 1.22 s stopping after one; medians of 7 `v2g schedule` solves at
+/// T = 96: 6.8, 6.5 and 6.0 ms, at T = 672: 53.4, 51.8 and 49.4 ms.
+const INACCURATE_TRIES: usize = 2;
+
 /// A QP over Ω that gave no point; clarabel's status is kept as data.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum QpFailed {
@@ -99,9 +106,9 @@ pub struct OmegaQp {
     /// The last solution's multipliers of every row: where several held rows imply each
     /// other, the next solve takes the split nearest to them ([`active_set`]).
     duals: Vec<f64>,
-    /// Set when a solve on an active set was inaccurate: the session's later steps go to
-    /// clarabel directly.
-    gave_up: bool,
+    /// Solves on an active set that were inaccurate in this session; after
+    /// [`INACCURATE_TRIES`] its later steps go to clarabel directly.
+    inaccurate: usize,
 }
 
 impl std::fmt::Debug for OmegaQp {
@@ -145,7 +152,7 @@ impl OmegaQp {
             rows: None,
             active: None,
             duals: Vec::new(),
-            gave_up: false,
+            inaccurate: 0,
         })
     }
 
@@ -194,7 +201,7 @@ impl OmegaQp {
         self.A = A;
         self.b = rows.b;
         self.active = None;
-        self.gave_up = false;
+        self.inaccurate = 0;
         true
     }
 
@@ -205,7 +212,8 @@ impl OmegaQp {
             self.P.nzval.copy_from_slice(values);
         }
         self.q.copy_from_slice(q);
-        if let (Some(rows), Some(active), false) = (&self.rows, &self.active, self.gave_up) {
+        let trying = self.inaccurate < INACCURATE_TRIES;
+        if let (Some(rows), Some(active), true) = (&self.rows, &self.active, trying) {
             let qp = active_set::Qp {
                 p: &self.P,
                 q: &self.q,
@@ -223,7 +231,7 @@ impl OmegaQp {
                         on_active_set: true,
                     });
                 }
-                Err(Refused::Inaccurate) => self.gave_up = true,
+                Err(Refused::Inaccurate) => self.inaccurate += 1,
                 Err(Refused::WrongSet) => {}
             }
         }
