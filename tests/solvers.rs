@@ -140,17 +140,10 @@ fn fista_does_not_stop_on_a_small_gradient_mapping_while_j_is_far_from_its_minim
     );
 }
 
-/// A QP rebound to another session's constraints (`OmegaQp::rebind`: the trade-off reuses
-/// clarabel's set-up across ρ, the fleet across a worker's rows) solves that session's
-/// problem exactly as a QP built for it does, also when the objective's scale changes. A
-/// different layout is refused.
-#[test]
-fn a_rebound_qp_solves_the_new_sessions_problem() {
-    use clarabel::algebra::CscMatrix;
-    use v2g::schedule::feasible::Bounds;
-    use v2g::schedule::omega_qp::OmegaQp;
-
-    let first = Bounds {
+/// Eight 15-min intervals of a 50 kWh car on 22 kW with 90 % losses each way, from 0.5 to
+/// 0.68-0.72.
+fn eight_intervals() -> v2g::schedule::feasible::Bounds {
+    v2g::schedule::feasible::Bounds {
         steps: 8,
         p_max_kw: 22.0,
         discharge_max_kw: 22.0,
@@ -161,7 +154,20 @@ fn a_rebound_qp_solves_the_new_sessions_problem() {
         e_max: 0.9,
         final_lo: 0.68,
         final_hi: 0.72,
-    };
+    }
+}
+
+/// A QP rebound to another session's constraints (`OmegaQp::rebind`: the trade-off reuses
+/// clarabel's set-up across ρ, the fleet across a worker's rows) solves that session's
+/// problem exactly as a QP built for it does, also when the objective's scale changes. A
+/// different layout is refused.
+#[test]
+fn a_rebound_qp_solves_the_new_sessions_problem() {
+    use clarabel::algebra::CscMatrix;
+    use v2g::schedule::feasible::Bounds;
+    use v2g::schedule::omega_qp::OmegaQp;
+
+    let first = eight_intervals();
     // A small battery on a slow charger: data of another scale than the first session's.
     let second = Bounds {
         p_max_kw: 3.7,
@@ -242,16 +248,10 @@ fn a_qp_on_the_previous_active_set_gives_clarabels_minimiser() {
     use v2g::schedule::omega_qp::OmegaQp;
 
     let bounds = Bounds {
-        steps: 8,
-        p_max_kw: 22.0,
-        discharge_max_kw: 22.0,
-        charge_gain: 0.9 * 0.25 / 50.0,
-        discharge_gain: 0.25 / (0.9 * 50.0),
-        e0: 0.5,
-        e_min: 0.2,
         e_max: 0.85,
         final_lo: 0.2,
         final_hi: 0.85,
+        ..eight_intervals()
     };
     let (n, x) = (3 * bounds.steps, 2 * bounds.steps);
     // ½‖P⁺ − v⁺‖² + 25·‖P⁻ − v⁻‖² + 5e-4·‖e‖²: curvature on the energies, as a Newton
