@@ -59,8 +59,11 @@ pub fn active_rows(equalities: usize, s: &[f64], z: &[f64]) -> Vec<usize> {
     (equalities..s.len()).filter(|&i| z[i] > s[i]).collect()
 }
 
-/// Corrections of a guessed active set before clarabel takes over.
-const ROUNDS: usize = 3;
+/// Corrections of a guessed active set before clarabel takes over. A round costs one
+/// factorisation, a clarabel QP about ten: `v2g fleet` on the bench's 1000 sessions took
+/// 1.38, 1.20, 1.18, 1.11 and 1.08 s with 1, 2, 3, 5 and 8 rounds (12: 1.08 s), and with 8
+/// the default session's second step succeeds too (4 of 5 steps on the active set).
+const ROUNDS: usize = 8;
 
 /// The QP's minimiser (all n variables), its active set and the multipliers of every row.
 pub struct Solved {
