@@ -17,7 +17,7 @@
 //! selling at once under average losses). The minimiser is the projection onto Ω, in the
 //! Hessian's metric, of xₖ − ∇²J⁻¹·g: projected gradient descent in the Newton metric.
 //! After the first step each QP first tries the active set of the step before
-//! ([`super::active_set`]): in the default session steps 3 to 5 are solved that way.
+//! ([`super::active_set`]): in the default session steps 2 to 5 are solved that way.
 
 #![allow(non_snake_case)] // P: the name of clarabel's problem data
 
