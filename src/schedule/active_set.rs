@@ -77,9 +77,9 @@ pub struct Solved {
 pub enum Refused {
     /// No correction round met every KKT condition: clarabel finds the set.
     WrongSet,
-    /// The refined solve did not reach the tolerances (a nearly singular system, as in
-    /// sessions where the simultaneous buying and selling direction has only the floor's
-    /// curvature): later steps of the session would not do better.
+    /// The refined solve did not reach the tolerances (its stationarity residual stalls
+    /// near 1e-6 in the week-long and 24-h sessions at 15 min): later steps of such a
+    /// session rarely do better.
     Inaccurate,
 }
 
@@ -112,8 +112,9 @@ impl Qp<'_> {
     /// The minimiser z (all n variables), its active set and its multipliers (of every
     /// row), found from the guess `guess` (inequality rows held tight) and the previous
     /// multipliers `duals` by at most [`ROUNDS`] corrections: held rows with a negative
-    /// multiplier are released and violated rows held. None when no round satisfies every
-    /// KKT condition ([`Refused::WrongSet`]) or the solve is inaccurate.
+    /// multiplier are released and violated rows held. Refused when no round satisfies
+    /// every KKT condition ([`Refused::WrongSet`]) or a solve is inaccurate
+    /// ([`Refused::Inaccurate`]).
     pub fn solve_near(&self, guess: &[usize], duals: &[f64]) -> Result<Solved, Refused> {
         let mut active = guess.to_vec();
         for _ in 0..ROUNDS {
