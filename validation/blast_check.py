@@ -25,7 +25,8 @@ Usage (outside CI; needs a release build and a trained checkpoint):
 Prints one row per case and a summary, and exits 1 if any ratio lies outside 1 +- tolerance.
 `--random N` checks N cases drawn from wide ranges (see `random_cases`) instead of the five
 named ones, `--beyond` four cars older than the training cells (3-8 years); `--parts` adds
-where the fade comes from on both sides.
+where the fade comes from on both sides; `--session p_max_kw=7.4` (repeatable) changes the car
+or the session of every case (any top-level key of a session file).
 """
 
 import argparse
@@ -141,7 +142,9 @@ def v2g_fade(binary, checkpoint, session_text, rho):
         out = subprocess.run(
             [binary, "schedule", "--checkpoint", checkpoint, "--session", path,
              "--rho", str(rho), "--json", "--out", tmp],
-            capture_output=True, text=True, check=True)
+            capture_output=True, text=True)
+        if out.returncode != 0:
+            sys.exit(f"v2g schedule failed on this session:\n{session_text}\n{out.stderr.strip()}")
         report = json.loads(out.stdout)
     return report
 
@@ -199,7 +202,13 @@ def main():
                              "another chemistry, e.g. from make_ev_cell.py --model)")
     parser.add_argument("--reference-tests", action="store_true",
                         help="give the histories a capacity check every 14 days, as the shipped cells have")
+    parser.add_argument("--session", action="append", default=[], metavar="KEY=VALUE",
+                        help="a further top-level session key for every case, e.g. p_max_kw=11 or "
+                             "horizon_h=24 (repeatable; TOML values)")
     args = parser.parse_args()
+    if bad := [kv for kv in args.session if "=" not in kv]:
+        parser.error(f"--session takes KEY=VALUE, got {bad[0]!r} (e.g. --session p_max_kw=11)")
+    args.session_keys = "".join(f"{kv}\n" for kv in args.session)
     repo = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     prices = os.path.join(repo, "data/prices/nl_day_ahead_hourly_utc.csv")
     rows, ok = [], True
@@ -210,7 +219,7 @@ def main():
         cell, efc = aged_cell(days, base_c, v2g_h, seed=100 + i, reference_tests=args.reference_tests,
                               model=args.model)
         session = (
-            f"age_days = {days}\nefc = {efc:.3f}\ne0 = {e0}\ne_des = {e_des}\n"
+            f"age_days = {days}\nefc = {efc:.3f}\ne0 = {e0}\ne_des = {e_des}\n{args.session_keys}"
             f"[tariff]\nfile = \"{prices}\"\nstart = \"{start}\"\n"
             f"[temperature]\ncelsius = {session_c}\n"
         )
