@@ -332,3 +332,63 @@ fn a_qp_on_the_previous_active_set_gives_clarabels_minimiser() {
         assert!((energy[t + 1] - 0.85).abs() < 1e-6, "at e_max: {energy:?}");
     }
 }
+
+/// Where the price is near zero, charging and discharging at once costs almost nothing: a
+/// wear term in the net C-rate has no curvature along P⁻ₜ = η²·P⁺ₜ, and a price just below
+/// zero makes that direction pay a little, up to P⁺ₜ + P⁻ₜ = p_max. clarabel ends with that
+/// row's slack and multiplier both near zero; the next QP must still hold it, or its
+/// system leaves the flat direction free and is refused as inaccurate.
+#[test]
+fn a_degenerate_power_limit_stays_in_the_active_set() {
+    use clarabel::algebra::CscMatrix;
+    use v2g::schedule::omega_qp::OmegaQp;
+
+    let bounds = eight_intervals();
+    let steps = bounds.steps;
+    let n = 3 * steps;
+    let (k_in, k_out) = (bounds.charge_gain, bounds.discharge_gain);
+    // ½·w·(k⁺P⁺ − k⁻P⁻ − cₜ)² per interval (the net C-rate tracking a target) and a little
+    // curvature on the energies: the upper triangle of P.
+    let w = 1e4;
+    let hessian = || {
+        let (mut rows, mut cols, mut vals) = (vec![], vec![], vec![]);
+        for t in 0..steps {
+            let (i, o) = (t, steps + t);
+            rows.extend([i, i, o]);
+            cols.extend([i, o, o]);
+            vals.extend([w * k_in * k_in, -w * k_in * k_out, w * k_out * k_out]);
+            rows.push(2 * steps + t);
+            cols.push(2 * steps + t);
+            vals.push(1e-3);
+        }
+        CscMatrix::new_from_triplets(n, n, rows, cols, vals)
+    };
+    let target = [0.05, 0.05, 0.03, 0.0, 0.0, 0.01, 0.02, 0.03];
+    let linear = |scale: f64| -> Vec<f64> {
+        let mut q = vec![0.0; n];
+        for (t, c) in target.iter().enumerate() {
+            // −w·cₜ·(k⁺, −k⁻) from the square, and a price of −3e-4 € per kW and interval.
+            q[t] = -w * scale * c * k_in - 3e-4;
+            q[steps + t] = w * scale * c * k_out + 3e-4;
+        }
+        q
+    };
+    let mut trying = OmegaQp::new(&bounds, hessian(), &linear(1.0), &[], 1e-8)
+        .unwrap()
+        .trying_active_sets();
+    let mut on_active_set = 0;
+    for scale in [1.0, 1.001, 1.002, 0.999] {
+        let q = linear(scale);
+        let solved = trying.solve(Some(&hessian().nzval), &q).unwrap();
+        on_active_set += usize::from(solved.on_active_set);
+        let simultaneous = (0..steps)
+            .map(|t| solved.point[t].min(solved.point[steps + t]))
+            .fold(0.0f64, f64::max);
+        assert!(
+            simultaneous > 1.0,
+            "scale {scale}: the price pays for charging and discharging at once, {simultaneous} kW"
+        );
+        assert!(bounds.violation(&solved.point) <= 1e-9, "scale {scale}");
+    }
+    assert_eq!(on_active_set, 3, "the three small moves keep the set");
+}

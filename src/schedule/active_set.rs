@@ -53,17 +53,31 @@ pub fn rows_of(a: &CscMatrix<f64>) -> Vec<Row> {
     rows
 }
 
+/// Slack below which a row counts as tight whatever its multiplier, relative to max(1, |b_i|).
+const NEAR_TIGHT: f64 = 1e-5;
+
 /// The inequality rows (indices ≥ `equalities`) a solution holds tight: those whose
-/// multiplier exceeds their slack (`z`, `s`: clarabel's duals and slacks of every row).
-pub fn active_rows(equalities: usize, s: &[f64], z: &[f64]) -> Vec<usize> {
-    (equalities..s.len()).filter(|&i| z[i] > s[i]).collect()
+/// multiplier exceeds their slack, and those whose slack is below [`NEAR_TIGHT`]
+/// (`s`, `z`: clarabel's slacks and duals of every row, `b`: the rows' right-hand sides).
+/// The second kind are degenerate rows, tight with a multiplier near zero: at a price near
+/// zero, charging and discharging at once along P⁺ + P⁻ = p_max is almost free, and
+/// clarabel stops with both the slack and the multiplier of that row near 1e-6. Left out,
+/// the held rows leave that direction free, the system is singular and its stationarity
+/// residual cannot fall; held, the row's multiplier decides, as for any other guess.
+pub fn active_rows(equalities: usize, s: &[f64], z: &[f64], b: &[f64]) -> Vec<usize> {
+    (equalities..s.len())
+        .filter(|&i| z[i] > s[i] || s[i] <= NEAR_TIGHT * b[i].abs().max(1.0))
+        .collect()
 }
 
 /// Corrections of a guessed active set before clarabel takes over. A round costs one
 /// factorisation, a clarabel QP about ten: `v2g fleet` on the bench's 1000 sessions took
 /// 1.38, 1.20, 1.18, 1.11 and 1.08 s with 1, 2, 3, 5 and 8 rounds (12: 1.08 s), and with 8
-/// the default session's second step succeeds too (4 of 5 steps on the active set).
-const ROUNDS: usize = 8;
+/// the default session's second step succeeds too (4 of 5 steps on the active set). With
+/// [`NEAR_TIGHT`] rows held, 8 and 12 rounds take the same 0.94–0.97 s on that fleet, and
+/// a week at 15 min (T = 672) solves 3 of its 5 steps on the set with 12 rounds, 2 with 8
+/// (medians of 7 solves: 39.7 and 47.0 ms).
+const ROUNDS: usize = 12;
 
 /// The QP's minimiser (all n variables), its active set and the multipliers of every row.
 pub struct Solved {
@@ -75,11 +89,13 @@ pub struct Solved {
 /// Why a guess gave no minimiser.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Refused {
-    /// No correction round met every KKT condition: clarabel finds the set.
+    /// No correction round met every KKT condition, or the held rows contradict one
+    /// another: clarabel finds the set.
     WrongSet,
-    /// The refined solve did not reach the tolerances (its stationarity residual stalls
-    /// near 1e-6 in the week-long and 24-h sessions at 15 min): later steps of such a
-    /// session rarely do better.
+    /// The factorisation failed, or the refined solve did not reach stationarity: along a
+    /// direction the held rows leave free the objective is nearly flat (moving charge
+    /// between intervals of one hourly price where the cycling wear is linear in the
+    /// C-rate), and the refinement converges too slowly there.
     Inaccurate,
 }
 
@@ -118,9 +134,7 @@ impl Qp<'_> {
     pub fn solve_near(&self, guess: &[usize], duals: &[f64]) -> Result<Solved, Refused> {
         let mut active = guess.to_vec();
         for _ in 0..ROUNDS {
-            let Some(trial) = self.solve_on(&active, duals) else {
-                return Err(Refused::Inaccurate);
-            };
+            let trial = self.solve_on(&active, duals)?;
             if trial.released.is_empty() && trial.violated.is_empty() {
                 return Ok(Solved {
                     z: trial.z,
@@ -137,8 +151,11 @@ impl Qp<'_> {
 
     /// The equality-constrained QP with the inequality rows `active` held tight: its
     /// solution, the held rows whose multiplier is negative and the other rows it violates.
-    /// None when the solve is not accurate (a singular system).
-    fn solve_on(&self, active: &[usize], prior: &[f64]) -> Option<Trial> {
+    /// Refused as [`Refused::WrongSet`] when the held rows contradict one another (they
+    /// cannot all hold: P⁺ₜ = 0, P⁻ₜ = 0 and P⁺ₜ + P⁻ₜ = p_max, once violated rows join
+    /// held ones), as [`Refused::Inaccurate`] when the factorisation fails or stationarity
+    /// is not reached.
+    fn solve_on(&self, active: &[usize], prior: &[f64]) -> Result<Trial, Refused> {
         let n = self.p.n;
         let held: Vec<usize> = (0..self.equalities).chain(active.iter().copied()).collect();
         let scale = self.p.nzval.iter().fold(1.0f64, |m, v| m.max(v.abs()));
@@ -147,8 +164,9 @@ impl Qp<'_> {
         let settings = QDLDLSettingsBuilder::default()
             .Dsigns(signs.collect())
             .build()
-            .ok()?;
-        let mut factors = QDLDLFactorisation::new(&kkt, Some(settings)).ok()?;
+            .map_err(|_| Refused::Inaccurate)?;
+        let mut factors =
+            QDLDLFactorisation::new(&kkt, Some(settings)).map_err(|_| Refused::Inaccurate)?;
         let rhs: Vec<f64> = self
             .q
             .iter()
@@ -179,8 +197,11 @@ impl Qp<'_> {
             .iter()
             .zip(&residual[n..])
             .all(|(&r, res)| res.abs() <= tolerance(r));
-        if !(stationary && tight) {
-            return None;
+        if !tight {
+            return Err(Refused::WrongSet);
+        }
+        if !stationary {
+            return Err(Refused::Inaccurate);
         }
         let (z, y) = solution.split_at(n);
         let released = active
@@ -196,7 +217,7 @@ impl Qp<'_> {
             .collect();
         let mut duals = vec![0.0; self.rows.len()];
         held.iter().zip(y).for_each(|(&r, &y)| duals[r] = y);
-        Some(Trial {
+        Ok(Trial {
             z: z.to_vec(),
             released,
             violated,

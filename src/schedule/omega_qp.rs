@@ -24,16 +24,9 @@ use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 
-use super::active_set::{self, Refused, Row};
+use super::active_set::{self, Row};
 use super::feasible::Bounds;
 use super::omega::{Columns, Rows, bound_rows};
-
-/// Inaccurate solves on an active set after which a session stops trying them. In fleet
-/// sessions an inaccurate step is often followed by accurate ones; at T = 96 and 672 every
-/// step is inaccurate. `v2g fleet` on the 1000 bench sessions: 1.16 s never stopping and
-/// with this value, 1.22 s stopping after one; medians of 7 `v2g schedule` solves at
-/// T = 96: 6.8, 6.5 and 6.0 ms, at T = 672: 53.4, 51.8 and 49.4 ms.
-const INACCURATE_TRIES: usize = 2;
 
 /// A QP over Ω that gave no point; clarabel's status is kept as data.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -106,9 +99,6 @@ pub struct OmegaQp {
     /// The last solution's multipliers of every row: where several held rows imply each
     /// other, the next solve takes the split nearest to them ([`active_set`]).
     duals: Vec<f64>,
-    /// Solves on an active set that were inaccurate in this session; after
-    /// [`INACCURATE_TRIES`] its later steps go to clarabel directly.
-    inaccurate: usize,
 }
 
 impl std::fmt::Debug for OmegaQp {
@@ -152,7 +142,6 @@ impl OmegaQp {
             rows: None,
             active: None,
             duals: Vec::new(),
-            inaccurate: 0,
         })
     }
 
@@ -201,7 +190,6 @@ impl OmegaQp {
         self.A = A;
         self.b = rows.b;
         self.active = None;
-        self.inaccurate = 0;
         true
     }
 
@@ -212,8 +200,7 @@ impl OmegaQp {
             self.P.nzval.copy_from_slice(values);
         }
         self.q.copy_from_slice(q);
-        let trying = self.inaccurate < INACCURATE_TRIES;
-        if let (Some(rows), Some(active), true) = (&self.rows, &self.active, trying) {
+        if let (Some(rows), Some(active)) = (&self.rows, &self.active) {
             let qp = active_set::Qp {
                 p: &self.P,
                 q: &self.q,
@@ -221,18 +208,16 @@ impl OmegaQp {
                 b: &self.b,
                 equalities: self.equalities(),
             };
-            match qp.solve_near(active, &self.duals) {
-                Ok(solved) => {
-                    self.active = Some(solved.active);
-                    self.duals = solved.duals;
-                    return Ok(QpSolution {
-                        point: solved.z[..2 * self.steps].to_vec(),
-                        exact: true,
-                        on_active_set: true,
-                    });
-                }
-                Err(Refused::Inaccurate) => self.inaccurate += 1,
-                Err(Refused::WrongSet) => {}
+            // A refused guess (either reason) leaves this step to clarabel; the next step
+            // tries the active set clarabel finds.
+            if let Ok(solved) = qp.solve_near(active, &self.duals) {
+                self.active = Some(solved.active);
+                self.duals = solved.duals;
+                return Ok(QpSolution {
+                    point: solved.z[..2 * self.steps].to_vec(),
+                    exact: true,
+                    on_active_set: true,
+                });
             }
         }
         // With active sets tried, clarabel may not have seen the values of earlier solves.
@@ -268,6 +253,7 @@ impl OmegaQp {
                 self.equalities(),
                 &solution.s,
                 &solution.z,
+                &self.b,
             ));
             self.duals = solution.z.clone();
         }
