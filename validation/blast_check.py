@@ -45,6 +45,9 @@ import blast.models
 CELL_MODEL = "Nca_Gr_Panasonic3Ah_Battery"
 
 DAY = 86400.0
+# A true margin below this share of the true ρ = 0 fade is reported as slight: the two
+# schedules wear the cell alike, and the margin's ratio says little.
+SLIGHT_MARGIN = 0.10
 
 
 def ambient(day, base_c, seconds):
@@ -265,6 +268,14 @@ def main():
         print(f"\nwithin ±{args.tolerance:.0%}: level {within('level_ratio')}/{len(rows)}, "
               f"margin {within('margin_ratio')}/{len(rows)}, both {sum(r['passed'] for r in rows)}/{len(rows)}; "
               f"min / median / max: level {spread('level_ratio')}, margin {spread('margin_ratio')}")
+        # A margin that is a small difference of two fades makes its ratio say little: the
+        # generator wears the two schedules alike, and a few per cent of either fade decide.
+        outside = [r for r in rows if not r["passed"]]
+        slight = [r for r in outside if abs(r["extra_rho1_true"]) < SLIGHT_MARGIN * r["fade_rho0_true"]]
+        if outside:
+            print(f"of the {len(outside)} outside, {len(slight)} have a true margin below "
+                  f"{SLIGHT_MARGIN:.0%} of the true ρ = 0 fade" +
+                  (f" ({', '.join(r['case'] for r in slight)})" if slight else ""))
         if args.parts:
             print("\nwhere the fade comes from (model: idle = same session at zero power, schedule = the rest;"
                   "\ntruth: the generator's calendar and cycling states; depth = max - min state of charge)")
