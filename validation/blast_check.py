@@ -125,16 +125,26 @@ def aged_cell(days, base_c, v2g_hours, seed, reference_tests=False, model=None):
     return cell, efc
 
 
+def loss_parts(cell):
+    """(total, calendar, cycling) capacity loss so far: 1 - q, and the sums of the model's
+    loss states in time (`qLoss…_t`) and in throughput (`qLoss…EFC`, break-in included).
+    Chemistries name their states differently (the LFP model: qLoss_LLI_t, qLoss_LLI_EFC,
+    qLoss_BreakIn_EFC); a loss state of neither kind counts in the total only."""
+    states = cell.states
+    calendar = sum(v[-1] for k, v in states.items() if k.startswith("qLoss") and k.endswith("_t"))
+    cycling = sum(v[-1] for k, v in states.items() if k.startswith("qLoss") and "EFC" in k)
+    return 1.0 - cell.outputs["q"][-1], calendar, cycling
+
+
 def true_fade(cell, start_s, energy_pu, dt_h, temperature_c):
     """The replayed session's capacity fade: (total, calendar part, cycling part)."""
     replay = copy.deepcopy(cell)
-    calendar0, cycling0 = replay.states["qLoss_t"][-1], replay.states["qLoss_EFC"][-1]
+    before = loss_parts(replay)
     t = start_s + np.arange(len(energy_pu)) * dt_h * 3600
     temp = np.interp(np.arange(len(energy_pu)), np.arange(len(temperature_c)) + 0.5, temperature_c)
     replay.update_battery_state(t, np.array(energy_pu), temp)
-    calendar = replay.states["qLoss_t"][-1] - calendar0
-    cycling = replay.states["qLoss_EFC"][-1] - cycling0
-    return calendar + cycling, calendar, cycling
+    total, calendar, cycling = (a - b for a, b in zip(loss_parts(replay), before))
+    return total, calendar, cycling
 
 
 def v2g_fade(binary, checkpoint, session_text, rho):
