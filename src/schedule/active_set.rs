@@ -142,7 +142,9 @@ impl Qp<'_> {
                     duals: trial.duals,
                 });
             }
-            active.retain(|r| !trial.released.contains(r));
+            // `released` is a subsequence of `active`, which stays sorted: a binary search,
+            // not a scan per row (a week's active set has over a thousand rows).
+            active.retain(|r| trial.released.binary_search(r).is_err());
             active.extend(trial.violated);
             active.sort_unstable();
         }
