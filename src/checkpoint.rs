@@ -8,6 +8,7 @@
 //!                       its data paths relative to the checkpoint folder
 //!   normalization.json  input statistics and output scale, from the training cells
 //!   baselines.json      the constant-rate baseline
+//!   reading.json        how each network's reference readings grow with temperature
 //!   metrics.json        R², RMSE per validation cell, baselines, epochs, seconds
 //!   loss.csv, loss.png  train and validation loss per epoch
 //! ```
@@ -27,6 +28,7 @@ use crate::config::{ModelConfig, TrainConfig};
 use crate::fsio::{self, StagingDir};
 use crate::model::mlp::{Mlp, mlp};
 use crate::model::{FadeModel, FadeNet, FadeNetConfig, Normalization};
+use crate::training::ReadingSensitivity;
 
 pub const WEIGHTS: &str = "model.bpk";
 pub const MLP_WEIGHTS: &str = "baseline-mlp.bpk";
@@ -34,6 +36,7 @@ pub const CONFIG: &str = "config.toml";
 pub const NORMALIZATION: &str = "normalization.json";
 pub const BASELINES: &str = "baselines.json";
 pub const METRICS: &str = "metrics.json";
+pub const READING: &str = "reading.json";
 
 #[derive(Debug, thiserror::Error)]
 pub enum CheckpointError {
@@ -70,6 +73,8 @@ pub struct Checkpoint {
     pub dir: PathBuf,
     pub config: TrainConfig,
     pub model: FadeModel<FadeNet>,
+    /// Zero for checkpoints from before the reading term.
+    pub reading: ReadingSensitivity,
 }
 
 /// Everything a training run produced, to be written as one checkpoint.
@@ -78,6 +83,7 @@ pub struct CheckpointContents<'a> {
     pub model: &'a FadeModel<FadeNet>,
     pub mlp: &'a Mlp,
     pub baselines: Baselines,
+    pub reading: ReadingSensitivity,
     /// Writes the caller's further files (metrics, loss table and plot) into the staging folder.
     pub extra: &'a dyn Fn(&Path) -> Result<()>,
 }
@@ -98,6 +104,7 @@ pub fn write(dir: &Path, contents: CheckpointContents) -> Result<()> {
     )?;
     fsio::write_json(&at(NORMALIZATION), &contents.model.norm)?;
     fsio::write_json(&at(BASELINES), &contents.baselines)?;
+    fsio::write_json(&at(READING), &contents.reading)?;
     (contents.extra)(staging.path())?;
     pause_before_commit(staging.path());
     staging.commit(dir)
@@ -230,10 +237,17 @@ impl Checkpoint {
             &dir.join(WEIGHTS),
             hidden,
         )?;
+        let reading_path = dir.join(READING);
+        let reading = if reading_path.exists() {
+            read_json(&reading_path)?
+        } else {
+            ReadingSensitivity::default()
+        };
         Ok(Self {
             dir: dir.to_path_buf(),
             config,
             model: FadeModel { net, norm },
+            reading,
         })
     }
 

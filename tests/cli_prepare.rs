@@ -46,7 +46,7 @@ fn prepare_writes_tables_and_summary() {
     let refs = std::fs::read_to_string(tables(dir.path(), "good").join("references.csv")).unwrap();
     assert_eq!(
         refs.lines().next().unwrap(),
-        "reference,step,time_s,age_days,capacity_ah,relative_capacity"
+        "reference,step,time_s,age_days,capacity_ah,relative_capacity,temperature_c"
     );
     assert_eq!(refs.lines().count(), 5);
 

@@ -109,6 +109,14 @@ fn trained_checkpoint_reloads_with_identical_predictions_and_beats_the_floor() {
     // A constant rate reaches 0.72 on sim-ev-c; a broken or untrained model far less.
     assert!(held_out.r2 > 0.9, "sim-ev-c R² {}", held_out.r2);
     assert!(metrics.evaluation.convexity.holds());
+    // The shipped cells' references run at 5-35 °C; regressed on the generating cell model's
+    // own capacities, their readings grow by 1.7e-4 to 2.0e-4 of Q₀ per K
+    // (validation/reading_check.py). Without the reading term β stays 0.
+    assert!(
+        (1.2e-4..2.5e-4).contains(&metrics.reading_per_k),
+        "reading β {} per K",
+        metrics.reading_per_k
+    );
 
     let cpu = device::cpu();
     let loaded = Checkpoint::load(&config.output.checkpoint, &cpu).unwrap();
@@ -120,7 +128,10 @@ fn trained_checkpoint_reloads_with_identical_predictions_and_beats_the_floor() {
     .unwrap();
     let conditions = v2g::training::evaluate::conditions(&cells[0]);
     let reloaded = loaded.model.rates(&conditions, &cpu).unwrap();
-    let score = v2g::training::evaluate::score(&cells[0], &reloaded, &[]).unwrap();
+    assert_eq!(loaded.reading.picnn_per_k, metrics.reading_per_k);
+    let score =
+        v2g::training::evaluate::score(&cells[0], &reloaded, &[], loaded.reading.picnn_per_k)
+            .unwrap();
     assert_eq!(
         score.predicted_ah, held_out.predicted_ah,
         "reloaded model predicts differently"

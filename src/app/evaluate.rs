@@ -83,6 +83,7 @@ pub fn run(checkpoint: &Path, cells: &[PathBuf], out: Option<&Path>, json: bool)
         &checkpoint.model,
         &mlp,
         baselines.constant_rate_per_h,
+        checkpoint.reading,
         &cpu,
     )?;
 

@@ -14,7 +14,7 @@ use crate::model::FadeModel;
 use crate::model::mlp::mlp;
 use crate::training::evaluate::constant_rate;
 use crate::training::report::{Evaluation, evaluate};
-use crate::training::{EpochLoss, TrainSettings, train};
+use crate::training::{EpochLoss, ReadingSensitivity, TrainSettings, train};
 use crate::{device, plot};
 
 /// `metrics.json` of a checkpoint.
@@ -31,6 +31,9 @@ pub struct TrainMetrics {
     pub learning_rate_final: f64,
     pub final_train_loss: f64,
     pub final_validation_loss: f64,
+    /// How much the capacity a reference discharge reads grows per K of the cell's
+    /// temperature during it, fraction of Q₀ (fitted with the rates; 0: not identified).
+    pub reading_per_k: f64,
     /// Scores on the validation cells, then the real-data cells.
     pub evaluation: Evaluation,
 }
@@ -114,7 +117,11 @@ pub fn train_from_config(config: &TrainConfig, progress: bool) -> Result<TrainMe
         norm: baseline.model.norm.clone(),
     };
     let scored: Vec<&PreparedCell> = validate_cells.iter().chain(&real_cells).collect();
-    let evaluation = evaluate(&scored, &frozen, &frozen_mlp, constant, &cpu)?;
+    let reading = ReadingSensitivity {
+        picnn_per_k: picnn.reading_per_k,
+        mlp_per_k: baseline.reading_per_k,
+    };
+    let evaluation = evaluate(&scored, &frozen, &frozen_mlp, constant, reading, &cpu)?;
     let last = picnn.history.last().copied();
     let metrics = TrainMetrics {
         seed: t.seed,
@@ -126,6 +133,7 @@ pub fn train_from_config(config: &TrainConfig, progress: bool) -> Result<TrainMe
         learning_rate_final: last.map_or(f64::NAN, |e| e.learning_rate),
         final_train_loss: last.map_or(f64::NAN, |e| e.train),
         final_validation_loss: last.map_or(f64::NAN, |e| e.validation),
+        reading_per_k: picnn.reading_per_k,
         evaluation,
     };
     let history = picnn.history.clone();
@@ -143,6 +151,7 @@ pub fn train_from_config(config: &TrainConfig, progress: bool) -> Result<TrainMe
             baselines: Baselines {
                 constant_rate_per_h: constant,
             },
+            reading,
             extra: &extra,
         },
     )?;
@@ -162,6 +171,10 @@ pub fn run(config_path: &Path, quiet: bool) -> Result<()> {
         metrics.learning_rate_final,
         metrics.final_train_loss,
         metrics.final_validation_loss
+    );
+    println!(
+        "reference readings: +{:.4} % of Q₀ per K of the reference discharge's temperature",
+        100.0 * metrics.reading_per_k
     );
     println!("{}", super::evaluate::score_table(&metrics.evaluation));
     println!(

@@ -32,6 +32,19 @@ impl Step {
         trapezoid(&self.relative_time_s, &self.current_a) / 3600.0
     }
 
+    /// Time-weighted mean of one of the step's sample columns (the plain mean of a step
+    /// without duration; None without samples).
+    pub fn time_mean(&self, values: &[f64]) -> Option<f64> {
+        let duration = self.duration_s();
+        if values.is_empty() {
+            None
+        } else if duration > 0.0 {
+            Some(trapezoid(&self.time_s, values) / duration)
+        } else {
+            Some(values.iter().sum::<f64>() / values.len() as f64)
+        }
+    }
+
     pub fn duration_s(&self) -> f64 {
         match (self.time_s.first(), self.time_s.last()) {
             (Some(first), Some(last)) => last - first,

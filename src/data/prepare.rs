@@ -23,7 +23,7 @@ use super::windows::{WINDOW_SCHEMA, WindowTable};
 use crate::fsio;
 
 /// Version of the table layout; bump when the derived tables change meaning.
-const TABLE_FORMAT: u32 = 5;
+const TABLE_FORMAT: u32 = 6;
 
 /// What identifies the source a cell's tables were derived from (not its path, so that the
 /// same file named relatively or absolutely shares its tables).

@@ -15,6 +15,9 @@ pub struct Reference {
     pub time_s: f64,
     /// Capacity in Ah: trapezoidal ∫ current d(relativeTime) / 3600.
     pub capacity_ah: f64,
+    /// Mean cell temperature of the reference discharge (°C, time-weighted): a warmer cell
+    /// delivers more charge before the cut-off voltage, so the reading depends on it.
+    pub temperature_c: f64,
 }
 
 /// A cell's measured capacity curve: at least [`MIN_REFERENCES`] references in time order.
@@ -31,10 +34,11 @@ impl CapacityCurve {
             .into_iter()
             .filter_map(|step| {
                 let s = &cell.steps[step];
-                s.time_s.first().map(|&time_s| Reference {
+                Some(Reference {
                     step,
-                    time_s,
+                    time_s: *s.time_s.first()?,
                     capacity_ah: s.discharged_ah(),
+                    temperature_c: s.time_mean(&s.temperature_c)?,
                 })
             })
             .collect();
@@ -87,6 +91,17 @@ impl CapacityCurve {
         self.references
             .windows(2)
             .map(|w| (w[0].capacity_ah - w[1].capacity_ah) / q0)
+            .collect()
+    }
+
+    /// Temperature of each reference after the first minus the first's (K): what moves the
+    /// reading of the capacity at the end of each interval, beside the fade.
+    pub fn reading_offsets_k(&self) -> Vec<f64> {
+        let first = self.references[0].temperature_c;
+        self.references
+            .iter()
+            .skip(1)
+            .map(|r| r.temperature_c - first)
             .collect()
     }
 

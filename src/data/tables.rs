@@ -5,7 +5,7 @@ use std::path::Path;
 use anyhow::{Context, Result};
 use polars::prelude::*;
 
-use super::cell::{Cell, trapezoid};
+use super::cell::Cell;
 use super::reference::{CapacityCurve, Reference};
 use crate::fsio;
 
@@ -20,22 +20,12 @@ pub fn step_table(cell: &Cell) -> PolarsResult<DataFrame> {
     let mut mean_temperature_c = Vec::with_capacity(n);
     let mut max_temperature_c = Vec::with_capacity(n);
     for step in &cell.steps {
-        let duration = step.duration_s();
-        let time_mean = |values: &[f64]| -> Option<f64> {
-            if values.is_empty() {
-                None
-            } else if duration > 0.0 {
-                Some(trapezoid(&step.time_s, values) / duration)
-            } else {
-                Some(values.iter().sum::<f64>() / values.len() as f64)
-            }
-        };
         start_s.push(step.time_s.first().copied());
-        duration_s.push(duration);
+        duration_s.push(step.duration_s());
         samples.push(step.time_s.len() as u32);
-        mean_current_a.push(time_mean(&step.current_a));
+        mean_current_a.push(step.time_mean(&step.current_a));
         ah.push(step.discharged_ah());
-        mean_temperature_c.push(time_mean(&step.temperature_c));
+        mean_temperature_c.push(step.time_mean(&step.temperature_c));
         max_temperature_c.push(step.temperature_c.iter().copied().reduce(f64::max));
     }
     df!(
@@ -62,6 +52,7 @@ pub fn reference_table(curve: &CapacityCurve) -> PolarsResult<DataFrame> {
         "age_days" => curve.age_days(),
         "capacity_ah" => r.iter().map(|r| r.capacity_ah).collect::<Vec<_>>(),
         "relative_capacity" => curve.relative(),
+        "temperature_c" => r.iter().map(|r| r.temperature_c).collect::<Vec<_>>(),
     )
 }
 
@@ -70,15 +61,18 @@ pub fn curve_from_table(frame: &DataFrame) -> PolarsResult<CapacityCurve> {
     let steps = frame.column("step")?.cast(&DataType::UInt32)?;
     let times = frame.column("time_s")?.cast(&DataType::Float64)?;
     let caps = frame.column("capacity_ah")?.cast(&DataType::Float64)?;
+    let temperatures = frame.column("temperature_c")?.cast(&DataType::Float64)?;
     let references = steps
         .u32()?
         .into_no_null_iter()
         .zip(times.f64()?.into_no_null_iter())
         .zip(caps.f64()?.into_no_null_iter())
-        .map(|((step, time_s), capacity_ah)| Reference {
+        .zip(temperatures.f64()?.into_no_null_iter())
+        .map(|(((step, time_s), capacity_ah), temperature_c)| Reference {
             step: step as usize,
             time_s,
             capacity_ah,
+            temperature_c,
         })
         .collect();
     Ok(CapacityCurve { references })
@@ -93,13 +87,14 @@ pub fn write_csv(path: &Path, frame: &mut DataFrame) -> Result<()> {
 }
 
 /// Columns and types of `references.csv`.
-pub const REFERENCES_SCHEMA: [(&str, DataType); 6] = [
+pub const REFERENCES_SCHEMA: [(&str, DataType); 7] = [
     ("reference", DataType::UInt32),
     ("step", DataType::UInt32),
     ("time_s", DataType::Float64),
     ("age_days", DataType::Float64),
     ("capacity_ah", DataType::Float64),
     ("relative_capacity", DataType::Float64),
+    ("temperature_c", DataType::Float64),
 ];
 
 /// The values of a frame's column as f64.

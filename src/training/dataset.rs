@@ -6,11 +6,17 @@
 //! Stacking all cells' intervals gives `cumulative = M · r` with M[(c,a), n] = hₙ·[kₙ ≤ a],
 //! one matrix product per evaluation. A model with a depth term adds `W · w`, the depth fade
 //! w of each 24-h window m counted by W[(c,a), m] = [kₘ ≤ a].
+//!
+//! A reference discharge reads a capacity that depends on the cell's temperature during it
+//! (a warmer cell reaches the cut-off voltage later), so the measured fade is compared with
+//! `M · r − β·d`, d the reference's temperature minus the cell's first one (K) and β ≥ 0 the
+//! reading's sensitivity per K (see [`super::reading`]).
 
 use burn::tensor::{Device, Tensor, TensorData};
 
+use super::reading::{Reading, fitted_per_k};
 use crate::data::PreparedCell;
-use crate::model::fade::column;
+use crate::model::fade::{TensorReadError, column, scalar};
 use crate::model::{Conditions, FadeModel, NetInput, Normalization, RateNet};
 
 /// The usage rows of a set of cells with the targets of their capacity curves.
@@ -31,6 +37,11 @@ pub struct FadeTargets {
     accumulate_windows: Tensor<2>,
     /// `[intervals, 1]`: measured cumulative fade.
     measured: Tensor<2>,
+    /// `[intervals, 1]`: the temperature of the reference ending each interval minus the
+    /// cell's first reference's (K).
+    reading_offsets: Tensor<2>,
+    /// Σ d² of the offsets (K²): 0 when every reference ran at one temperature.
+    reading_energy: f64,
     /// Root-mean-square of the measured cumulative fades: the loss is in units of it.
     scale: f32,
 }
@@ -43,6 +54,7 @@ impl FadeTargets {
         let mut depth = Vec::new();
         let mut moved = Vec::new();
         let mut measured = Vec::new();
+        let mut offsets = Vec::new();
         // (first row, first window, first interval, cell)
         let mut blocks: Vec<(usize, usize, usize, &PreparedCell)> = Vec::new();
         for cell in cells {
@@ -52,6 +64,7 @@ impl FadeTargets {
             depth.extend_from_slice(&cell.windows.depth);
             moved.extend_from_slice(&cell.windows.moved);
             measured.extend(cell.curve.relative().iter().skip(1).map(|q| 1.0 - q));
+            offsets.extend(cell.curve.reading_offsets_k());
         }
         let (rows, n_windows, intervals) = (conditions.len(), windows.len(), measured.len());
         let mut accumulate = vec![0.0f32; intervals * rows];
@@ -78,7 +91,10 @@ impl FadeTargets {
         let scale = (measured.iter().map(|m| m * m).sum::<f64>() / intervals.max(1) as f64)
             .sqrt()
             .max(1e-12) as f32;
+        let reading_energy = offsets.iter().map(|d| d * d).sum();
         Self {
+            reading_offsets: column(offsets.into_iter(), device),
+            reading_energy,
             input: norm.input_of(&conditions, device),
             conditions,
             accumulate: Tensor::from_data(TensorData::new(accumulate, [intervals, rows]), device),
@@ -100,8 +116,13 @@ impl FadeTargets {
         }
     }
 
-    /// Normalised mean squared error of the cumulative fade: mean(((M·r − measured)/scale)²).
-    pub fn loss<N: RateNet>(&self, model: &FadeModel<N>) -> Tensor<1> {
+    /// Normalised mean squared error of the cumulative fade,
+    /// mean(((M·r − β·d − measured)/scale)²), and the β it used (per K).
+    pub fn loss<N: RateNet>(
+        &self,
+        model: &FadeModel<N>,
+        reading: Reading,
+    ) -> Result<(Tensor<1>, f64), TensorReadError> {
         let rate = model.rate_of(&self.input);
         let mut predicted = self.accumulate.clone().matmul(rate);
         // A cell shorter than a day has no window (and burn cannot broadcast zero rows).
@@ -114,7 +135,17 @@ impl FadeTargets {
         {
             predicted = predicted + self.accumulate_windows.clone().matmul(wear);
         }
-        let error = (predicted - self.measured.clone()) / self.scale;
-        (error.clone() * error).mean()
+        let residual = predicted - self.measured.clone();
+        let per_kelvin = match reading {
+            Reading::Given(per_kelvin) => per_kelvin,
+            // Least squares in β alone, clamped at 0. β is the minimiser of the loss, so the
+            // loss's gradient in the network holds it fixed (the envelope theorem).
+            Reading::Fitted => {
+                let moment = (residual.clone() * self.reading_offsets.clone()).sum();
+                fitted_per_k(scalar(moment)?, self.reading_energy)
+            }
+        };
+        let error = (residual - self.reading_offsets.clone() * per_kelvin) / self.scale;
+        Ok(((error.clone() * error).mean(), per_kelvin))
     }
 }

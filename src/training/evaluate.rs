@@ -1,7 +1,9 @@
 //! Scoring a fade-rate model on a cell: rebuild the cell's capacity curve from its usage
 //! alone and compare it with the measured one.
 //!
-//! Q̂₀ = Q₀ (the first reference), Q̂ₖ₊₁ = Q₀·(1 − Σ_{j≤k} Σ_{rows n of interval j} rₙ·hₙ).
+//! Q̂₀ = Q₀ (the first reference), Q̂ₖ₊₁ = Q₀·(1 − Σ_{j≤k} Σ_{rows n of interval j} rₙ·hₙ +
+//! β·(Tₖ₊₁ − T₀)), β the reading's sensitivity to the reference's temperature
+//! ([`super::reading`]).
 //! All references count as points (n = number of references), the first one included.
 
 use anyhow::{Context, Result};
@@ -36,9 +38,15 @@ pub fn window_conditions(cell: &PreparedCell) -> Conditions {
     }
 }
 
-/// The capacity curve (Ah, one value per reference) implied by per-row fade rates and the
-/// depth fade of each window (fraction of Q₀).
-pub fn predicted_capacity(cell: &PreparedCell, rates: &[f64], window_fades: &[f64]) -> Vec<f64> {
+/// The capacity curve (Ah, one value per reference) the reference tests read, implied by
+/// per-row fade rates, the depth fade of each window (fraction of Q₀) and the reading's
+/// sensitivity to temperature (fraction of Q₀ per K).
+pub fn predicted_capacity(
+    cell: &PreparedCell,
+    rates: &[f64],
+    window_fades: &[f64],
+    reading_per_k: f64,
+) -> Vec<f64> {
     let intervals = cell.curve.references.len() - 1;
     let mut fade = vec![0.0; intervals];
     for ((&k, &h), r) in cell.usage.interval.iter().zip(&cell.usage.hours).zip(rates) {
@@ -54,9 +62,9 @@ pub fn predicted_capacity(cell: &PreparedCell, rates: &[f64], window_fades: &[f6
     let q0 = cell.curve.initial_ah();
     let mut cumulative = 0.0;
     let mut curve = vec![q0];
-    for f in fade {
+    for (f, d) in fade.into_iter().zip(cell.curve.reading_offsets_k()) {
         cumulative += f;
-        curve.push(q0 * (1.0 - cumulative));
+        curve.push(q0 * (1.0 - cumulative + reading_per_k * d));
     }
     curve
 }
@@ -78,16 +86,21 @@ pub struct CellScore {
     pub predicted_ah: Vec<f64>,
 }
 
-/// Scores per-row `rates` (fraction of Q₀ per hour) and per-window depth fades (fraction of
-/// Q₀; empty: none) on `cell`.
-pub fn score(cell: &PreparedCell, rates: &[f64], window_fades: &[f64]) -> Result<CellScore> {
+/// Scores per-row `rates` (fraction of Q₀ per hour), per-window depth fades (fraction of
+/// Q₀; empty: none) and the reading's sensitivity (fraction of Q₀ per K) on `cell`.
+pub fn score(
+    cell: &PreparedCell,
+    rates: &[f64],
+    window_fades: &[f64],
+    reading_per_k: f64,
+) -> Result<CellScore> {
     let measured: Vec<f64> = cell
         .curve
         .references
         .iter()
         .map(|r| r.capacity_ah)
         .collect();
-    let predicted = predicted_capacity(cell, rates, window_fades);
+    let predicted = predicted_capacity(cell, rates, window_fades, reading_per_k);
     let fit =
         Fit::of(&measured, &predicted).with_context(|| format!("cell {}", cell.summary.name))?;
     Ok(CellScore {

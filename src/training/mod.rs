@@ -3,8 +3,10 @@
 pub mod dataset;
 pub mod evaluate;
 pub mod metrics;
+pub mod reading;
 pub mod report;
 pub mod train;
 
 pub use metrics::Fit;
+pub use reading::ReadingSensitivity;
 pub use train::{EpochLoss, TrainSettings, Trained, train};

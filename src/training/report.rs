@@ -5,6 +5,7 @@ use burn::tensor::Device;
 use serde::{Deserialize, Serialize};
 
 use super::evaluate::{CellScore, ConvexityReport, conditions, mean_r2, score, window_conditions};
+use super::reading::ReadingSensitivity;
 use crate::data::PreparedCell;
 use crate::model::evaluator::RateEvaluator;
 use crate::model::mlp::Mlp;
@@ -39,12 +40,13 @@ type Fades = (Vec<f64>, Vec<f64>);
 fn report(
     cells: &[&PreparedCell],
     fades: impl Fn(&PreparedCell) -> Result<Fades>,
+    reading_per_k: f64,
 ) -> Result<ModelReport> {
     let cells = cells
         .iter()
         .map(|c| {
             let (rates, windows) = fades(c)?;
-            score(c, &rates, &windows)
+            score(c, &rates, &windows, reading_per_k)
         })
         .collect::<Result<Vec<_>>>()?;
     Ok(ModelReport {
@@ -70,21 +72,25 @@ fn network<N: RateNet>(
     }
 }
 
-/// Scores the PICNN and both baselines on `cells`; the models must live on `device`.
+/// Scores the PICNN and both baselines on `cells`, each network with its own reading
+/// sensitivity (the constant rate without one); the models must live on `device`.
 pub fn evaluate(
     cells: &[&PreparedCell],
     picnn: &FadeModel<FadeNet>,
     mlp: &FadeModel<Mlp>,
     constant_rate: f64,
+    reading: ReadingSensitivity,
     device: &Device,
 ) -> Result<Evaluation> {
     Ok(Evaluation {
-        picnn: report(cells, network(picnn, device))?,
+        picnn: report(cells, network(picnn, device), reading.picnn_per_k)?,
         baselines: BaselineReports {
-            mlp: report(cells, network(mlp, device))?,
-            constant: report(cells, |c| {
-                Ok((vec![constant_rate; c.usage.len()], Vec::new()))
-            })?,
+            mlp: report(cells, network(mlp, device), reading.mlp_per_k)?,
+            constant: report(
+                cells,
+                |c| Ok((vec![constant_rate; c.usage.len()], Vec::new())),
+                0.0,
+            )?,
         },
         convexity: ConvexityReport::check(&RateEvaluator::new(picnn)?),
     })

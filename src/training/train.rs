@@ -15,6 +15,7 @@ use burn::tensor::Device;
 use serde::{Deserialize, Serialize};
 
 use super::dataset::FadeTargets;
+use super::reading::Reading;
 use crate::data::PreparedCell;
 use crate::model::fade::scalar;
 use crate::model::{FadeModel, Normalization, OptionalInputs, RateNet};
@@ -53,6 +54,9 @@ pub struct Trained<N> {
     pub seconds: f64,
     /// The seed of the start that won the race.
     pub seed: u64,
+    /// How much the capacity a reference discharge reads grows per K of its temperature,
+    /// fraction of Q₀ (fitted with the rates; see [`super::reading`]).
+    pub reading_per_k: f64,
 }
 
 impl TrainSettings {
@@ -107,7 +111,8 @@ pub fn train<N: RateNet>(
     let run_epochs = |run: &mut Run<N>, epochs: std::ops::Range<usize>| -> Result<()> {
         for epoch in epochs {
             let lr = run.schedule.step();
-            let loss = train_targets.loss(&run.model);
+            let (loss, per_kelvin) = train_targets.loss(&run.model, Reading::Fitted)?;
+            run.reading_per_k = per_kelvin;
             let train_loss = scalar(loss.clone())?;
             if !train_loss.is_finite() {
                 return Err(anyhow!(
@@ -124,7 +129,11 @@ pub fn train<N: RateNet>(
                     net: run.model.net.valid(),
                     norm: run.model.norm.clone(),
                 };
-                scalar(validation_targets.loss(&frozen))?
+                scalar(
+                    validation_targets
+                        .loss(&frozen, Reading::Given(per_kelvin))?
+                        .0,
+                )?
             };
             run.history.push(EpochLoss {
                 epoch,
@@ -163,6 +172,7 @@ pub fn train<N: RateNet>(
                 .map_err(|e| anyhow!("learning-rate schedule: {e}"))?,
             history: Vec::with_capacity(settings.epochs),
             seed,
+            reading_per_k: 0.0,
         };
         let epochs = if settings.restarts > 1 {
             head
@@ -184,6 +194,7 @@ pub fn train<N: RateNet>(
         history: run.history,
         seconds: start.elapsed().as_secs_f64(),
         seed: run.seed,
+        reading_per_k: run.reading_per_k,
     })
 }
 
@@ -194,4 +205,6 @@ struct Run<N: RateNet> {
     schedule: burn::lr_scheduler::module_lr_scheduler::ModuleLrScheduler,
     history: Vec<EpochLoss>,
     seed: u64,
+    /// β of the last epoch: the capacity's reading per K of the reference's temperature.
+    reading_per_k: f64,
 }

@@ -1,0 +1,63 @@
+//! How a reference discharge reads the capacity: the fade, and the cell's temperature.
+//!
+//! A reference test discharges the cell at a fixed current to a cut-off voltage. A warmer cell
+//! has less internal resistance and reaches the cut-off later, so it reads a larger capacity
+//! than the same cell at the first reference's temperature:
+//!
+//! ```text
+//! Q_read,k / Q₀ = 1 − F_k + β·(T_k − T₀)
+//! ```
+//!
+//! with F_k the cumulative fade up to reference k, T_k the reference discharge's mean cell
+//! temperature and β ≥ 0 (fraction of Q₀ per K). Cells whose references ran in a chamber at
+//! one temperature carry no information on β (it stays 0); cells referenced through the
+//! seasons would otherwise have their summer readings pull the fade down and their winter
+//! readings push it up. β is a property of the measurement, not of ageing: schedules never
+//! use it.
+
+use serde::{Deserialize, Serialize};
+
+/// How [`crate::training::dataset::FadeTargets::loss`] chooses β.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Reading {
+    /// The least-squares β ≥ 0 of these cells for the current rates (training cells; 0 when
+    /// all their references ran at one temperature).
+    Fitted,
+    /// A β found on other cells (validation against the training cells' β).
+    Given(f64),
+}
+
+/// The β of a checkpoint's two networks, `reading.json` (fraction of Q₀ per K).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct ReadingSensitivity {
+    pub picnn_per_k: f64,
+    pub mlp_per_k: f64,
+}
+
+/// The least-squares β ≥ 0 of `residuals` (predicted minus measured cumulative fade) on
+/// the reference temperature offsets d: argmin_β Σ (residual − β·d)², clamped at 0; 0 when
+/// Σd² = 0.
+pub fn fitted_per_k(moment: f64, offsets_energy: f64) -> f64 {
+    if offsets_energy > 0.0 {
+        (moment / offsets_energy).max(0.0)
+    } else {
+        0.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn references_at_one_temperature_leave_the_reading_at_zero() {
+        assert_eq!(fitted_per_k(0.0, 0.0), 0.0);
+        assert_eq!(fitted_per_k(3.0, 0.0), 0.0);
+    }
+
+    #[test]
+    fn a_reading_that_falls_with_temperature_is_clamped() {
+        assert_eq!(fitted_per_k(-2.0, 4.0), 0.0);
+        assert_eq!(fitted_per_k(2.0, 4.0), 0.5);
+    }
+}
