@@ -285,6 +285,38 @@ fn ev_cells_reference_counts_and_end_points() {
     }
 }
 
+/// The reference temperatures the reading term relies on: the lab cells' references run in a
+/// chamber (within the `MIN_READING_SPAN_K` under which no reading sensitivity is fitted),
+/// the EV cells' through the seasons; the first reference's offset is 0 by definition.
+#[test]
+fn reference_temperatures_lab_in_a_chamber_ev_through_the_seasons() {
+    use v2g::training::reading::MIN_READING_SPAN_K;
+    for (file, span_min, span_max) in [
+        ("data/cells/sim-a.mat", 0.0, 0.2),
+        ("data/cells/sim-d.mat", 0.0, 0.3),
+        ("data/cells/sim-ev-a.mat", 18.0, 20.0),
+        ("data/cells/sim-ev-c.mat", 18.0, 20.5),
+    ] {
+        let cell = load_cell(&common::repo().join(file)).unwrap();
+        let curve = CapacityCurve::measure(&cell).unwrap();
+        let offsets = curve.reading_offsets_k();
+        assert_eq!(offsets.len(), curve.references.len() - 1);
+        let temperatures: Vec<f64> = curve.references.iter().map(|r| r.temperature_c).collect();
+        let span = temperatures
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max)
+            - temperatures.iter().copied().fold(f64::INFINITY, f64::min);
+        assert!(
+            (span_min..span_max).contains(&span),
+            "{file}: span {span} K"
+        );
+        assert_eq!(span < MIN_READING_SPAN_K, span_max < 1.0, "{file}");
+        let last = temperatures[temperatures.len() - 1] - temperatures[0];
+        assert!((offsets[offsets.len() - 1] - last).abs() < 1e-12, "{file}");
+    }
+}
+
 /// Throughput and state of charge of the usage table: the grouped ∫efc dt equals the raw sum
 /// over the pieces, efc ends at ∫|I| dt / (2·Q₀) over the whole span, and the state of
 /// charge stays in [0, 1], full (1) where each interval starts.

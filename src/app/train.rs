@@ -13,6 +13,7 @@ use crate::data::{PreparedCell, prepare};
 use crate::model::FadeModel;
 use crate::model::mlp::mlp;
 use crate::training::evaluate::constant_rate;
+use crate::training::reading::{MIN_READING_SPAN_K, reference_span_k};
 use crate::training::report::{Evaluation, evaluate};
 use crate::training::{EpochLoss, ReadingSensitivity, TrainSettings, train};
 use crate::{device, plot};
@@ -34,6 +35,9 @@ pub struct TrainMetrics {
     /// How much the capacity a reference discharge reads grows per K of the cell's
     /// temperature during it, fraction of Q₀ (fitted with the rates; 0: not identified).
     pub reading_per_k: f64,
+    /// The largest spread of one training cell's reference temperatures (K): β is fitted from
+    /// `MIN_READING_SPAN_K` on.
+    pub reference_span_k: f64,
     /// Scores on the validation cells, then the real-data cells.
     pub evaluation: Evaluation,
 }
@@ -134,6 +138,7 @@ pub fn train_from_config(config: &TrainConfig, progress: bool) -> Result<TrainMe
         final_train_loss: last.map_or(f64::NAN, |e| e.train),
         final_validation_loss: last.map_or(f64::NAN, |e| e.validation),
         reading_per_k: picnn.reading_per_k,
+        reference_span_k: reference_span_k(&train_set),
         evaluation,
     };
     let history = picnn.history.clone();
@@ -172,10 +177,18 @@ pub fn run(config_path: &Path, quiet: bool) -> Result<()> {
         metrics.final_train_loss,
         metrics.final_validation_loss
     );
-    println!(
-        "reference readings: +{:.4} % of Q₀ per K of the reference discharge's temperature",
-        100.0 * metrics.reading_per_k
-    );
+    if metrics.reference_span_k >= MIN_READING_SPAN_K {
+        println!(
+            "reference readings: +{:.4} % of Q₀ per K of the reference discharge's temperature (references {:.1} K apart)",
+            100.0 * metrics.reading_per_k,
+            metrics.reference_span_k
+        );
+    } else {
+        println!(
+            "reference readings: not fitted (each training cell's references lie within {:.2} K; from {MIN_READING_SPAN_K} K on)",
+            metrics.reference_span_k
+        );
+    }
     println!("{}", super::evaluate::score_table(&metrics.evaluation));
     println!(
         "checkpoint written to {}",

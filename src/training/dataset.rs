@@ -14,7 +14,7 @@
 
 use burn::tensor::{Device, Tensor, TensorData};
 
-use super::reading::{Reading, fitted_per_k};
+use super::reading::{MIN_READING_SPAN_K, Reading, fitted_per_k, reference_span_k};
 use crate::data::PreparedCell;
 use crate::model::fade::{TensorReadError, column, scalar};
 use crate::model::{Conditions, FadeModel, NetInput, Normalization, RateNet};
@@ -40,7 +40,8 @@ pub struct FadeTargets {
     /// `[intervals, 1]`: the temperature of the reference ending each interval minus the
     /// cell's first reference's (K).
     reading_offsets: Tensor<2>,
-    /// Σ d² of the offsets (K²): 0 when every reference ran at one temperature.
+    /// Σ d² of the offsets (K²); 0, so that β stays 0, when the references lie within
+    /// [`MIN_READING_SPAN_K`].
     reading_energy: f64,
     /// Root-mean-square of the measured cumulative fades: the loss is in units of it.
     scale: f32,
@@ -91,7 +92,11 @@ impl FadeTargets {
         let scale = (measured.iter().map(|m| m * m).sum::<f64>() / intervals.max(1) as f64)
             .sqrt()
             .max(1e-12) as f32;
-        let reading_energy = offsets.iter().map(|d| d * d).sum();
+        let reading_energy = if reference_span_k(cells) >= MIN_READING_SPAN_K {
+            offsets.iter().map(|d| d * d).sum()
+        } else {
+            0.0
+        };
         Self {
             reading_offsets: column(offsets.into_iter(), device),
             reading_energy,

@@ -14,14 +14,40 @@
 //! seasons would otherwise have their summer readings pull the fade down and their winter
 //! readings push it up. β is a property of the measurement, not of ageing: schedules never
 //! use it.
+//!
+//! β is fitted only when some training cell's references lie at least
+//! [`MIN_READING_SPAN_K`] apart. In a chamber the references differ by the tenths of a kelvin
+//! of their self-heating, which grows as the cell ages: those offsets follow the fade itself,
+//! and a β fitted on them takes over part of the fade (the paper's lab cells, 0.07–0.2 K
+//! apart, gave 2.4 % of Q₀ per K, a hundred times the 1.7e-4 to 2.0e-4 per K of the EV cells'
+//! generator).
 
 use serde::{Deserialize, Serialize};
+
+use crate::data::PreparedCell;
+
+/// The least spread of one cell's reference temperatures (K) for which β is fitted. Below
+/// it a β of the EV cells' size moves a reading by less than 4e-4 of Q₀.
+pub const MIN_READING_SPAN_K: f64 = 2.0;
+
+/// The largest spread max − min of one cell's reference temperatures (K) among `cells`.
+pub fn reference_span_k(cells: &[&PreparedCell]) -> f64 {
+    cells
+        .iter()
+        .map(|cell| {
+            let temperatures = cell.curve.references.iter().map(|r| r.temperature_c);
+            let max = temperatures.clone().fold(f64::NEG_INFINITY, f64::max);
+            let min = temperatures.fold(f64::INFINITY, f64::min);
+            max - min
+        })
+        .fold(0.0, f64::max)
+}
 
 /// How [`crate::training::dataset::FadeTargets::loss`] chooses β.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Reading {
     /// The least-squares β ≥ 0 of these cells for the current rates (training cells; 0 when
-    /// all their references ran at one temperature).
+    /// their references lie within [`MIN_READING_SPAN_K`]).
     Fitted,
     /// A β found on other cells (validation against the training cells' β).
     Given(f64),
