@@ -60,9 +60,9 @@ pub struct ReadingSensitivity {
     pub mlp_per_k: f64,
 }
 
-/// The least-squares β ≥ 0 of `residuals` (predicted minus measured cumulative fade) on
-/// the reference temperature offsets d: argmin_β Σ (residual − β·d)², clamped at 0; 0 when
-/// Σd² = 0.
+/// The least-squares β ≥ 0 of residuals e (predicted minus measured cumulative fade) on the
+/// reference temperature offsets d, argmin_β Σ (e − β·d)² clamped at 0, from the moment Σ d·e
+/// and Σ d² (0 when Σ d² = 0).
 pub fn fitted_per_k(moment: f64, offsets_energy: f64) -> f64 {
     if offsets_energy > 0.0 {
         (moment / offsets_energy).max(0.0)
