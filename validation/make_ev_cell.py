@@ -14,7 +14,11 @@ capacity is the cell model's capacity that day), a rest and a recharge to 0.85. 
 C-rate × the cell's current capacity; NASA's sign convention (positive when discharging).
 The cell temperature is the ambient (these currents heat an 18650 by well under 1 K).
 Voltages are a stand-in (a straight line from 3.2 V empty to 4.2 V full): v2g does not read
-them. The cell is simulated: say so wherever results on it are shown.
+them. By default a reference discharge reads the cell model's capacity exactly; the shipped
+sim-ev cells read more from a warmer cell (1.7e-4 to 2.0e-4 of Q₀ per K, see
+`reading_check.py`), which `--reading-per-k` imitates: the discharge then lasts
+capacity·(1 + β·(T − 25 °C)) / 1 A, T the ambient at its middle. The cell is simulated: say
+so wherever results on it are shown.
 """
 
 import argparse
@@ -80,12 +84,14 @@ def write_mat(path, name, value):
         out.write(element(MI_COMPRESSED, zlib.compress(encode(value, name))))
 
 
-def reference_day(day, base_c, soc_start, capacity_ah, scale):
+def reference_day(day, base_c, soc_start, capacity_ah, scale, reading_per_k):
     """Breakpoints (s from midnight, soc) of a reference test day and its step labels."""
     h = 3600.0
     charge_end = 9 * h + (1 - soc_start) * capacity_ah / (CHARGE_A * scale) * h
     discharge_start = charge_end + 0.5 * h
-    discharge_end = discharge_start + capacity_ah / (REFERENCE_A * scale) * h
+    duration = capacity_ah / (REFERENCE_A * scale) * h
+    middle_c = ambient(day, base_c, discharge_start + 0.5 * duration)
+    discharge_end = discharge_start + duration * (1 + reading_per_k * (middle_c - 25.0))
     recharge_start = discharge_end + 0.5 * h
     recharge_end = recharge_start + 0.85 / 0.22 * h
     t = [0.0, 9 * h, charge_end, discharge_start, discharge_end, recharge_start, recharge_end, DAY]
@@ -119,6 +125,9 @@ def main():
     parser.add_argument("--model", default=CELL_MODEL, help="BLAST-Lite cell model class")
     parser.add_argument("--capacity-ah", type=float, default=FRESH_CAPACITY_AH,
                         help="the fresh cell's reference capacity (reference currents scale with it)")
+    parser.add_argument("--reading-per-k", type=float, default=0.0,
+                        help="how much more a reference discharge reads per K above 25 °C, "
+                             "fraction of the capacity (the shipped sim-ev cells: about 1.8e-4)")
     parser.add_argument("--out", required=True, help="the .mat file to write")
     args = parser.parse_args()
 
@@ -131,7 +140,7 @@ def main():
     for day in range(last_reference + 1):
         capacity = args.capacity_ah * float(cell.outputs["q"][-1])
         if day % REFERENCE_EVERY_DAYS == 0:
-            t, s, labels = reference_day(day, args.base_c, soc, capacity, scale)
+            t, s, labels = reference_day(day, args.base_c, soc, capacity, scale, args.reading_per_k)
         else:
             t, s, _ = ev_day(day, args.base_c, args.v2g_hours, rng, soc)
             labels = [segment_label(b - a) for a, b in zip(s[:-1], s[1:])]
@@ -143,6 +152,8 @@ def main():
                 break  # the file ends with the last reference test
             rate = (s[k + 1] - s[k]) / ((t1 - t0) / 3600.0)  # soc per hour
             current = -rate * capacity  # NASA: positive when discharging
+            if comment == "reference discharge":
+                current = REFERENCE_A * scale  # its length, not its current, carries the reading
             spacing = 2.0 if comment == "reference discharge" else (450.0 if kind == "R" else 300.0)
             rel = np.arange(0.0, t1 - t0, spacing)
             rel = np.append(rel, t1 - t0)
@@ -169,7 +180,7 @@ def main():
         "description": (
             f"Simulated EV-usage cell ({args.model}, BLAST-Lite ageing x1.0), base ambient "
             f"{args.base_c} C, {args.v2g_hours} h/day of V2G steps on workdays, reference test every "
-            f"{REFERENCE_EVERY_DAYS} days; seed {args.seed}"
+            f"{REFERENCE_EVERY_DAYS} days; reference reading {args.reading_per_k:g} per K; seed {args.seed}"
         ),
         "step": [{k: step[k] for k in fields} for step in steps],
     }
