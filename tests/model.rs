@@ -136,6 +136,11 @@ fn trained_checkpoint_reloads_with_identical_predictions_and_beats_the_floor() {
         score.predicted_ah, held_out.predicted_ah,
         "reloaded model predicts differently"
     );
+
+    // A checkpoint from before the reading term has no reading.json: it loads with β = 0.
+    std::fs::remove_file(config.output.checkpoint.join(v2g::checkpoint::READING)).unwrap();
+    let older = Checkpoint::load(&config.output.checkpoint, &cpu).unwrap();
+    assert_eq!(older.reading, v2g::training::ReadingSensitivity::default());
 }
 
 /// The trained model's structure on a grid over its training ranges: r_cyc ≥ 0 everywhere,
