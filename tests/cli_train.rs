@@ -36,6 +36,7 @@ fn checkpoint_holds_weights_config_metrics_and_loss_history() {
         "config.toml",
         "normalization.json",
         "baselines.json",
+        "reading.json",
         "metrics.json",
         "loss.csv",
         "loss.png",
@@ -53,6 +54,11 @@ fn checkpoint_holds_weights_config_metrics_and_loss_history() {
     assert_eq!(metrics["epochs"], 120);
     assert!((metrics["learning_rate_final"].as_f64().unwrap() - 0.006).abs() < 1e-9);
     assert!(metrics["evaluation"]["cells"][0]["r2"].as_f64().unwrap() > 0.9);
+    // The EV cells' references lie 19.8 K apart: the reading term is fitted and recorded.
+    assert!(metrics["reference_span_k"].as_f64().unwrap() > 19.0);
+    let reading: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(ckpt.join("reading.json")).unwrap()).unwrap();
+    assert_eq!(reading["picnn_per_k"], metrics["reading_per_k"]);
 }
 
 #[test]
@@ -270,4 +276,7 @@ fn a_checkpoint_trained_with_relative_paths_evaluates_from_any_folder() {
         "{}",
         common::stdout(&out)
     );
+    // The synthetic cells' references run at one temperature: no reading term is fitted.
+    let scores: serde_json::Value = serde_json::from_str(&common::stdout(&out)).unwrap();
+    assert_eq!(scores["reading_per_k"], 0.0, "{scores}");
 }

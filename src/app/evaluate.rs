@@ -66,6 +66,14 @@ pub fn score_table(evaluation: &Evaluation) -> String {
     )
 }
 
+/// `eval --json`: the scores and the reading sensitivity their predicted curves include.
+#[derive(serde::Serialize)]
+struct EvalOutput<'a> {
+    #[serde(flatten)]
+    evaluation: &'a Evaluation,
+    reading_per_k: f64,
+}
+
 pub fn run(checkpoint: &Path, cells: &[PathBuf], out: Option<&Path>, json: bool) -> Result<()> {
     let cpu = device::cpu();
     let checkpoint = Checkpoint::load(checkpoint, &cpu)?;
@@ -108,10 +116,23 @@ pub fn run(checkpoint: &Path, cells: &[PathBuf], out: Option<&Path>, json: bool)
             &cell.predicted_ah,
         )?;
     }
+    let reading_per_k = checkpoint.reading.picnn_per_k;
     if json {
-        println!("{}", serde_json::to_string(&evaluation)?);
+        println!(
+            "{}",
+            serde_json::to_string(&EvalOutput {
+                evaluation: &evaluation,
+                reading_per_k,
+            })?
+        );
     } else {
         println!("{}", score_table(&evaluation));
+        if reading_per_k > 0.0 {
+            println!(
+                "predicted readings include the checkpoint's +{:.4} % of Q₀ per K of each reference's temperature above the cell's first",
+                100.0 * reading_per_k
+            );
+        }
         println!("capacity plots in {}", out.display());
     }
     Ok(())
