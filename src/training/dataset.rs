@@ -140,9 +140,11 @@ impl FadeTargets {
         {
             predicted = predicted + self.accumulate_windows.clone().matmul(wear);
         }
-        let residual = predicted - self.measured.clone();
+        let mut residual = predicted - self.measured.clone();
         let per_kelvin = match reading {
             Reading::Given(per_kelvin) => per_kelvin,
+            // References at one temperature: no moment to read back in every epoch.
+            Reading::Fitted if self.reading_energy == 0.0 => 0.0,
             // Least squares in β alone, clamped at 0. β is the minimiser of the loss, so the
             // loss's gradient in the network holds it fixed (the envelope theorem).
             Reading::Fitted => {
@@ -150,7 +152,10 @@ impl FadeTargets {
                 fitted_per_k(scalar(moment)?, self.reading_energy)
             }
         };
-        let error = (residual - self.reading_offsets.clone() * per_kelvin) / self.scale;
+        if per_kelvin != 0.0 {
+            residual = residual - self.reading_offsets.clone() * per_kelvin;
+        }
+        let error = residual / self.scale;
         Ok(((error.clone() * error).mean(), per_kelvin))
     }
 }
