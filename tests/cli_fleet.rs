@@ -66,6 +66,19 @@ fn fleet_schedules_good_rows_and_reports_bad_ones() {
     }
     assert_eq!(report["totals"]["scheduled"], 6);
     assert_eq!(report["totals"]["failed"], 2);
+    // The totals' cycling part is the rows' sum, and a row's is at most its θ2.
+    let ok: Vec<&serde_json::Value> = report["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|r| r["status"] == "ok")
+        .collect();
+    let cycling = |r: &serde_json::Value| r["cycling_degradation_eur"].as_f64().unwrap();
+    for r in &ok {
+        assert!((0.0..r["degradation_cost_eur"].as_f64().unwrap()).contains(&cycling(r)));
+    }
+    let sum: f64 = ok.iter().map(|r| cycling(r)).sum();
+    assert!((sum - cycling(&report["totals"])).abs() < 1e-9);
     let csv = std::fs::read_to_string(&results).unwrap();
     assert_eq!(csv.lines().count(), 1 + 8 + 1);
     assert!(csv.lines().last().unwrap().starts_with("TOTAL"));

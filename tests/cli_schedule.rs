@@ -22,6 +22,39 @@ fn schedule(dir: &Path, session: &Path, extra: &[&str]) -> std::process::Output 
     v2g(dir, &args)
 }
 
+/// With e_min = e₀ a schedule never drops below its start and ends 0.2 above it, so its
+/// calendar part exceeds the idle session's (calendar ageing grows with the state of charge,
+/// an input of the test model), and the schedule wear is that excess plus the cycling part.
+#[test]
+fn calendar_part_follows_the_state_of_charge() {
+    let dir = tempfile::tempdir().unwrap();
+    let session = session_with(dir.path(), "e_min = 0.2", "e_min = 0.5");
+    let out = schedule(dir.path(), &session, &["--json", "--rho", "1"]);
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let s: serde_json::Value = serde_json::from_str(common::stdout(&out).trim()).unwrap();
+    let f = |k: &str| s[k].as_f64().unwrap();
+    let lowest = s["energy_pu"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e.as_f64().unwrap())
+        .fold(f64::INFINITY, f64::min);
+    assert!(lowest >= 0.5 - 1e-9, "lowest energy {lowest}");
+    let added = f("calendar_degradation_eur") - f("idle_degradation_eur");
+    assert!(added > 0.0, "calendar part minus idle: {added} €");
+    assert!((added + f("cycling_degradation_eur") - f("schedule_wear_eur")).abs() < 1e-9);
+    assert!(f("cycling_degradation_eur") > 0.0);
+    let text = schedule(dir.path(), &session, &["--rho", "1"]);
+    assert!(
+        common::stdout(&text).contains(&format!(
+            "calendar ageing of its states of charge {added:+.4} € + cycling {:.4} €",
+            f("cycling_degradation_eur")
+        )),
+        "{}",
+        common::stdout(&text)
+    );
+}
+
 #[test]
 fn schedule_json_and_outputs() {
     let dir = tempfile::tempdir().unwrap();
@@ -64,6 +97,33 @@ fn schedule_json_and_outputs() {
     assert!(f("idle_degradation_eur") > 0.0);
     let throughput = f("throughput_kwh");
     assert!((f("wear_eur_per_kwh") - f("schedule_wear_eur") / throughput).abs() < 1e-12);
+    // θ2 splits as exactly into its calendar and cycling parts; each interval's calendar
+    // part is positive and at most its fade (the cycling part is ≥ 0), and the calendar
+    // fades are priced at θ2's € per unit of fade.
+    assert!(
+        (f("calendar_degradation_eur") + f("cycling_degradation_eur") - f("degradation_cost_eur"))
+            .abs()
+            < 1e-9
+    );
+    let numbers = |k: &str| -> Vec<f64> {
+        s[k].as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
+    let (fade, calendar) = (numbers("fade"), numbers("calendar_fade"));
+    assert_eq!(calendar.len(), 48);
+    for (t, (c, total)) in calendar.iter().zip(&fade).enumerate() {
+        assert!(
+            *c > 0.0 && *c <= total + 1e-15,
+            "interval {t}: calendar {c}, fade {total}"
+        );
+    }
+    let price = f("degradation_cost_eur")
+        / (fade.iter().sum::<f64>() + numbers("depth_fade").iter().sum::<f64>());
+    let calendar_eur = price * calendar.iter().sum::<f64>();
+    assert!((calendar_eur - f("calendar_degradation_eur")).abs() < 1e-9 * calendar_eur);
     assert_eq!(
         s["warnings"].as_array().unwrap().len(),
         0,
@@ -75,7 +135,7 @@ fn schedule_json_and_outputs() {
     let csv = std::fs::read_to_string(dir.path().join("out/schedule.csv")).unwrap();
     assert_eq!(
         csv.lines().next().unwrap(),
-        "t,start_h,tariff_eur_per_kwh,import_eur_per_kwh,export_eur_per_kwh,temperature_c,power_kw,charge_kw,discharge_kw,energy_pu,fade"
+        "t,start_h,tariff_eur_per_kwh,import_eur_per_kwh,export_eur_per_kwh,temperature_c,power_kw,charge_kw,discharge_kw,energy_pu,fade,calendar_fade"
     );
     assert_eq!(csv.lines().count(), 49);
     assert!(
@@ -109,6 +169,20 @@ fn tradeoff_writes_table_and_plot() {
     assert_eq!(t["references"][0]["label"], "uncontrolled");
     let csv = std::fs::read_to_string(out_dir.join("tradeoff.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 5 + 2);
+    // Every row's cycling part is ≥ 0 and at most its θ2 (the rest is calendar ageing).
+    for row in t["curve"].as_array().unwrap() {
+        let (cycling, total) = (
+            row["cycling_degradation_eur"].as_f64().unwrap(),
+            row["degradation_cost_eur"].as_f64().unwrap(),
+        );
+        assert!((0.0..total).contains(&cycling), "{row}");
+    }
+    assert!(
+        csv.lines()
+            .next()
+            .unwrap()
+            .contains(",schedule_wear_eur,cycling_degradation_eur,")
+    );
     assert!(out_dir.join("tradeoff.png").is_file());
 }
 

@@ -14,8 +14,9 @@ cells). For each case this script
    copy of the aged cell and compares the true capacity fade with v2g's summed `fade` and
    `depth_fade`:
    the fade priced at rho = 0, and the extra wear of rho = 1 over rho = 0; with --parts it
-   also splits both sides (the model's idle and schedule parts, the generator's calendar
-   and cycling states) and prints the session's depth of discharge.
+   also splits both sides (the model's idle session and its calendar and cycling parts, the
+   generator's calendar and cycling states), prints the session's depth of discharge, and
+   compares what rho = 1 adds to each part on both sides.
 
 Usage (outside CI; needs a release build and a trained checkpoint):
 
@@ -203,8 +204,9 @@ def main():
     parser.add_argument("--tolerance", type=float, default=0.30)
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--parts", action="store_true",
-                        help="also print where the fade comes from: the model's idle and schedule parts, "
-                             "the generator's calendar and cycling parts, and the session's depth of discharge")
+                        help="also print where the fade comes from: the model's idle session and its calendar "
+                             "and cycling parts, the generator's calendar and cycling parts, the session's "
+                             "depth of discharge, and what rho = 1 adds to each part on both sides")
     parser.add_argument("--random", type=int, metavar="N", default=0,
                         help="check N cases drawn at random (see random_cases) instead of the five named ones")
     parser.add_argument("--seed", type=int, default=2026, help="seed of --random")
@@ -247,9 +249,11 @@ def main():
             # θ2 is γ·capacity·(Σ fade + Σ depth_fade), so the idle part in € converts back
             # to fade units.
             idle = report["idle_degradation_eur"] * fade / report["degradation_cost_eur"]
+            model_calendar = sum(report["calendar_fade"])
             total, calendar, cycling = true_fade(cell, start_s, energy, report["dt_h"], temps)
             result[rho] = (fade, total)
-            parts[rho] = dict(model_idle=idle, model_schedule=fade - idle, true_calendar=calendar,
+            parts[rho] = dict(model_idle=idle, model_calendar=model_calendar,
+                              model_cycling=fade - model_calendar, true_calendar=calendar,
                               true_cycling=cycling, depth=max(energy) - min(energy))
         level = result[0.0][0] / result[0.0][1]
         margin_model = result[1.0][0] - result[0.0][0]
@@ -287,13 +291,29 @@ def main():
                   f"{SLIGHT_MARGIN:.0%} of the true ρ = 0 fade" +
                   (f" ({', '.join(r['case'] for r in slight)})" if slight else ""))
         if args.parts:
-            print("\nwhere the fade comes from (model: idle = same session at zero power, schedule = the rest;"
-                  "\ntruth: the generator's calendar and cycling states; depth = max - min state of charge)")
-            print(f"{'case':14} {'rho':>3}  {'idle v2g':>9} {'sched v2g':>10}  {'cal true':>9} {'cyc true':>9}  {'depth':>5}")
+            print("\nwhere the fade comes from (v2g: its calendar part A·exp(κ·s) and the rest, cycling; idle = the"
+                  "\nsame session at zero power; truth: the generator's calendar and cycling states;"
+                  "\ndepth = max - min state of charge)")
+            print(f"{'case':14} {'rho':>3}  {'idle v2g':>9} {'cal v2g':>9} {'cyc v2g':>9}  "
+                  f"{'cal true':>9} {'cyc true':>9}  {'depth':>5}")
             for r in rows:
                 for rho, p in r["parts"].items():
-                    print(f"{r['case']:14} {float(rho):3.0f}  {p['model_idle']:9.2e} {p['model_schedule']:10.2e}  "
-                          f"{p['true_calendar']:9.2e} {p['true_cycling']:9.2e}  {p['depth']:5.2f}")
+                    print(f"{r['case']:14} {float(rho):3.0f}  {p['model_idle']:9.2e} {p['model_calendar']:9.2e} "
+                          f"{p['model_cycling']:9.2e}  {p['true_calendar']:9.2e} {p['true_cycling']:9.2e}  "
+                          f"{p['depth']:5.2f}")
+            # The margin by part: what ρ = 1 adds to each, v2g over truth.
+            ratios = {}
+            for part in ("calendar", "cycling"):
+                ratios[part] = [(r["parts"]["1.0"][f"model_{part}"] - r["parts"]["0.0"][f"model_{part}"]) /
+                                (r["parts"]["1.0"][f"true_{part}"] - r["parts"]["0.0"][f"true_{part}"])
+                                for r in rows
+                                if abs(r["parts"]["1.0"][f"true_{part}"] - r["parts"]["0.0"][f"true_{part}"]) >
+                                SLIGHT_MARGIN * r["fade_rho0_true"]]
+            print("margin by part (ρ = 1 minus ρ = 0, v2g / truth, where the true change exceeds "
+                  f"{SLIGHT_MARGIN:.0%} of the true ρ = 0 fade): " + "; ".join(
+                      f"{part} {sum(abs(x - 1) <= args.tolerance for x in v)}/{len(v)} within ±{args.tolerance:.0%}, "
+                      + ("min / median / max {:.2f} / {:.2f} / {:.2f}".format(*np.percentile(v, [0, 50, 100])) if v else "none")
+                      for part, v in ratios.items()))
     sys.exit(0 if ok else 1)
 
 

@@ -63,6 +63,7 @@ pub fn run(
             degradation_cost_eur: Option<f64>,
             idle_degradation_eur: Option<f64>,
             schedule_wear_eur: Option<f64>,
+            cycling_degradation_eur: Option<f64>,
             wear_eur_per_kwh: Option<f64>,
             max_simultaneous_kw: Option<f64>,
             objective_eur: Option<f64>,
@@ -76,6 +77,7 @@ pub fn run(
                 degradation_cost_eur: r.schedule.as_ref().map(|s| s.degradation_cost_eur),
                 idle_degradation_eur: r.schedule.as_ref().map(|s| s.idle_degradation_eur),
                 schedule_wear_eur: r.schedule.as_ref().map(|s| s.schedule_wear_eur),
+                cycling_degradation_eur: r.schedule.as_ref().map(|s| s.cycling_degradation_eur),
                 wear_eur_per_kwh: r.schedule.as_ref().map(|s| s.wear_eur_per_kwh),
                 max_simultaneous_kw: r.schedule.as_ref().map(|s| s.max_simultaneous_kw),
                 objective_eur: r.schedule.as_ref().map(|s| s.objective_eur),
@@ -92,7 +94,7 @@ pub fn run(
             eprintln!("{} (row {}): {}: {}", r.id, r.row, r.status, r.reason);
         }
         println!(
-            "{} of {} sessions scheduled in {:.2} s ({:.0} sessions/s); totals: V2G cost {:.2} €, degradation cost {:.2} € (idle {:.2} € + schedule wear {:.2} €), objective {:.2} €",
+            "{} of {} sessions scheduled in {:.2} s ({:.0} sessions/s); totals: V2G cost {:.2} €, degradation cost {:.2} € (idle {:.2} € + schedule wear {:.2} €; calendar {:.2} € + cycling {:.2} €), objective {:.2} €",
             totals.scheduled,
             totals.sessions,
             seconds,
@@ -101,6 +103,8 @@ pub fn run(
             totals.degradation_cost_eur,
             totals.idle_degradation_eur,
             totals.schedule_wear_eur,
+            totals.degradation_cost_eur - totals.cycling_degradation_eur,
+            totals.cycling_degradation_eur,
             totals.objective_eur
         );
         println!("{} and {}", out.display(), profiles_path(out).display());

@@ -35,6 +35,7 @@ fn schedule_table(s: &Schedule) -> PolarsResult<DataFrame> {
         "discharge_kw" => s.discharge_kw.clone(),
         "energy_pu" => s.energy_pu[1..].to_vec(),
         "fade" => s.fade.clone(),
+        "calendar_fade" => s.calendar_fade.clone(),
     )
 }
 
@@ -66,7 +67,8 @@ pub fn write_outputs(out: &Path, session: &Session, s: &Schedule) -> Result<()> 
     )
 }
 
-/// θ2 split into the calendar ageing of the idle session and the schedule's own wear.
+/// θ2 split into the calendar ageing of the idle session and the schedule's own wear, and
+/// that wear into what its states of charge add to calendar ageing and its cycling.
 pub fn wear_line(s: &Schedule) -> String {
     let per_kwh = if s.wear_eur_per_kwh.is_finite() {
         format!(
@@ -77,8 +79,14 @@ pub fn wear_line(s: &Schedule) -> String {
         "no energy throughput".to_string()
     };
     format!(
-        "degradation {:.4} € = idle (calendar ageing at zero power) {:.4} € + schedule wear {:.4} € ({per_kwh})",
-        s.degradation_cost_eur, s.idle_degradation_eur, s.schedule_wear_eur
+        "degradation {:.4} € = idle (calendar ageing at zero power) {:.4} € + schedule wear {:.4} € ({per_kwh})\n\
+         schedule wear {:.4} € = calendar ageing of its states of charge {:+.4} € + cycling {:.4} €",
+        s.degradation_cost_eur,
+        s.idle_degradation_eur,
+        s.schedule_wear_eur,
+        s.schedule_wear_eur,
+        s.calendar_degradation_eur - s.idle_degradation_eur,
+        s.cycling_degradation_eur
     )
 }
 

@@ -20,6 +20,7 @@ fn table(rows: &[&TradeoffRow]) -> PolarsResult<DataFrame> {
         "degradation_cost_eur" => rows.iter().map(|r| r.degradation_cost_eur).collect::<Vec<_>>(),
         "idle_degradation_eur" => rows.iter().map(|r| r.idle_degradation_eur).collect::<Vec<_>>(),
         "schedule_wear_eur" => rows.iter().map(|r| r.schedule_wear_eur).collect::<Vec<_>>(),
+        "cycling_degradation_eur" => rows.iter().map(|r| r.cycling_degradation_eur).collect::<Vec<_>>(),
         "wear_eur_per_kwh" => rows.iter().map(|r| r.wear_eur_per_kwh).collect::<Vec<_>>(),
         "max_simultaneous_kw" => rows.iter().map(|r| r.max_simultaneous_kw).collect::<Vec<_>>(),
         "objective_eur" => rows.iter().map(|r| r.objective_eur).collect::<Vec<_>>(),
@@ -88,6 +89,7 @@ pub fn run(
                     format!("{:.4}", r.v2g_cost_eur),
                     format!("{:.4}", r.degradation_cost_eur),
                     format!("{:.4}", r.schedule_wear_eur),
+                    format!("{:.4}", r.cycling_degradation_eur),
                     if r.wear_eur_per_kwh.is_finite() {
                         format!("{:.4}", r.wear_eur_per_kwh)
                     } else {
@@ -108,6 +110,7 @@ pub fn run(
                     "θ1 V2G €",
                     "θ2 degradation €",
                     "schedule wear €",
+                    "of it cycling €",
                     "wear €/kWh",
                     "J €",
                     "iterations",
@@ -119,7 +122,7 @@ pub fn run(
         );
         if let Some(first) = result.curve.first() {
             println!(
-                "idle degradation (calendar ageing at zero power, every row): {:.4} €; reference rows show J at the session's ρ = {:.2}",
+                "idle degradation (calendar ageing at zero power, every row): {:.4} €; the rest of each schedule's wear is the calendar ageing its states of charge add; reference rows show J at the session's ρ = {:.2}",
                 first.idle_degradation_eur, session.file.rho
             );
         }

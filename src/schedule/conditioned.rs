@@ -225,6 +225,20 @@ impl<'a> Conditioned<'a> {
         self.costs(x, &calendar, &cycling, depth)
     }
 
+    /// The calendar part of each interval's fade, A·exp(κ·s)·dt (fraction of Q₀), and its
+    /// share of θ2 (€): the ageing the schedule's states of charge and temperatures cause
+    /// whatever the current. The rest of θ2 is the cycling part (and the window fade).
+    pub fn calendar(&self, x: &[f64]) -> (Vec<f64>, f64) {
+        let fade: Vec<f64> = self
+            .path(x)
+            .1
+            .iter()
+            .map(|cal| self.fade_per_output * cal)
+            .collect();
+        let eur = self.fade_price_eur * fade.iter().sum::<f64>();
+        (fade, eur)
+    }
+
     /// θ1, θ2 and the fade per interval from calₜ, g(cₜ) and the total depth fade.
     fn costs(
         &self,

@@ -17,6 +17,7 @@ pub struct Totals {
     pub degradation_cost_eur: f64,
     pub idle_degradation_eur: f64,
     pub schedule_wear_eur: f64,
+    pub cycling_degradation_eur: f64,
     pub objective_eur: f64,
     pub seconds: f64,
     pub sessions_per_second: f64,
@@ -34,6 +35,7 @@ impl Totals {
             degradation_cost_eur: done.iter().map(|s| s.degradation_cost_eur).sum(),
             idle_degradation_eur: done.iter().map(|s| s.idle_degradation_eur).sum(),
             schedule_wear_eur: done.iter().map(|s| s.schedule_wear_eur).sum(),
+            cycling_degradation_eur: done.iter().map(|s| s.cycling_degradation_eur).sum(),
             objective_eur: done.iter().map(|s| s.objective_eur).sum(),
             seconds,
             sessions_per_second: results.len() as f64 / seconds.max(1e-9),
@@ -54,6 +56,7 @@ pub fn results_frame(results: &[FleetResult], totals: Option<&Totals>) -> Polars
     let mut degradation = pick(&|s| s.degradation_cost_eur);
     let mut idle = pick(&|s| s.idle_degradation_eur);
     let mut wear = pick(&|s| s.schedule_wear_eur);
+    let mut cycling = pick(&|s| s.cycling_degradation_eur);
     let mut wear_per_kwh = pick(&|s| s.wear_eur_per_kwh);
     let mut simultaneous = pick(&|s| s.max_simultaneous_kw);
     let mut warnings: Vec<String> = results
@@ -80,6 +83,7 @@ pub fn results_frame(results: &[FleetResult], totals: Option<&Totals>) -> Polars
         degradation.push(Some(totals.degradation_cost_eur));
         idle.push(Some(totals.idle_degradation_eur));
         wear.push(Some(totals.schedule_wear_eur));
+        cycling.push(Some(totals.cycling_degradation_eur));
         objective.push(Some(totals.objective_eur));
         for column in [
             &mut wear_per_kwh,
@@ -100,6 +104,7 @@ pub fn results_frame(results: &[FleetResult], totals: Option<&Totals>) -> Polars
         "degradation_cost_eur" => degradation,
         "idle_degradation_eur" => idle,
         "schedule_wear_eur" => wear,
+        "cycling_degradation_eur" => cycling,
         "wear_eur_per_kwh" => wear_per_kwh,
         "max_simultaneous_kw" => simultaneous,
         "objective_eur" => objective,

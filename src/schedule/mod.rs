@@ -83,6 +83,9 @@ pub struct Schedule {
     pub energy_pu: Vec<f64>,
     /// Relative capacity fade of each interval by the rate terms (fraction of Q₀).
     pub fade: Vec<f64>,
+    /// The calendar part of each interval's `fade` (fraction of Q₀): the ageing its state of
+    /// charge and temperature cause; `fade` minus it is the cycling part.
+    pub calendar_fade: Vec<f64>,
     /// Depth fade of each 24-h window from the session's start (fraction of Q₀; empty for
     /// a model without a depth term): θ2 = γ·capacity·(Σ fade + Σ depth_fade).
     pub depth_fade: Vec<f64>,
@@ -99,6 +102,12 @@ pub struct Schedule {
     pub idle_degradation_eur: f64,
     /// θ2 minus the idle part: the wear this schedule adds, €.
     pub schedule_wear_eur: f64,
+    /// θ2's calendar part, €: with the state of charge as an input it differs from the idle
+    /// part by what the schedule's states of charge add (or save) over resting at e₀.
+    pub calendar_degradation_eur: f64,
+    /// θ2's cycling part (the rate terms' cycling and the window fade), €:
+    /// θ2 = calendar + cycling, and schedule wear = (calendar − idle) + cycling.
+    pub cycling_degradation_eur: f64,
     /// Schedule wear per kWh of energy throughput Σ|Pₜ|·dt (NaN/null when nothing flows).
     pub wear_eur_per_kwh: f64,
     /// Σ(P⁺ₜ + P⁻ₜ)·dt, kWh at the charger.
@@ -353,6 +362,7 @@ pub fn describe(prepared: &Prepared, x: Vec<f64>) -> Schedule {
     let bounds = &prepared.bounds;
     let (costs, fade): (Costs, Vec<f64>) = prepared.objective.evaluate(&x);
     let (depth_fade, depth) = prepared.objective.windows(&x);
+    let (calendar_fade, calendar_degradation_eur) = prepared.objective.calendar(&x);
     let throughput_kwh: f64 = x.iter().map(|p| p.abs() * session.file.dt_h).sum();
     let (charge, discharge) = bounds.split(&x);
     let schedule_wear_eur = costs.degradation_cost_eur - prepared.idle_degradation_eur;
@@ -368,6 +378,7 @@ pub fn describe(prepared: &Prepared, x: Vec<f64>) -> Schedule {
         import_eur_per_kwh: session.import_eur_per_kwh.clone(),
         export_eur_per_kwh: session.export_eur_per_kwh.clone(),
         fade,
+        calendar_fade,
         depth_fade,
         depth,
         tariff_eur_per_kwh: session.tariff_eur_per_kwh.clone(),
@@ -376,6 +387,8 @@ pub fn describe(prepared: &Prepared, x: Vec<f64>) -> Schedule {
         degradation_cost_eur: costs.degradation_cost_eur,
         idle_degradation_eur: prepared.idle_degradation_eur,
         schedule_wear_eur,
+        calendar_degradation_eur,
+        cycling_degradation_eur: costs.degradation_cost_eur - calendar_degradation_eur,
         wear_eur_per_kwh: if throughput_kwh > 1e-9 {
             schedule_wear_eur / throughput_kwh
         } else {

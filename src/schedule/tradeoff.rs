@@ -18,6 +18,8 @@ pub struct TradeoffRow {
     pub degradation_cost_eur: f64,
     pub idle_degradation_eur: f64,
     pub schedule_wear_eur: f64,
+    /// θ2's cycling part ([`Schedule::cycling_degradation_eur`]).
+    pub cycling_degradation_eur: f64,
     pub wear_eur_per_kwh: f64,
     pub max_simultaneous_kw: f64,
     /// J at the row's ρ (curve) or at the session's ρ (references).
@@ -36,6 +38,7 @@ impl TradeoffRow {
             degradation_cost_eur: s.degradation_cost_eur,
             idle_degradation_eur: s.idle_degradation_eur,
             schedule_wear_eur: s.schedule_wear_eur,
+            cycling_degradation_eur: s.cycling_degradation_eur,
             wear_eur_per_kwh: s.wear_eur_per_kwh,
             max_simultaneous_kw: s.max_simultaneous_kw,
             objective_eur: s.objective_eur,
