@@ -65,6 +65,13 @@ fn the_state_carries_over_from_day_to_day() {
                     >= d.before.efc + profile.driven_kwh(d.date) / (2.0 * f.capacity_kwh) - 1e-12
             );
             let fade = (d.wear_eur + d.unplugged_wear_eur) / (f.gamma_eur_per_kwh * start_capacity);
+            // The cycling part (session and driving) is positive on a day that drives and
+            // less than all the day's wear, whose rest is calendar ageing.
+            assert!(profile.driven_kwh(d.date) > 0.0);
+            assert!(
+                d.cycling_wear_eur > 0.0 && d.cycling_wear_eur < d.wear_eur + d.unplugged_wear_eur,
+                "{d:?}"
+            );
             assert!((d.before.state_of_health - next.before.state_of_health - fade).abs() < 1e-12);
             assert!((d.capacity_kwh - next.before.state_of_health * f.capacity_kwh).abs() < 1e-9);
             // The energy left at departure, in kWh, is what the next day starts from; the
@@ -188,6 +195,7 @@ fn a_week_writes_days_months_plots_and_one_json_object() {
             "wear_eur",
             "idle_degradation_eur",
             "schedule_wear_eur",
+            "cycling_wear_eur",
             "capacity_lost_pct",
             "throughput_kwh",
             "infeasible_days",

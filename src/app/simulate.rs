@@ -157,7 +157,7 @@ pub fn run(
         policies.len()
     );
     println!(
-        "{:<14} {:>10} {:>10} {:>9} {:>9} {:>9} {:>10} {:>9} {:>11} {:>10} {:>10}",
+        "{:<14} {:>10} {:>10} {:>9} {:>9} {:>9} {:>10} {:>10} {:>9} {:>11} {:>10} {:>10}",
         "policy",
         "net €",
         "revenue €",
@@ -165,6 +165,7 @@ pub fn run(
         "idle €",
         "sched. €",
         "unplug. €",
+        "cycling €",
         "lost %",
         "through kWh",
         "flagged d",
@@ -172,7 +173,7 @@ pub fn run(
     );
     for p in &table {
         println!(
-            "{:<14} {:>10.2} {:>10.2} {:>9.2} {:>9.2} {:>9.2} {:>10.2} {:>9.3} {:>11.0} {:>10} {:>10}",
+            "{:<14} {:>10.2} {:>10.2} {:>9.2} {:>9.2} {:>9.2} {:>10.2} {:>10.2} {:>9.3} {:>11.0} {:>10} {:>10}",
             p.name,
             p.net_cost_eur,
             p.v2g_revenue_eur,
@@ -180,6 +181,7 @@ pub fn run(
             p.idle_degradation_eur,
             p.schedule_wear_eur,
             p.unplugged_wear_eur,
+            p.cycling_wear_eur,
             p.capacity_lost_pct,
             p.throughput_kwh,
             p.infeasible_days,

@@ -18,6 +18,9 @@ pub struct PolicyYear {
     pub schedule_wear_eur: f64,
     /// The driving and unplugged hours' fade priced at γ, €.
     pub unplugged_wear_eur: f64,
+    /// The cycling part of all that wear (sessions and driving), €; the rest is calendar
+    /// ageing.
+    pub cycling_wear_eur: f64,
     /// Capacity lost over the year, % of the nominal capacity (sessions, driving, parking).
     pub capacity_lost_pct: f64,
     pub throughput_kwh: f64,
@@ -42,6 +45,7 @@ pub fn annual(policies: &[Vec<Day>], start_soh: f64) -> Vec<PolicyYear> {
                 idle_degradation_eur: sum(|d| d.idle_degradation_eur),
                 schedule_wear_eur: sum(|d| d.schedule_wear_eur),
                 unplugged_wear_eur: sum(|d| d.unplugged_wear_eur),
+                cycling_wear_eur: sum(|d| d.cycling_wear_eur),
                 capacity_lost_pct: 100.0 * (start_soh - last.state_of_health),
                 throughput_kwh: sum(|d| d.throughput_kwh),
                 infeasible_days: days.iter().filter(|d| d.flagged.is_some()).count(),
@@ -76,6 +80,7 @@ pub fn days_table(policies: &[Vec<Day>]) -> PolarsResult<DataFrame> {
         "idle_degradation_eur" => col(|d| d.idle_degradation_eur),
         "schedule_wear_eur" => col(|d| d.schedule_wear_eur),
         "unplugged_wear_eur" => col(|d| d.unplugged_wear_eur),
+        "cycling_wear_eur" => col(|d| d.cycling_wear_eur),
         "throughput_kwh" => col(|d| d.throughput_kwh),
         "capacity_kwh" => col(|d| d.capacity_kwh),
         "state_of_health" => col(|d| d.state_of_health),
@@ -96,6 +101,7 @@ pub fn months_table(days: &DataFrame) -> PolarsResult<DataFrame> {
         "idle_degradation_eur",
         "schedule_wear_eur",
         "unplugged_wear_eur",
+        "cycling_wear_eur",
         "throughput_kwh",
     ];
     // The eager aggregation: polars' lazy engine would pull its async runtime into the build.

@@ -108,6 +108,9 @@ pub struct Day {
     pub schedule_wear_eur: f64,
     /// The fade of the driving and the unplugged hours priced at γ, €.
     pub unplugged_wear_eur: f64,
+    /// The cycling part of the session's and the driving's wear, €: the rest of
+    /// `wear_eur + unplugged_wear_eur` is calendar ageing.
+    pub cycling_wear_eur: f64,
     pub throughput_kwh: f64,
     /// After the day.
     pub capacity_kwh: f64,
@@ -350,6 +353,7 @@ fn run_day(
         idle_degradation_eur: 0.0,
         schedule_wear_eur: 0.0,
         unplugged_wear_eur: 0.0,
+        cycling_wear_eur: 0.0,
         throughput_kwh: 0.0,
         capacity_kwh: capacity,
         state_of_health: battery.state_of_health,
@@ -405,6 +409,7 @@ fn run_day(
         day.wear_eur = schedule.degradation_cost_eur;
         day.idle_degradation_eur = schedule.idle_degradation_eur;
         day.schedule_wear_eur = schedule.schedule_wear_eur;
+        day.cycling_wear_eur = schedule.cycling_degradation_eur;
         day.throughput_kwh = schedule.throughput_kwh;
         day.e_final = schedule.energy_pu.last().copied().unwrap_or(e0);
         day.warnings = schedule.warnings.clone();
@@ -439,10 +444,13 @@ fn run_day(
     };
     let soc = 0.5 * (departure_level.min(1.0) + e0);
     let drive_rate = -driven / (capacity * driving_h.max(1e-9));
-    let unplugged_fade = driving_h * evaluator.parts(&state, soc, drive_rate).total_per_h()
+    let driving = evaluator.parts(&state, soc, drive_rate);
+    let unplugged_fade = driving_h * driving.total_per_h()
         + (unplugged_h - driving_h) * evaluator.parts(&state, soc, 0.0).total_per_h();
     // Priced as the session's θ2: γ × the day's capacity × the fade.
-    day.unplugged_wear_eur = f.gamma_eur_per_kwh * capacity * unplugged_fade;
+    let price = f.gamma_eur_per_kwh * capacity;
+    day.unplugged_wear_eur = price * unplugged_fade;
+    day.cycling_wear_eur += price * driving_h * driving.cycling_per_h;
 
     battery.age_days += 1.0;
     battery.efc += moved_kwh / (2.0 * f.capacity_kwh);
