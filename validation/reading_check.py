@@ -23,22 +23,20 @@ import os
 import warnings
 
 import numpy as np
-import scipy.io
 
 from generator_windows import edges, record, replay, state_of_charge
 
 warnings.filterwarnings("ignore", module="blast")
 
 
-def reference_temperatures(path):
-    """Time-weighted mean cell temperature (°C) of each reference discharge."""
-    steps = scipy.io.loadmat(path, squeeze_me=True, struct_as_record=False)["data"].step
+def reference_temperatures(t, temperature, step, starts):
+    """Time-weighted mean cell temperature (°C) of each reference discharge, from the samples
+    `record` returned: the step holding the last sample at each reference's start (a step
+    that ends there comes first, as `record` keeps the steps' order)."""
     means = []
-    for step in steps:
-        if step.comment == "reference discharge":
-            t = np.atleast_1d(step.time).astype(float)
-            temperature = np.atleast_1d(step.temperature).astype(float)
-            means.append(np.trapz(temperature, t) / (t[-1] - t[0]))
+    for start in starts:
+        inside = step == step[np.searchsorted(t, start, side="right") - 1]
+        means.append(np.trapz(temperature[inside], t[inside]) / (t[inside][-1] - t[inside][0]))
     return np.array(means)
 
 
@@ -58,7 +56,7 @@ def main():
         generator = replay(t, soc, temperature, edges("day", t, step, starts), starts,
                            args.model, args.degradation_scalar)
         n = len(generator)
-        measured, reading = capacities[:n], reference_temperatures(path)[:n]
+        measured, reading = capacities[:n], reference_temperatures(t, temperature, step, starts)[:n]
         one = np.ones(n)
         residuals, coefficients = [], []
         for columns in ([generator, one], [generator, reading, one]):
