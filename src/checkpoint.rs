@@ -190,6 +190,7 @@ pub fn fade_net_config(model: &ModelConfig, n_x: usize) -> FadeNetConfig {
         scale_width: model.scale_width(),
         soc: model.optional_inputs().soc,
         depth: model.depth_wear(),
+        depth_law: model.depth_law,
     }
 }
 

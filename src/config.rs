@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::data::usage::Binning;
+use crate::model::DepthLaw;
 
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
@@ -181,6 +182,9 @@ pub struct ModelConfig {
     /// (throughput, non-convex), `soc` (state of charge, convex in the calendar part) and
     /// `depth` (each day's swing of the state of charge, convex; needs `efc`) if listed.
     pub inputs: Vec<String>,
+    /// The window term's depth law, held instead of trained (needs `depth` among the inputs).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub depth_law: Option<DepthLaw>,
 }
 
 /// Every input a model may take, in the order they are listed.
@@ -199,6 +203,7 @@ impl Default for ModelConfig {
                 .filter(|i| **i != "depth")
                 .map(|s| s.to_string())
                 .collect(),
+            depth_law: None,
         }
     }
 }
@@ -356,6 +361,29 @@ impl TrainConfig {
                 format!("{inputs:?}"),
                 "add efc: the depth term scales with the cycling factor B(efc), which needs the throughput input",
             ));
+        }
+        if let Some(law) = self.model.depth_law {
+            if !self.model.depth_wear() {
+                return Err(invalid(
+                    "model.depth_law",
+                    format!("{law:?}"),
+                    "add depth to model.inputs (the law shapes the window term) or remove the key",
+                ));
+            }
+            if !(law.exponent.is_finite() && law.exponent >= 1.0) {
+                return Err(invalid(
+                    "model.depth_law.exponent",
+                    law.exponent.to_string(),
+                    "at least 1 (below it the window term is not convex), e.g. 2.4",
+                ));
+            }
+            if !(law.depth_weight.is_finite() && law.depth_weight > 0.0) {
+                return Err(invalid(
+                    "model.depth_law.depth_weight",
+                    law.depth_weight.to_string(),
+                    "a positive weight of the depth beside the charge moved, e.g. 3.6",
+                ));
+            }
         }
         match self.model.scale_width {
             Some(0) => {

@@ -162,3 +162,94 @@ fn the_window_term_needs_the_throughput_input() {
     common::assert_input_error(&out, &["model.inputs", "add efc"]);
     assert!(!dir.path().join("ckpt").exists());
 }
+
+/// The test config with the window term and `law` (TOML) after its inputs.
+fn config_with_depth_law(dir: &Path, law: &str) -> PathBuf {
+    let config = common::test_config(dir);
+    let text = std::fs::read_to_string(&config).unwrap();
+    let inputs_end = text
+        .find("\"c_rate\"]")
+        .expect("the test config lists its inputs")
+        + 9;
+    let with_law = format!(
+        "{}\ndepth_law = {law}{}",
+        &text[..inputs_end],
+        &text[inputs_end..]
+    )
+    .replace("\"soc\", \"c_rate\"", "\"soc\", \"depth\", \"c_rate\"");
+    std::fs::write(&config, with_law).unwrap();
+    config
+}
+
+#[test]
+fn a_held_depth_law_is_what_training_ends_with_and_what_export_reports() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = config_with_depth_law(dir.path(), "{ exponent = 2.432, depth_weight = 3.568 }");
+    let out = common::v2g(
+        dir.path(),
+        &["train", "--config", config.to_str().unwrap(), "--quiet"],
+    );
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let weights = |checkpoint: &Path| -> serde_json::Value {
+        let path = dir.path().join("weights.json");
+        let out = common::v2g(
+            dir.path(),
+            &[
+                "export",
+                "--checkpoint",
+                checkpoint.to_str().unwrap(),
+                "--out",
+                path.to_str().unwrap(),
+            ],
+        );
+        assert!(out.status.success(), "{}", common::stderr(&out));
+        let text = std::fs::read_to_string(&path).unwrap();
+        serde_json::from_str::<serde_json::Value>(&text).unwrap()["depth"].clone()
+    };
+    let held = weights(&dir.path().join("ckpt"));
+    // Held in f32 parameters: within their rounding of the configured values.
+    let gamma = held["gamma"].as_f64().unwrap();
+    let kappa = held["kappa"].as_f64().unwrap();
+    assert!((gamma - 2.432).abs() < 1e-5, "γ = {gamma}");
+    assert!((kappa - 3.568).abs() < 1e-5, "κ = {kappa}");
+    // β is still trained: it leaves its start of 24·e⁻⁴ h.
+    let beta = held["beta"].as_f64().unwrap();
+    assert!((beta - 24.0 * (-4.0f64).exp()).abs() > 1e-3, "β = {beta}");
+    // Free, training moves γ and κ from their start (1 + ln 2, 1).
+    let free = weights(depth_checkpoint());
+    let moved = (free["gamma"].as_f64().unwrap() - (1.0 + 2f64.ln())).abs()
+        + (free["kappa"].as_f64().unwrap() - 1.0).abs();
+    assert!(moved > 1e-3, "{free}");
+}
+
+#[test]
+fn a_depth_law_is_checked_and_needs_the_window_term() {
+    for (law, depth, expected) in [
+        (
+            "{ exponent = 2.4, depth_weight = 3.6 }",
+            false,
+            ["model.depth_law", "add depth to model.inputs"],
+        ),
+        (
+            "{ exponent = 0.5, depth_weight = 3.6 }",
+            true,
+            ["model.depth_law.exponent", "at least 1"],
+        ),
+        (
+            "{ exponent = 2.4, depth_weight = 0.0 }",
+            true,
+            ["model.depth_law.depth_weight", "a positive weight"],
+        ),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let config = config_with_depth_law(dir.path(), law);
+        if !depth {
+            let text = std::fs::read_to_string(&config).unwrap();
+            std::fs::write(&config, text.replace("\"depth\", ", "")).unwrap();
+        }
+        let out = common::v2g(dir.path(), &["train", "--config", config.to_str().unwrap()]);
+        assert_eq!(out.status.code(), Some(2), "{law}");
+        common::assert_input_error(&out, &expected);
+        assert!(!dir.path().join("ckpt").exists());
+    }
+}

@@ -85,6 +85,7 @@ use burn::module::{Module, Param};
 use burn::nn::Initializer;
 use burn::tensor::activation::softplus;
 use burn::tensor::{Device, Int, Tensor, TensorData};
+use serde::{Deserialize, Serialize};
 
 use super::fade::{TensorReadError, scalar};
 use super::floor::{FLOOR_SOFTNESS, hinge as hinge_at};
@@ -107,6 +108,25 @@ pub struct FadeNetConfig {
     pub soc: bool,
     /// Whether each window's charge moved and depth add wear (β, γ, κ).
     pub depth: bool,
+    /// γ and κ held at these values instead of trained (only with `depth`).
+    pub depth_law: Option<DepthLaw>,
+}
+
+/// The window term's depth law held from outside the capacity data: γ, the growth of a
+/// cycle's wear with its depth (one cycle down by D and back wears ∝ ((2 + κ)·D + ε)^γ,
+/// so γ is the exponent of a cycle-life curve N(D) ∝ D^−γ), and κ, the weight of the depth
+/// beside the charge moved (it sets what charging alone costs against a cycle).
+///
+/// Why: capacity records of EV use tell the depth of the days' cycling apart from their
+/// charge moved and rate only weakly (README, "The window term"); a cell's cycle-ageing
+/// tests over depths of discharge fix it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DepthLaw {
+    /// γ ≥ 1.
+    pub exponent: f64,
+    /// κ > 0.
+    pub depth_weight: f64,
 }
 
 /// The terms of the calendar and the cycling scale over x = (age, temperature, efc).
@@ -142,9 +162,14 @@ pub fn scale_terms(n_x: usize) -> (Vec<TermSpec>, Vec<TermSpec>) {
 /// cycles and training stalls: 5.0e-3 training loss against 6.6e-4 on the default data.
 const DEPTH_START: f32 = -4.0;
 
-/// The initial (θ_β, θ_γ, θ_κ): β ≈ 0.44 h, γ = 1 + ln 2, κ = 1.
-fn depth_start(device: &Device) -> Param<Tensor<1>> {
-    let start = TensorData::new(vec![DEPTH_START, 0.0, 0.0], [3]);
+/// The initial (θ_β, θ_γ, θ_κ): β ≈ 0.44 h and, unless the law is held, γ = 1 + ln 2, κ = 1.
+fn depth_start(law: Option<DepthLaw>, device: &Device) -> Param<Tensor<1>> {
+    let (theta_gamma, theta_kappa) = law.map_or((0.0, 0.0), |law| {
+        // The inverse of γ = 1 + softplus(θ): θ = ln(e^(γ − 1) − 1) (ln of expm1).
+        let theta_gamma = (law.exponent - 1.0).exp_m1().ln();
+        (theta_gamma as f32, law.depth_weight.ln() as f32)
+    });
+    let start = TensorData::new(vec![DEPTH_START, theta_gamma, theta_kappa], [3]);
     Param::from_tensor(Tensor::from_data(start, device))
 }
 
@@ -161,6 +186,8 @@ pub struct FadeNet {
     /// (θ_β, θ_γ, θ_κ) of β = DEPTH_HOURS·exp(θ_β), γ = 1 + softplus(θ_γ) and κ = exp(θ_κ),
     /// present when the depth of cycling is an input.
     depth: Option<Param<Tensor<1>>>,
+    /// Whether θ_γ and θ_κ are held ([`DepthLaw`]): no gradient reaches them.
+    depth_law_held: bool,
 }
 
 /// Normalised inputs of a batch.
@@ -211,7 +238,8 @@ impl FadeNetConfig {
             cycling_scale: additive_scale(&cycling_terms, self.scale_width, device),
             throughput: Initializer::Zeros.init_with([1], Some(1), Some(1), device),
             cycling: convex.init(device),
-            depth: self.depth.then(|| depth_start(device)),
+            depth: self.depth.then(|| depth_start(self.depth_law, device)),
+            depth_law_held: self.depth_law.is_some(),
         }
     }
 }
@@ -295,8 +323,12 @@ impl FadeNet {
     ) -> Option<Tensor<2>> {
         let theta = self.depth.as_ref()?.val();
         let beta = (theta.clone().narrow(0, 0, 1).exp() * DEPTH_HOURS).reshape([1, 1]);
-        let gamma = (softplus(theta.clone().narrow(0, 1, 1), 1.0) + 1.0).reshape([1, 1]);
-        let kappa = theta.narrow(0, 2, 1).exp().reshape([1, 1]);
+        let mut law = theta.narrow(0, 1, 2);
+        if self.depth_law_held {
+            law = law.detach();
+        }
+        let gamma = (softplus(law.clone().narrow(0, 0, 1), 1.0) + 1.0).reshape([1, 1]);
+        let kappa = law.narrow(0, 1, 1).exp().reshape([1, 1]);
         let eps = DEPTH_SMOOTHING;
         let u = moved + depth * kappa + eps;
         // (u + ε)^γ − ε^γ as exp(γ·ln(u + ε)) − exp(γ·ln ε): differentiable in γ.

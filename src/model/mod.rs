@@ -17,6 +17,6 @@ pub mod scale;
 pub mod weights;
 
 pub use fade::{Conditions, FadeModel, RateNet};
-pub use fade_net::{DistinctRates, FadeNet, FadeNetConfig, NetInput, StateScales};
+pub use fade_net::{DepthLaw, DistinctRates, FadeNet, FadeNetConfig, NetInput, StateScales};
 pub use normalization::{Normalization, OptionalInputs};
 pub use picnn::{Picnn, PicnnConfig};
