@@ -14,9 +14,13 @@ fade, forms that share v2g's cycling scale B(efc) = exp(b + p·ln(1 + efc)):
 and prints each fit's relative error and what it prices, relative to the product, for one
 excursion of depth D that moves k·D (k = 1: charging only, 2: one cycle, 4: two cycles).
 
-Usage (outside CI): .venv/bin/python validation/window_fit.py
+Usage (outside CI): .venv/bin/python validation/window_fit.py [--model CLASS]
+
+`--model` fits another BLAST-Lite cell model (default: the shipped cells'); the window fit's
+last two parameters are the κ and γ of that cell's `[model] depth_law`.
 """
 
+import argparse
 import os
 import sys
 
@@ -24,25 +28,25 @@ import numpy as np
 from scipy.optimize import least_squares
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from blast_check import DAY, ev_day, new_cell, reference_day  # noqa: E402
+from blast_check import CELL_MODEL, DAY, ev_day, loss_parts, new_cell, reference_day  # noqa: E402
 
 EPS = 0.01  # v2g's DEPTH_SMOOTHING
 HISTORIES = ((10, 1, 1), (15, 3, 2), (22, 0, 3), (28, 2, 4))  # (base °C, V2G h, seed)
 
 
-def days():
+def days(model):
     rows = []
     for base_c, v2g_hours, seed in HISTORIES:
-        cell, rng, soc, efc = new_cell(), np.random.default_rng(seed), 0.85, 0.0
+        cell, rng, soc, efc = new_cell(model), np.random.default_rng(seed), 0.85, 0.0
         for day in range(400):
             if day % 14 == 0:
                 t, s, temp = reference_day(day, base_c, soc)
             else:
                 t, s, temp = ev_day(day, base_c, v2g_hours, rng, soc)
-            before = cell.states["qLoss_EFC"][-1]
+            before = loss_parts(cell)[2]
             cell.update_battery_state(day * DAY + t, s, temp)
             moved = np.sum(np.abs(np.diff(s)))
-            rows.append((efc, s.max() - s.min(), moved, cell.states["qLoss_EFC"][-1] - before))
+            rows.append((efc, s.max() - s.min(), moved, loss_parts(cell)[2] - before))
             efc += moved / 2
             soc = s[-1]
     rows = np.array(rows)
@@ -72,7 +76,9 @@ def forms():
 
 
 def main():
-    efc, depth, moved, fade = days().T
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--model", default=CELL_MODEL, help="BLAST-Lite cell model class")
+    efc, depth, moved, fade = days(parser.parse_args().model).T
     print(f"{len(fade)} days (simulated): depth {depth.min():.2f}-{depth.max():.2f}, "
           f"charge moved {moved.min():.2f}-{moved.max():.2f}\n")
     fitted = {}
