@@ -183,9 +183,14 @@ fn brief(reason: &str) -> String {
     }
 }
 
-pub fn fade_net_config(model: &ModelConfig, n_x: usize) -> FadeNetConfig {
+pub fn fade_net_config(model: &ModelConfig, norm: &Normalization) -> FadeNetConfig {
     FadeNetConfig {
-        n_x,
+        n_x: norm.n_x(),
+        // The exponent in raw units is the slope in ln(1 + efc) over its standard deviation.
+        cycling_slope: model
+            .efc_exponent
+            .zip(norm.efc.as_ref())
+            .map(|(exponent, efc)| exponent * efc.std),
         hidden: model.hidden.clone(),
         scale_width: model.scale_width(),
         soc: model.optional_inputs().soc,
@@ -234,7 +239,7 @@ impl Checkpoint {
         }
         let hidden = &config.model.hidden;
         let net = load_weights(
-            fade_net_config(&config.model, norm.n_x()).init(device),
+            fade_net_config(&config.model, &norm).init(device),
             &dir.join(WEIGHTS),
             hidden,
         )?;

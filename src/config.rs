@@ -185,6 +185,10 @@ pub struct ModelConfig {
     /// The window term's depth law, held instead of trained (needs `depth` among the inputs).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub depth_law: Option<DepthLaw>,
+    /// p′ of the cycling rate ∝ (1 + efc)^p′, held instead of trained (needs `efc`): from a
+    /// cell's cycle-ageing tests, whose fade grows as EFCᵖ (p′ = p − 1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub efc_exponent: Option<f64>,
 }
 
 /// Every input a model may take, in the order they are listed.
@@ -204,6 +208,7 @@ impl Default for ModelConfig {
                 .map(|s| s.to_string())
                 .collect(),
             depth_law: None,
+            efc_exponent: None,
         }
     }
 }
@@ -382,6 +387,22 @@ impl TrainConfig {
                     "model.depth_law.depth_weight",
                     law.depth_weight.to_string(),
                     "a positive weight of the depth beside the charge moved, e.g. 3.6",
+                ));
+            }
+        }
+        if let Some(exponent) = self.model.efc_exponent {
+            if !self.model.optional_inputs().efc {
+                return Err(invalid(
+                    "model.efc_exponent",
+                    exponent.to_string(),
+                    "add efc to model.inputs (the exponent is the cycling rate's in throughput) or remove the key",
+                ));
+            }
+            if !(exponent.is_finite() && exponent > -1.0 && exponent <= 0.0) {
+                return Err(invalid(
+                    "model.efc_exponent",
+                    exponent.to_string(),
+                    "in (-1, 0]: fade ∝ EFCᵖ with 0 < p ≤ 1 gives p − 1, e.g. -0.3",
                 ));
             }
         }

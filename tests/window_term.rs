@@ -148,6 +148,23 @@ fn rates_lists_the_window_fade_growing_with_depth_and_only_for_such_a_model() {
 }
 
 #[test]
+fn a_held_throughput_law_needs_the_throughput_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = common::test_config(dir.path());
+    let text = std::fs::read_to_string(&config).unwrap();
+    let broken = text.replace(
+        "\"efc\", \"soc\", \"c_rate\"]",
+        "\"soc\", \"c_rate\"]\nefc_exponent = -0.3",
+    );
+    assert_ne!(text, broken, "the test config lists its inputs");
+    std::fs::write(&config, broken).unwrap();
+    let out = common::v2g(dir.path(), &["train", "--config", config.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    common::assert_input_error(&out, &["model.efc_exponent", "add efc to model.inputs"]);
+    assert!(!dir.path().join("ckpt").exists());
+}
+
+#[test]
 fn the_window_term_needs_the_throughput_input() {
     let dir = tempfile::tempdir().unwrap();
     let config = common::test_config(dir.path());
@@ -184,7 +201,10 @@ fn config_with_depth_law(dir: &Path, law: &str) -> PathBuf {
 #[test]
 fn a_held_depth_law_is_what_training_ends_with_and_what_export_reports() {
     let dir = tempfile::tempdir().unwrap();
-    let config = config_with_depth_law(dir.path(), "{ exponent = 2.432, depth_weight = 3.568 }");
+    let config = config_with_depth_law(
+        dir.path(),
+        "{ exponent = 2.432, depth_weight = 3.568 }\nefc_exponent = -0.3",
+    );
     let out = common::v2g(
         dir.path(),
         &["train", "--config", config.to_str().unwrap(), "--quiet"],
@@ -215,6 +235,30 @@ fn a_held_depth_law_is_what_training_ends_with_and_what_export_reports() {
     // β is still trained: it leaves its start of 24·e⁻⁴ h.
     let beta = held["beta"].as_f64().unwrap();
     assert!((beta - 24.0 * (-4.0f64).exp()).abs() > 1e-3, "β = {beta}");
+    // The throughput law as held, in raw units.
+    let out = common::v2g(
+        dir.path(),
+        &[
+            "rates",
+            "--checkpoint",
+            dir.path().join("ckpt").to_str().unwrap(),
+            "--age-days",
+            "200",
+            "--efc",
+            "120",
+            "--celsius",
+            "20",
+            "--json",
+            "--out",
+            dir.path().to_str().unwrap(),
+        ],
+    );
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let rates: serde_json::Value = serde_json::from_str(&common::stdout(&out)).unwrap();
+    let law = rates["power_laws"]["cycling_efc_exponent"]
+        .as_f64()
+        .unwrap();
+    assert!((law + 0.3).abs() < 1e-6, "p′ = {law}");
     // Free, training moves γ and κ from their start (1 + ln 2, 1).
     let free = weights(depth_checkpoint());
     let moved = (free["gamma"].as_f64().unwrap() - (1.0 + 2f64.ln())).abs()
@@ -239,6 +283,11 @@ fn a_depth_law_is_checked_and_needs_the_window_term() {
             "{ exponent = 2.4, depth_weight = 0.0 }",
             true,
             ["model.depth_law.depth_weight", "a positive weight"],
+        ),
+        (
+            "{ exponent = 2.4, depth_weight = 3.6 }\nefc_exponent = -1.5",
+            true,
+            ["model.efc_exponent", "in (-1, 0]"],
         ),
     ] {
         let dir = tempfile::tempdir().unwrap();

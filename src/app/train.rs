@@ -90,7 +90,7 @@ pub fn train_from_config(config: &TrainConfig, progress: bool) -> Result<TrainMe
     let (picnn, baseline) = rayon::join(
         || {
             train(
-                |d, n_x| fade_net_config(&config.model, n_x).init(d),
+                |d, norm| fade_net_config(&config.model, norm).init(d),
                 &train_set,
                 &validate_set,
                 &settings,
@@ -99,7 +99,7 @@ pub fn train_from_config(config: &TrainConfig, progress: bool) -> Result<TrainMe
         },
         || {
             train(
-                |d, n_x| mlp(mlp_inputs(n_x), &config.model.hidden, d),
+                |d, norm| mlp(mlp_inputs(norm.n_x()), &config.model.hidden, d),
                 &train_set,
                 &validate_set,
                 &settings,

@@ -110,6 +110,8 @@ pub struct FadeNetConfig {
     pub depth: bool,
     /// γ and κ held at these values instead of trained (only with `depth`).
     pub depth_law: Option<DepthLaw>,
+    /// The cycling scale's slope in normalised ln(1 + efc), held instead of trained.
+    pub cycling_slope: Option<f64>,
 }
 
 /// The window term's depth law held from outside the capacity data: γ, the growth of a
@@ -235,7 +237,12 @@ impl FadeNetConfig {
             soc_exponent: self
                 .soc
                 .then(|| Initializer::Zeros.init_with([1], Some(1), Some(1), device)),
-            cycling_scale: additive_scale(&cycling_terms, self.scale_width, device),
+            cycling_scale: match self.cycling_slope {
+                Some(slope) => {
+                    additive_scale(&cycling_terms, self.scale_width, device).with_held_slope(slope)
+                }
+                None => additive_scale(&cycling_terms, self.scale_width, device),
+            },
             throughput: Initializer::Zeros.init_with([1], Some(1), Some(1), device),
             cycling: convex.init(device),
             depth: self.depth.then(|| depth_start(self.depth_law, device)),

@@ -63,6 +63,8 @@ pub struct AdditiveScale {
     power_columns: Vec<usize>,
     power_signs: Vec<i8>,
     power: Option<Param<Tensor<2>>>,
+    /// The slopes held instead of ±softplus(θ) (one per linear term), from outside the data.
+    held_slopes: Option<Vec<f64>>,
     /// The output bias `[1]`.
     out_bias: Param<Tensor<1>>,
 }
@@ -95,6 +97,19 @@ pub fn additive_scale(terms: &[TermSpec], width: usize, device: &Device) -> Addi
             .map(|t| if t.trend == Trend::PowerLaw { -1 } else { 1 })
             .collect(),
         out_bias: Initializer::Zeros.init_with([1], Some(1), Some(1), device),
+        held_slopes: None,
+    }
+}
+
+impl AdditiveScale {
+    /// The same scale with every linear term's slope held at `slope` (normalised units): θ
+    /// then receives no gradient.
+    pub fn with_held_slope(self, slope: f64) -> Self {
+        let n = self.power_signs.len();
+        Self {
+            held_slopes: (n > 0).then(|| vec![slope; n]),
+            ..self
+        }
     }
 }
 
@@ -142,9 +157,15 @@ impl AdditiveScale {
     fn slopes(&self) -> Option<Tensor<2>> {
         self.power.as_ref().map(|p| {
             let theta = p.val();
+            let options = (&theta.device(), theta.dtype());
+            if let Some(held) = &self.held_slopes {
+                return Tensor::<2>::from_data(
+                    TensorData::new(held.clone(), [held.len(), 1]),
+                    options,
+                );
+            }
             let signs: Vec<f64> = self.power_signs.iter().map(|&s| f64::from(s)).collect();
             let n = signs.len();
-            let options = (&theta.device(), theta.dtype());
             softplus(theta.clone(), 1.0)
                 * Tensor::<2>::from_data(TensorData::new(signs, [n, 1]), options)
         })

@@ -87,7 +87,7 @@ pub fn total_fade(cells: &[&PreparedCell]) -> f64 {
 /// starts avoids them at a fraction of the cost of full runs. `progress` is called after
 /// every epoch ([`TrainSettings::race_epochs`] + `epochs` calls in all).
 pub fn train<N: RateNet>(
-    init: impl Fn(&Device, usize) -> N,
+    init: impl Fn(&Device, &Normalization) -> N,
     train: &[&PreparedCell],
     validation: &[&PreparedCell],
     settings: &TrainSettings,
@@ -159,7 +159,7 @@ pub fn train<N: RateNet>(
                 .unwrap_or_else(std::sync::PoisonError::into_inner);
             device.seed(seed);
             // Parameters are drawn lazily; renumbering them materialises every one here.
-            crate::model::ids::with_sequential_ids(init(&device, norm.n_x())).project()
+            crate::model::ids::with_sequential_ids(init(&device, &norm)).project()
         };
         let mut run = Run {
             model: FadeModel {
