@@ -51,7 +51,8 @@
 //! ```
 //!
 //! with Θ = ∫|c| dt the charge the window moved and D = max s − min s its swing of the state
-//! of charge ([`crate::data::windows`]). Θ is linear and D convex in the schedule (a max
+//! of charge ([`crate::data::windows`]). γ and κ are trained, or held from a cell's
+//! cycle-ageing tests ([`DepthLaw`]); so may be B's exponent in throughput. Θ is linear and D convex in the schedule (a max
 //! minus a min of affine maps), (u + ε)^γ is convex and non-decreasing for u ≥ 0, so w is
 //! convex in the schedule; it is 0 for a window at rest.
 //!
@@ -237,12 +238,8 @@ impl FadeNetConfig {
             soc_exponent: self
                 .soc
                 .then(|| Initializer::Zeros.init_with([1], Some(1), Some(1), device)),
-            cycling_scale: match self.cycling_slope {
-                Some(slope) => {
-                    additive_scale(&cycling_terms, self.scale_width, device).with_held_slope(slope)
-                }
-                None => additive_scale(&cycling_terms, self.scale_width, device),
-            },
+            cycling_scale: additive_scale(&cycling_terms, self.scale_width, device)
+                .with_held_slope(self.cycling_slope),
             throughput: Initializer::Zeros.init_with([1], Some(1), Some(1), device),
             cycling: convex.init(device),
             depth: self.depth.then(|| depth_start(self.depth_law, device)),

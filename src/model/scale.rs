@@ -102,12 +102,12 @@ pub fn additive_scale(terms: &[TermSpec], width: usize, device: &Device) -> Addi
 }
 
 impl AdditiveScale {
-    /// The same scale with every linear term's slope held at `slope` (normalised units): θ
-    /// then receives no gradient.
-    pub fn with_held_slope(self, slope: f64) -> Self {
+    /// The same scale with every linear term's slope held at `slope` (normalised units), if
+    /// given: θ then receives no gradient.
+    pub fn with_held_slope(self, slope: Option<f64>) -> Self {
         let n = self.power_signs.len();
         Self {
-            held_slopes: (n > 0).then(|| vec![slope; n]),
+            held_slopes: slope.filter(|_| n > 0).map(|s| vec![s; n]),
             ..self
         }
     }
