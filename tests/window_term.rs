@@ -102,30 +102,33 @@ fn degradation_prices_the_window_fade_which_grows_with_cycling() {
     assert!(sum(&v2g["depth_fade"]) > sum(&calm["depth_fade"]));
 }
 
+/// `v2g rates --json` of `checkpoint` at 200 days, 120 efc and 20 °C, run in `dir`.
+fn rates_json(dir: &Path, checkpoint: &Path) -> serde_json::Value {
+    let out = common::v2g(
+        dir,
+        &[
+            "rates",
+            "--checkpoint",
+            checkpoint.to_str().unwrap(),
+            "--age-days",
+            "200",
+            "--efc",
+            "120",
+            "--celsius",
+            "20",
+            "--json",
+            "--out",
+            dir.to_str().unwrap(),
+        ],
+    );
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    serde_json::from_str(&common::stdout(&out)).unwrap()
+}
+
 #[test]
 fn rates_lists_the_window_fade_growing_with_depth_and_only_for_such_a_model() {
     let dir = tempfile::tempdir().unwrap();
-    let args = |checkpoint: &Path| -> serde_json::Value {
-        let out = common::v2g(
-            dir.path(),
-            &[
-                "rates",
-                "--checkpoint",
-                checkpoint.to_str().unwrap(),
-                "--age-days",
-                "200",
-                "--efc",
-                "120",
-                "--celsius",
-                "20",
-                "--json",
-                "--out",
-                dir.path().to_str().unwrap(),
-            ],
-        );
-        assert!(out.status.success(), "{}", common::stderr(&out));
-        serde_json::from_str(&common::stdout(&out)).unwrap()
-    };
+    let args = |checkpoint: &Path| rates_json(dir.path(), checkpoint);
     let depths = args(depth_checkpoint())["depths"]
         .as_array()
         .unwrap()
@@ -236,25 +239,7 @@ fn a_held_depth_law_is_what_training_ends_with_and_what_export_reports() {
     let beta = held["beta"].as_f64().unwrap();
     assert!((beta - 24.0 * (-4.0f64).exp()).abs() > 1e-3, "β = {beta}");
     // The throughput law as held, in raw units.
-    let out = common::v2g(
-        dir.path(),
-        &[
-            "rates",
-            "--checkpoint",
-            dir.path().join("ckpt").to_str().unwrap(),
-            "--age-days",
-            "200",
-            "--efc",
-            "120",
-            "--celsius",
-            "20",
-            "--json",
-            "--out",
-            dir.path().to_str().unwrap(),
-        ],
-    );
-    assert!(out.status.success(), "{}", common::stderr(&out));
-    let rates: serde_json::Value = serde_json::from_str(&common::stdout(&out)).unwrap();
+    let rates = rates_json(dir.path(), &dir.path().join("ckpt"));
     let law = rates["power_laws"]["cycling_efc_exponent"]
         .as_f64()
         .unwrap();
