@@ -101,18 +101,6 @@ pub fn additive_scale(terms: &[TermSpec], width: usize, device: &Device) -> Addi
     }
 }
 
-impl AdditiveScale {
-    /// The same scale with every linear term's slope held at `slope` (normalised units), if
-    /// given: θ then receives no gradient.
-    pub fn with_held_slope(self, slope: Option<f64>) -> Self {
-        let n = self.power_signs.len();
-        Self {
-            held_slopes: slope.filter(|_| n > 0).map(|s| vec![s; n]),
-            ..self
-        }
-    }
-}
-
 /// `x[:, columns]` as `[batch, columns.len()]`.
 fn select(x: Tensor<2>, columns: &[usize]) -> Tensor<2> {
     let device = x.device();
@@ -139,6 +127,16 @@ impl TanhTerms {
 }
 
 impl AdditiveScale {
+    /// The same scale with every linear term's slope held at `slope` (normalised units), if
+    /// given: θ then receives no gradient.
+    pub fn with_held_slope(self, slope: Option<f64>) -> Self {
+        let n = self.power_signs.len();
+        Self {
+            held_slopes: slope.filter(|_| n > 0).map(|s| vec![s; n]),
+            ..self
+        }
+    }
+
     /// - x: `[batch, n_x]` normalised
     /// - output: `[batch, 1]`, log A(x)
     pub fn log_scale(&self, x: Tensor<2>) -> Tensor<2> {
