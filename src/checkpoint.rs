@@ -191,6 +191,11 @@ pub fn fade_net_config(model: &ModelConfig, norm: &Normalization) -> FadeNetConf
             .efc_exponent
             .zip(norm.efc.as_ref())
             .map(|(exponent, efc)| exponent * efc.std),
+        // κ in the normalised state of charge is k times its standard deviation.
+        soc_slope: model
+            .soc_exponent
+            .zip(norm.soc.as_ref())
+            .map(|(exponent, soc)| exponent * soc.std),
         hidden: model.hidden.clone(),
         scale_width: model.scale_width(),
         soc: model.optional_inputs().soc,

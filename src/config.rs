@@ -189,6 +189,11 @@ pub struct ModelConfig {
     /// cell's cycle-ageing tests, whose fade grows as EFCᵖ (p′ = p − 1).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub efc_exponent: Option<f64>,
+    /// k of the calendar rate ∝ e^(k·soc), per unit of state of charge, held instead of
+    /// trained (needs `soc`): from storage tests at several states of charge, whose fade
+    /// grows as K(soc)·tᵖ (k = d ln K / d soc ÷ p).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub soc_exponent: Option<f64>,
 }
 
 /// Every input a model may take, in the order they are listed.
@@ -209,6 +214,7 @@ impl Default for ModelConfig {
                 .collect(),
             depth_law: None,
             efc_exponent: None,
+            soc_exponent: None,
         }
     }
 }
@@ -403,6 +409,22 @@ impl TrainConfig {
                     "model.efc_exponent",
                     exponent.to_string(),
                     "in (-1, 0]: fade ∝ EFCᵖ with 0 < p ≤ 1 gives p − 1, e.g. -0.3",
+                ));
+            }
+        }
+        if let Some(exponent) = self.model.soc_exponent {
+            if !self.model.optional_inputs().soc {
+                return Err(invalid(
+                    "model.soc_exponent",
+                    exponent.to_string(),
+                    "add soc to model.inputs (the exponent is the calendar rate's in the state of charge) or remove the key",
+                ));
+            }
+            if !(exponent.is_finite() && exponent > 0.0) {
+                return Err(invalid(
+                    "model.soc_exponent",
+                    exponent.to_string(),
+                    "a positive growth per unit of state of charge, e.g. 2.3 (a calendar rate that does not depend on it: remove soc from model.inputs)",
                 ));
             }
         }

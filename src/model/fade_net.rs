@@ -113,6 +113,9 @@ pub struct FadeNetConfig {
     pub depth_law: Option<DepthLaw>,
     /// The cycling scale's slope in normalised ln(1 + efc), held instead of trained.
     pub cycling_slope: Option<f64>,
+    /// κ > 0 of the calendar rate's exp(κ·s) in the normalised state of charge, held
+    /// instead of trained (only with `soc`).
+    pub soc_slope: Option<f64>,
 }
 
 /// The window term's depth law held from outside the capacity data: γ, the growth of a
@@ -176,12 +179,24 @@ fn depth_start(law: Option<DepthLaw>, device: &Device) -> Param<Tensor<1>> {
     Param::from_tensor(Tensor::from_data(start, device))
 }
 
+/// θ of κ = softplus(θ): 0 (κ = ln 2) unless κ is held.
+fn soc_start(held: Option<f64>, device: &Device) -> Param<Tensor<1>> {
+    // The inverse of κ = softplus(θ): θ = ln(e^κ − 1).
+    let theta = held.map_or(0.0, |kappa| kappa.exp_m1().ln());
+    Param::from_tensor(Tensor::from_data(
+        TensorData::new(vec![theta as f32], [1]),
+        device,
+    ))
+}
+
 /// The parts of the model.
 #[derive(Module, Debug)]
 pub struct FadeNet {
     calendar_scale: AdditiveScale,
     /// θ of κ = softplus(θ), present when the state of charge is an input.
     soc_exponent: Option<Param<Tensor<1>>>,
+    /// Whether κ is held (`soc_exponent` in the configuration): no gradient reaches it.
+    soc_exponent_held: bool,
     cycling_scale: AdditiveScale,
     /// θ of a = softplus(θ), the wear per unit of |c|.
     throughput: Param<Tensor<1>>,
@@ -235,9 +250,8 @@ impl FadeNetConfig {
         let (calendar_terms, cycling_terms) = scale_terms(self.n_x);
         FadeNet {
             calendar_scale: additive_scale(&calendar_terms, self.scale_width, device),
-            soc_exponent: self
-                .soc
-                .then(|| Initializer::Zeros.init_with([1], Some(1), Some(1), device)),
+            soc_exponent: self.soc.then(|| soc_start(self.soc_slope, device)),
+            soc_exponent_held: self.soc_slope.is_some(),
             cycling_scale: additive_scale(&cycling_terms, self.scale_width, device)
                 .with_held_slope(self.cycling_slope),
             throughput: Initializer::Zeros.init_with([1], Some(1), Some(1), device),
@@ -277,7 +291,12 @@ impl FadeNet {
         let one = Tensor::<2>::ones([1, 1], (&input.c.device(), input.c.dtype()));
         let mut log_calendar = scales.log_calendar.clone();
         if let Some(theta) = &self.soc_exponent {
-            let kappa = softplus(theta.val(), 1.0).reshape([1, 1]);
+            let theta = if self.soc_exponent_held {
+                theta.val().detach()
+            } else {
+                theta.val()
+            };
+            let kappa = softplus(theta, 1.0).reshape([1, 1]);
             log_calendar = log_calendar + input.soc.clone() * kappa;
         }
         let calendar = log_calendar.exp();

@@ -1,13 +1,14 @@
 //! How a model's state scales grow, in raw units: the exponents of its power laws in age
-//! and throughput and the growth of its calendar rate with temperature.
+//! and throughput and the growth of its calendar rate with temperature and state of charge.
 //!
 //! ```text
-//! r_cal ∝ (1 + age)^p · e^{q·T},     r_cyc ∝ (1 + efc)^p′
+//! r_cal ∝ (1 + age)^p · e^{q·T} · e^{k·soc},     r_cyc ∝ (1 + efc)^p′
 //! ```
 //!
 //! Each is a linear term's slope in the normalised input divided by that input's standard
 //! deviation (age and throughput enter as ln(1 + v)). They decide how the model extrapolates
-//! beyond the training cells' ages and throughputs.
+//! beyond the training cells' ages and throughputs, and how it prices a session that rests
+//! at another state of charge than the training cells did.
 
 use serde::Serialize;
 
@@ -26,6 +27,8 @@ pub struct PowerLaws {
     pub calendar_age_exponent: Option<f64>,
     /// q: d ln r_cal / dT, per K.
     pub calendar_per_kelvin: Option<f64>,
+    /// k: d ln r_cal / d soc, per unit of state of charge (None without a soc input).
+    pub calendar_soc_exponent: Option<f64>,
     /// p′: the cycling rate at a fixed C-rate ∝ (1 + efc)^p′ (None for a model without
     /// throughput, whose cycling scale has free terms in age and temperature instead).
     pub cycling_efc_exponent: Option<f64>,
@@ -58,6 +61,10 @@ impl PowerLaws {
                 Some(&norm.temperature_c),
                 false,
             ),
+            calendar_soc_exponent: w
+                .soc_exponent
+                .zip(norm.soc.as_ref())
+                .map(|(kappa, soc)| kappa / soc.std),
             cycling_efc_exponent: slope(&w.cycling_scale, EFC, norm.efc.as_ref(), true),
         }
     }

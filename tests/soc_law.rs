@@ -1,0 +1,123 @@
+//! The calendar part's growth with the state of charge: trained, or held from storage tests
+//! (`[model] soc_exponent`).
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+/// The test config with `key` (TOML) after its inputs.
+fn config_with(dir: &Path, key: &str) -> PathBuf {
+    let config = common::test_config(dir);
+    let text = std::fs::read_to_string(&config).unwrap();
+    let inputs = "\"soc\", \"c_rate\"]";
+    assert!(text.contains(inputs), "the test config lists its inputs");
+    std::fs::write(&config, text.replace(inputs, &format!("{inputs}\n{key}"))).unwrap();
+    config
+}
+
+/// The stdout of `v2g rates` of `checkpoint` at 200 days, 120 efc and 20 °C, with `extra`.
+fn rates(dir: &Path, checkpoint: &Path, extra: &[&str]) -> String {
+    let mut args = vec![
+        "rates",
+        "--checkpoint",
+        checkpoint.to_str().unwrap(),
+        "--age-days",
+        "200",
+        "--efc",
+        "120",
+        "--celsius",
+        "20",
+        "--out",
+        dir.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let out = common::v2g(dir, &args);
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    common::stdout(&out)
+}
+
+fn rates_json(dir: &Path, checkpoint: &Path, extra: &[&str]) -> serde_json::Value {
+    let mut args = vec!["--json"];
+    args.extend_from_slice(extra);
+    serde_json::from_str(&rates(dir, checkpoint, &args)).unwrap()
+}
+
+fn soc_exponent(rates: &serde_json::Value) -> f64 {
+    rates["power_laws"]["calendar_soc_exponent"]
+        .as_f64()
+        .unwrap()
+}
+
+/// The calendar rate at rest at `soc`, per h.
+fn calendar_at(dir: &Path, checkpoint: &Path, soc: &str) -> f64 {
+    let json = rates_json(dir, checkpoint, &["--soc", soc]);
+    let rest = json["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|row| row["c_rate"].as_f64() == Some(0.0))
+        .expect("a row at rest")
+        .clone();
+    rest["calendar_per_h"].as_f64().unwrap()
+}
+
+#[test]
+fn a_held_soc_law_is_what_training_ends_with_and_what_rates_reports() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = config_with(dir.path(), "soc_exponent = 0.26");
+    let out = common::v2g(
+        dir.path(),
+        &["train", "--config", config.to_str().unwrap(), "--quiet"],
+    );
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let held = dir.path().join("ckpt");
+    let text = rates(dir.path(), &held, &[]);
+    let json = rates_json(dir.path(), &held, &[]);
+    // Held in an f32 parameter: within its rounding of the configured value.
+    let k = soc_exponent(&json);
+    assert!((k - 0.26).abs() < 1e-5, "k = {k}");
+    assert!(text.contains("e^(0.260·soc)"), "{text}");
+    // What the law means: the calendar rate at rest grows e^(k·Δsoc).
+    let ratio = calendar_at(dir.path(), &held, "0.9") / calendar_at(dir.path(), &held, "0.4");
+    assert!((ratio.ln() / 0.5 - 0.26).abs() < 1e-5, "ratio {ratio}");
+    // Trained free on the same cells, the exponent lands elsewhere.
+    let free = rates_json(dir.path(), common::shared_checkpoint(), &[]);
+    let free_k = soc_exponent(&free);
+    assert!((free_k - 0.26).abs() > 0.1, "free k = {free_k}");
+}
+
+#[test]
+fn a_soc_law_is_checked_and_needs_the_soc_input() {
+    for (key, soc_input, expected) in [
+        (
+            "soc_exponent = 2.3",
+            false,
+            ["model.soc_exponent", "add soc to model.inputs"],
+        ),
+        (
+            "soc_exponent = 0.0",
+            true,
+            ["model.soc_exponent", "remove soc from model.inputs"],
+        ),
+        (
+            "soc_exponent = -1.0",
+            true,
+            ["model.soc_exponent", "a positive growth"],
+        ),
+        (
+            "soc_exponent = nan",
+            true,
+            ["model.soc_exponent", "a positive growth"],
+        ),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let config = config_with(dir.path(), key);
+        if !soc_input {
+            let text = std::fs::read_to_string(&config).unwrap();
+            std::fs::write(&config, text.replace("\"soc\", ", "")).unwrap();
+        }
+        let out = common::v2g(dir.path(), &["train", "--config", config.to_str().unwrap()]);
+        common::assert_input_error(&out, &expected);
+        assert!(!dir.path().join("ckpt").exists(), "{key}");
+    }
+}

@@ -1,0 +1,107 @@
+"""The calendar rate's growth with the state of charge, from storage tests of the cell model.
+
+A storage test rests a fresh cell at one state of charge and temperature and measures its
+capacity now and then; cells stored at several states of charge give K(soc) in the calendar
+fade q = K(soc)·tᵖ. This script runs such tests on a BLAST-Lite cell model (default: the
+shipped cells' generator; 300 days at 25 °C, one state update per day, states of charge
+0.2-0.95, as Keil et al. 2016 stored this cell) and fits, by least squares, one p shared by
+all tests and one ln K per state of charge, then k_K = d ln K / d soc (a straight line over the
+tests).
+
+What v2g's calendar part needs is how the rate at a given age responds to the state of charge
+the cell rests at now: r_cal ∝ e^(k·soc). When the fade grows as a power of time, the rate at
+a given loss q is p·K^(1/p)·q^(1 − 1/p), so k = k_K / p. The script prints that value (the
+`[model] soc_exponent` of a checkpoint trained on this cell's EV-usage records) and checks it
+against the generator's own response: a cell pre-aged at 0.6 for a year, then rested one more
+day at each state of charge.
+
+Usage (outside CI): .venv/bin/python validation/storage_fit.py [--model CLASS] [--celsius T]
+"""
+
+import argparse
+import copy
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from blast_check import CELL_MODEL, DAY, loss_parts, new_cell  # noqa: E402
+
+STORAGE_SOCS = (0.2, 0.35, 0.5, 0.65, 0.8, 0.95)
+STORAGE_DAYS = 300
+# Capacity checks of the fit (the first month is left out: break-in and the first update).
+CHECK_DAYS = np.arange(30, STORAGE_DAYS + 1, 15)
+
+
+def rest(cell, day, soc, celsius):
+    """One day of rest at `soc` and `celsius` from midnight of `day`."""
+    t = day * DAY + np.array([0.0, DAY / 2, DAY])
+    cell.update_battery_state(t, np.full(3, soc), np.full(3, celsius))
+
+
+def storage_test(model, soc, celsius):
+    """The calendar loss at each of CHECK_DAYS of a fresh cell stored at `soc`."""
+    cell, losses = new_cell(model), []
+    for day in range(STORAGE_DAYS):
+        rest(cell, day, soc, celsius)
+        if day + 1 in CHECK_DAYS:
+            losses.append(loss_parts(cell)[1])
+    return np.array(losses)
+
+
+def fit(tests):
+    """Least squares of ln q = ln K_s + p·ln t over all tests: (p, [ln K_s])."""
+    n = len(tests)
+    rows, rhs = [], []
+    for i, losses in enumerate(tests):
+        for t, q in zip(CHECK_DAYS, losses):
+            row = np.zeros(n + 1)
+            row[i], row[n] = 1.0, np.log(t)
+            rows.append(row)
+            rhs.append(np.log(q))
+    solution, *_ = np.linalg.lstsq(np.array(rows), np.array(rhs), rcond=None)
+    return solution[n], solution[:n]
+
+
+def one_day_response(model, celsius):
+    """ln of one more day's calendar loss at each storage soc, after a year at 0.6."""
+    aged = new_cell(model)
+    for day in range(365):
+        rest(aged, day, 0.6, celsius)
+    before = loss_parts(aged)[1]
+    responses = []
+    for soc in STORAGE_SOCS:
+        cell = copy.deepcopy(aged)
+        rest(cell, 365, soc, celsius)
+        responses.append(np.log(loss_parts(cell)[1] - before))
+    return np.array(responses)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--model", default=CELL_MODEL, help="BLAST-Lite cell model class")
+    parser.add_argument("--celsius", type=float, default=25.0, help="storage temperature, °C")
+    args = parser.parse_args()
+
+    socs = np.array(STORAGE_SOCS)
+    tests = [storage_test(args.model, soc, args.celsius) for soc in socs]
+    p, ln_k = fit(tests)
+    k_storage, intercept = np.polyfit(socs, ln_k, 1)
+    line_error = ln_k - (intercept + k_storage * socs)
+    print(f"{args.model}, storage at {args.celsius:g} °C for {STORAGE_DAYS} days (simulated)")
+    print("soc    loss at 300 d   ln K    off the line")
+    for soc, losses, lk, off in zip(socs, tests, ln_k, line_error):
+        print(f"{soc:.2f}   {losses[-1]:.4e}    {lk:+.3f}   {off:+.3f}")
+    print(f"fade ∝ t^p with p = {p:.3f}; d ln K / d soc = {k_storage:.3f}")
+    kappa = k_storage / p
+    print(f"the rate at a given age: k = {k_storage:.3f} / {p:.3f} = {kappa:.3f} per unit of soc "
+          f"([model] soc_exponent = {kappa:.2f})")
+    response = one_day_response(args.model, args.celsius)
+    k_day, _ = np.polyfit(socs, response, 1)
+    print(f"check, the generator's own response (one day at each soc after a year at 0.6): "
+          f"d ln r / d soc = {k_day:.3f}")
+
+
+if __name__ == "__main__":
+    main()
