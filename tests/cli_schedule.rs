@@ -565,8 +565,8 @@ fn rates_show_calendar_and_cycling_parts() {
     }
     assert!(out_dir.join("rates.png").is_file());
 
-    // The reported power laws are the rates' own growth: r_cal ∝ (1 + age)^p·e^{q·T} at
-    // rest, r_cyc ∝ (1 + efc)^p′ at a given C-rate.
+    // The reported power laws are the rates' own growth: r_cal ∝ (1 + age)^p·e^{q·T}·e^{k·soc}
+    // at rest, r_cyc ∝ (1 + efc)^p′ at a given C-rate.
     let laws = &r["power_laws"];
     let law = |key: &str| laws[key].as_f64().unwrap();
     let rate_at = |age: &str, efc: &str, celsius: &str, c_rate: f64, key: &str| {
@@ -593,6 +593,19 @@ fn rates_show_calendar_and_cycling_parts() {
         / rate_at("365", "250", "25", 0.3, "cycling_per_h");
     assert!((cycled.ln() / (2001f64 / 251.0).ln() - law("cycling_efc_exponent")).abs() < 1e-9);
     assert!(law("calendar_age_exponent") < 0.0 && law("cycling_efc_exponent") < 0.0);
+    let calendar_at_soc = |soc: &str| {
+        let mut a = args.to_vec();
+        a.extend(["--soc", soc]);
+        let out = v2g(dir.path(), &a);
+        assert!(out.status.success(), "{}", common::stderr(&out));
+        let r: serde_json::Value = serde_json::from_str(common::stdout(&out).trim()).unwrap();
+        let rows = r["rows"].as_array().unwrap();
+        let rest = rows.iter().find(|row| row["c_rate"].as_f64() == Some(0.0));
+        rest.unwrap()["calendar_per_h"].as_f64().unwrap()
+    };
+    let fuller = calendar_at_soc("0.9") / calendar_at_soc("0.3");
+    assert!((fuller.ln() / 0.6 - law("calendar_soc_exponent")).abs() < 1e-9);
+    assert!(law("calendar_soc_exponent") > 0.0);
 
     assert_input_error(
         &v2g(

@@ -22,7 +22,10 @@
 //! growth speeds up as the anode potential drops; Arrhenius/Tafel-like), and capacity data
 //! alone pin the shape of that growth only weakly: a free convex shape confounds it with use
 //! (cells that cycle more also sit lower) and lands on a different steepness from every start.
-//! One exponent, κ = softplus(θ) ≥ 0 in the normalised state of charge, is identified.
+//! One exponent, κ = softplus(θ) ≥ 0 in the normalised state of charge, keeps the rate convex
+//! in s; EV capacity records fix even that one only weakly (training ends near where it
+//! starts), so it may be held from storage tests (`soc_slope`, the configuration's
+//! `soc_exponent`).
 //!
 //! Why the even part ½·(f(c) + f(−c)) − f(0): between two reference discharges a cell ends
 //! where it began, so every interval charges as much as it discharges. A term a(x)·c in the
