@@ -59,6 +59,54 @@ fn checkpoint_holds_weights_config_metrics_and_loss_history() {
     let reading: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(ckpt.join("reading.json")).unwrap()).unwrap();
     assert_eq!(reading["picnn_per_k"], metrics["reading_per_k"]);
+    // The late fall: the share of the training loss the last 12 of the 120 epochs removed.
+    let train_loss: Vec<f64> = loss
+        .lines()
+        .skip(1)
+        .map(|line| line.split(',').nth(2).unwrap().parse().unwrap())
+        .collect();
+    let fall = (train_loss[107] - train_loss[119]) / train_loss[107];
+    let recorded = metrics["late_train_loss_fall"].as_f64().unwrap();
+    assert!(
+        (recorded - fall).abs() < 1e-6 * fall.abs(),
+        "{recorded} vs {fall}"
+    );
+}
+
+#[test]
+fn train_warns_while_the_loss_still_falls() {
+    // 15 epochs stop while the loss still falls fast; at a learning rate of 1e-7 it barely moves.
+    for (learning_rate, warned) in [("0.06", true), ("1e-7", false)] {
+        let dir = tempfile::tempdir().unwrap();
+        let config = test_config(dir.path());
+        let text = std::fs::read_to_string(&config).unwrap();
+        let edited = text.replace("epochs = 120", "epochs = 15").replace(
+            "learning_rate = 0.06",
+            &format!("learning_rate = {learning_rate}"),
+        );
+        assert_ne!(text, edited, "the test config sets its epochs");
+        std::fs::write(&config, edited).unwrap();
+        let out = v2g(
+            dir.path(),
+            &["train", "--config", config.to_str().unwrap(), "--quiet"],
+        );
+        assert!(out.status.success(), "{}", common::stderr(&out));
+        let err = common::stderr(&out);
+        let warning = err
+            .lines()
+            .find(|line| line.starts_with("warning: the training loss still fell"));
+        assert_eq!(
+            warning.is_some(),
+            warned,
+            "learning rate {learning_rate}: {err}"
+        );
+        if let Some(line) = warning {
+            assert!(line.contains("over the last 2 epochs"), "{line}");
+            assert!(line.contains("more [training] epochs"), "{line}");
+            assert!(line.contains(config.to_str().unwrap()), "{line}");
+        }
+        assert!(dir.path().join("ckpt/metrics.json").is_file());
+    }
 }
 
 #[test]

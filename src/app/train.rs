@@ -12,6 +12,7 @@ use crate::config::TrainConfig;
 use crate::data::{PreparedCell, prepare};
 use crate::model::FadeModel;
 use crate::model::mlp::mlp;
+use crate::training::convergence::{STILL_FALLING, late_epochs, late_fall};
 use crate::training::evaluate::constant_rate;
 use crate::training::reading::{MIN_READING_SPAN_K, reference_span_k};
 use crate::training::report::{Evaluation, evaluate};
@@ -32,6 +33,10 @@ pub struct TrainMetrics {
     pub learning_rate_final: f64,
     pub final_train_loss: f64,
     pub final_validation_loss: f64,
+    /// The share of the training loss the last tenth of the epochs removed
+    /// ([`late_fall`]; null for fewer than 10 epochs).
+    #[serde(default)]
+    pub late_train_loss_fall: Option<f64>,
     /// How much the capacity a reference discharge reads grows per K of the cell's
     /// temperature during it, fraction of Q₀ (fitted with the rates; 0: not identified).
     pub reading_per_k: f64,
@@ -137,6 +142,7 @@ pub fn train_from_config(config: &TrainConfig, progress: bool) -> Result<TrainMe
         learning_rate_final: last.map_or(f64::NAN, |e| e.learning_rate),
         final_train_loss: last.map_or(f64::NAN, |e| e.train),
         final_validation_loss: last.map_or(f64::NAN, |e| e.validation),
+        late_train_loss_fall: late_fall(&picnn.history),
         reading_per_k: picnn.reading_per_k,
         reference_span_k: reference_span_k(&train_set),
         evaluation,
@@ -177,6 +183,14 @@ pub fn run(config_path: &Path, quiet: bool) -> Result<()> {
         metrics.final_train_loss,
         metrics.final_validation_loss
     );
+    if let Some(fall) = metrics.late_train_loss_fall.filter(|&f| f > STILL_FALLING) {
+        let last = late_epochs(metrics.epochs);
+        eprintln!(
+            "warning: the training loss still fell {:.1} % over the last {last} epochs: more [training] epochs (in {}) may fit the capacities better",
+            100.0 * fall,
+            config_path.display()
+        );
+    }
     if metrics.reference_span_k >= MIN_READING_SPAN_K {
         println!(
             "reference readings: +{:.4} % of Q₀ per K of the reference discharge's temperature (references {:.1} K apart)",

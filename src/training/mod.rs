@@ -1,5 +1,6 @@
 //! Fitting fade-rate models to measured capacity curves, and scoring them.
 
+pub mod convergence;
 pub mod dataset;
 pub mod evaluate;
 pub mod metrics;
