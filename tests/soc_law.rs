@@ -116,8 +116,6 @@ fn a_soc_law_is_checked_and_needs_the_soc_input() {
             let text = std::fs::read_to_string(&config).unwrap();
             std::fs::write(&config, text.replace("\"soc\", ", "")).unwrap();
         }
-        let out = common::v2g(dir.path(), &["train", "--config", config.to_str().unwrap()]);
-        common::assert_input_error(&out, &expected);
-        assert!(!dir.path().join("ckpt").exists(), "{key}");
+        common::assert_train_refused(dir.path(), &config, &expected);
     }
 }

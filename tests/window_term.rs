@@ -161,10 +161,11 @@ fn a_held_throughput_law_needs_the_throughput_input() {
     );
     assert_ne!(text, broken, "the test config lists its inputs");
     std::fs::write(&config, broken).unwrap();
-    let out = common::v2g(dir.path(), &["train", "--config", config.to_str().unwrap()]);
-    assert_eq!(out.status.code(), Some(2));
-    common::assert_input_error(&out, &["model.efc_exponent", "add efc to model.inputs"]);
-    assert!(!dir.path().join("ckpt").exists());
+    common::assert_train_refused(
+        dir.path(),
+        &config,
+        &["model.efc_exponent", "add efc to model.inputs"],
+    );
 }
 
 #[test]
@@ -177,10 +178,7 @@ fn the_window_term_needs_the_throughput_input() {
         "\"soc\", \"depth\", \"c_rate\"",
     );
     std::fs::write(&config, broken).unwrap();
-    let out = common::v2g(dir.path(), &["train", "--config", config.to_str().unwrap()]);
-    assert_eq!(out.status.code(), Some(2));
-    common::assert_input_error(&out, &["model.inputs", "add efc"]);
-    assert!(!dir.path().join("ckpt").exists());
+    common::assert_train_refused(dir.path(), &config, &["model.inputs", "add efc"]);
 }
 
 /// The test config with the window term and `law` (TOML) after its inputs.
@@ -281,9 +279,6 @@ fn a_depth_law_is_checked_and_needs_the_window_term() {
             let text = std::fs::read_to_string(&config).unwrap();
             std::fs::write(&config, text.replace("\"depth\", ", "")).unwrap();
         }
-        let out = common::v2g(dir.path(), &["train", "--config", config.to_str().unwrap()]);
-        assert_eq!(out.status.code(), Some(2), "{law}");
-        common::assert_input_error(&out, &expected);
-        assert!(!dir.path().join("ckpt").exists());
+        common::assert_train_refused(dir.path(), &config, &expected);
     }
 }

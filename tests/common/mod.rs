@@ -154,6 +154,14 @@ pub fn assert_input_error(output: &Output, needles: &[&str]) {
     }
 }
 
+/// `v2g train --config config` in `dir` is refused: exit 2, one error line with `needles`, and
+/// no checkpoint written (the test config writes to `dir/ckpt`).
+pub fn assert_train_refused(dir: &Path, config: &Path, needles: &[&str]) {
+    let out = v2g(dir, &["train", "--config", config.to_str().unwrap()]);
+    assert_input_error(&out, needles);
+    assert!(!dir.join("ckpt").exists(), "a checkpoint was written");
+}
+
 /// A training config in `dir` over the given cells; returns its path.
 pub fn write_config(dir: &Path, train: &[&Path], validate: &[&Path], extra: &str) -> PathBuf {
     let list = |paths: &[&Path]| {
