@@ -4,7 +4,7 @@ A storage test rests a fresh cell at one state of charge and temperature and mea
 capacity now and then; cells stored at several states of charge give K(soc) in the calendar
 fade q = K(soc)·tᵖ. This script runs such tests on a BLAST-Lite cell model (default: the
 shipped cells' generator; 300 days at 25 °C, one state update per day, states of charge
-0.2-0.95, as Keil et al. 2016 stored this cell) and fits, by least squares, one p shared by
+0.2-0.95; the shipped cells' generator was fitted to such tests, Keil et al. 2016) and fits, by least squares, one p shared by
 all tests and one ln K per state of charge, then k_K = d ln K / d soc (a straight line over the
 tests).
 
