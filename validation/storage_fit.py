@@ -3,10 +3,10 @@
 A storage test rests a fresh cell at one state of charge and temperature and measures its
 capacity now and then; cells stored at several states of charge give K(soc) in the calendar
 fade q = K(soc)·tᵖ. This script runs such tests on a BLAST-Lite cell model (default: the
-shipped cells' generator; 300 days at 25 °C, one state update per day, states of charge
-0.2-0.95; the shipped cells' generator was fitted to such tests, Keil et al. 2016) and fits, by least squares, one p shared by
-all tests and one ln K per state of charge, then k_K = d ln K / d soc (a straight line over the
-tests).
+shipped cells' generator, which was fitted to such tests, Keil et al. 2016): 300 days at
+25 °C, one state update per day, states of charge 0.2-0.95. It fits, by least squares, one p
+shared by all tests and one ln K per state of charge, then k_K = d ln K / d soc (a straight
+line over the tests).
 
 What v2g's calendar part needs is how the rate at a given age responds to the state of charge
 the cell rests at now: r_cal ∝ e^(k·soc). When the fade grows as a power of time, the rate at
