@@ -71,6 +71,34 @@ fn checkpoint_holds_weights_config_metrics_and_loss_history() {
         (recorded - fall).abs() < 1e-6 * fall.abs(),
         "{recorded} vs {fall}"
     );
+    // The laws recorded at training are those `rates` reads from the checkpoint.
+    let dir = tempfile::tempdir().unwrap();
+    let out = v2g(
+        dir.path(),
+        &[
+            "rates",
+            "--checkpoint",
+            ckpt.to_str().unwrap(),
+            "--age-days",
+            "100",
+            "--efc",
+            "50",
+            "--celsius",
+            "20",
+            "--json",
+            "--out",
+            dir.path().to_str().unwrap(),
+        ],
+    );
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let rates: serde_json::Value = serde_json::from_str(&common::stdout(&out)).unwrap();
+    assert_eq!(metrics["power_laws"], rates["power_laws"]);
+    assert!(
+        metrics["power_laws"]["calendar_soc_exponent"]
+            .as_f64()
+            .unwrap()
+            > 0.0
+    );
 }
 
 #[test]

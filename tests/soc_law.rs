@@ -70,6 +70,11 @@ fn a_held_soc_law_is_what_training_ends_with_and_what_rates_reports() {
         &["train", "--config", config.to_str().unwrap(), "--quiet"],
     );
     assert!(out.status.success(), "{}", common::stderr(&out));
+    let trained = common::stdout(&out);
+    assert!(
+        trained.contains("calendar part ∝ e^(0.260·soc): held (model.soc_exponent)"),
+        "{trained}"
+    );
     let held = dir.path().join("ckpt");
     let text = rates(dir.path(), &held, &[]);
     let json = rates_json(dir.path(), &held, &[]);

@@ -11,7 +11,9 @@ use crate::checkpoint::{self, Baselines, CheckpointContents, fade_net_config, ml
 use crate::config::TrainConfig;
 use crate::data::{PreparedCell, prepare};
 use crate::model::FadeModel;
+use crate::model::evaluator::RateEvaluator;
 use crate::model::mlp::mlp;
+use crate::model::power_laws::PowerLaws;
 use crate::training::convergence::{STILL_FALLING, late_epochs, late_fall};
 use crate::training::evaluate::constant_rate;
 use crate::training::reading::{MIN_READING_SPAN_K, reference_span_k};
@@ -37,6 +39,9 @@ pub struct TrainMetrics {
     /// ([`late_fall`]; null for fewer than 10 epochs).
     #[serde(default)]
     pub late_train_loss_fall: Option<f64>,
+    /// The trained model's laws in raw units (null in checkpoints trained before them).
+    #[serde(default)]
+    pub power_laws: Option<PowerLaws>,
     /// How much the capacity a reference discharge reads grows per K of the cell's
     /// temperature during it, fraction of Q₀ (fitted with the rates; 0: not identified).
     pub reading_per_k: f64,
@@ -131,6 +136,7 @@ pub fn train_from_config(config: &TrainConfig, progress: bool) -> Result<TrainMe
         mlp_per_k: baseline.reading_per_k,
     };
     let evaluation = evaluate(&scored, &frozen, &frozen_mlp, constant, reading, &cpu)?;
+    let power_laws = PowerLaws::of(&RateEvaluator::new(&frozen)?);
     let last = picnn.history.last().copied();
     let metrics = TrainMetrics {
         seed: t.seed,
@@ -143,6 +149,7 @@ pub fn train_from_config(config: &TrainConfig, progress: bool) -> Result<TrainMe
         final_train_loss: last.map_or(f64::NAN, |e| e.train),
         final_validation_loss: last.map_or(f64::NAN, |e| e.validation),
         late_train_loss_fall: late_fall(&picnn.history),
+        power_laws: Some(power_laws),
         reading_per_k: picnn.reading_per_k,
         reference_span_k: reference_span_k(&train_set),
         evaluation,
@@ -202,6 +209,14 @@ pub fn run(config_path: &Path, quiet: bool) -> Result<()> {
             "reference readings: not fitted (each training cell's references lie within {:.2} K; from {MIN_READING_SPAN_K} K on)",
             metrics.reference_span_k
         );
+    }
+    if let Some(k) = metrics.power_laws.and_then(|l| l.calendar_soc_exponent) {
+        let how = if config.model.soc_exponent.is_some() {
+            "held (model.soc_exponent)"
+        } else {
+            "trained (capacities fix it only weakly; storage tests can hold it: model.soc_exponent)"
+        };
+        println!("calendar part ∝ e^({k:.3}·soc): {how}");
     }
     println!("{}", super::evaluate::score_table(&metrics.evaluation));
     println!(

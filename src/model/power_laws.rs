@@ -10,7 +10,7 @@
 //! beyond the training cells' ages and throughputs, and how it prices a session that rests
 //! at another state of charge than the training cells did.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::evaluator::RateEvaluator;
 use super::normalization::Affine;
@@ -21,7 +21,7 @@ const AGE: usize = 0;
 const TEMPERATURE: usize = 1;
 const EFC: usize = 2;
 
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PowerLaws {
     /// p: the calendar rate at a fixed temperature and state of charge ∝ (1 + age)^p.
     pub calendar_age_exponent: Option<f64>,
