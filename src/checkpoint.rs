@@ -193,7 +193,7 @@ pub fn fade_net_config(model: &ModelConfig, norm: &Normalization) -> FadeNetConf
             .map(|(exponent, efc)| exponent * efc.std),
         // κ in the normalised state of charge is k times its standard deviation.
         soc_slope: model
-            .soc_exponent
+            .calendar_soc_exponent
             .zip(norm.soc.as_ref())
             .map(|(exponent, soc)| exponent * soc.std),
         hidden: model.hidden.clone(),

@@ -193,7 +193,7 @@ pub struct ModelConfig {
     /// trained (needs `soc`): from storage tests at several states of charge, whose fade
     /// grows as K(soc)·tᵖ (k = d ln K / d soc ÷ p).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub soc_exponent: Option<f64>,
+    pub calendar_soc_exponent: Option<f64>,
 }
 
 /// Every input a model may take, in the order they are listed.
@@ -214,7 +214,7 @@ impl Default for ModelConfig {
                 .collect(),
             depth_law: None,
             efc_exponent: None,
-            soc_exponent: None,
+            calendar_soc_exponent: None,
         }
     }
 }
@@ -412,17 +412,17 @@ impl TrainConfig {
                 ));
             }
         }
-        if let Some(exponent) = self.model.soc_exponent {
+        if let Some(exponent) = self.model.calendar_soc_exponent {
             if !self.model.optional_inputs().soc {
                 return Err(invalid(
-                    "model.soc_exponent",
+                    "model.calendar_soc_exponent",
                     exponent.to_string(),
                     "add soc to model.inputs (the exponent is the calendar rate's in the state of charge) or remove the key",
                 ));
             }
             if !(exponent.is_finite() && exponent > 0.0) {
                 return Err(invalid(
-                    "model.soc_exponent",
+                    "model.calendar_soc_exponent",
                     exponent.to_string(),
                     "a positive growth per unit of state of charge, e.g. 2.3 (a calendar rate that does not depend on it: remove soc from model.inputs)",
                 ));

@@ -1,5 +1,5 @@
 //! The calendar part's growth with the state of charge: trained, or held from storage tests
-//! (`[model] soc_exponent`).
+//! (`[model] calendar_soc_exponent`).
 
 mod common;
 
@@ -64,7 +64,7 @@ fn calendar_at(dir: &Path, checkpoint: &Path, soc: &str) -> f64 {
 #[test]
 fn a_held_soc_law_is_what_training_ends_with_and_what_rates_reports() {
     let dir = tempfile::tempdir().unwrap();
-    let config = config_with(dir.path(), "soc_exponent = 0.26");
+    let config = config_with(dir.path(), "calendar_soc_exponent = 0.26");
     let out = common::v2g(
         dir.path(),
         &["train", "--config", config.to_str().unwrap(), "--quiet"],
@@ -72,7 +72,7 @@ fn a_held_soc_law_is_what_training_ends_with_and_what_rates_reports() {
     assert!(out.status.success(), "{}", common::stderr(&out));
     let trained = common::stdout(&out);
     assert!(
-        trained.contains("calendar part ∝ e^(0.260·soc): held (model.soc_exponent)"),
+        trained.contains("calendar part ∝ e^(0.260·soc): held (model.calendar_soc_exponent)"),
         "{trained}"
     );
     let held = dir.path().join("ckpt");
@@ -95,24 +95,27 @@ fn a_held_soc_law_is_what_training_ends_with_and_what_rates_reports() {
 fn a_soc_law_is_checked_and_needs_the_soc_input() {
     for (key, soc_input, expected) in [
         (
-            "soc_exponent = 2.3",
+            "calendar_soc_exponent = 2.3",
             false,
-            ["model.soc_exponent", "add soc to model.inputs"],
+            ["model.calendar_soc_exponent", "add soc to model.inputs"],
         ),
         (
-            "soc_exponent = 0.0",
+            "calendar_soc_exponent = 0.0",
             true,
-            ["model.soc_exponent", "remove soc from model.inputs"],
+            [
+                "model.calendar_soc_exponent",
+                "remove soc from model.inputs",
+            ],
         ),
         (
-            "soc_exponent = -1.0",
+            "calendar_soc_exponent = -1.0",
             true,
-            ["model.soc_exponent", "a positive growth"],
+            ["model.calendar_soc_exponent", "a positive growth"],
         ),
         (
-            "soc_exponent = nan",
+            "calendar_soc_exponent = nan",
             true,
-            ["model.soc_exponent", "a positive growth"],
+            ["model.calendar_soc_exponent", "a positive growth"],
         ),
     ] {
         let dir = tempfile::tempdir().unwrap();

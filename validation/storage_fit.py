@@ -11,7 +11,7 @@ line over the tests).
 What v2g's calendar part needs is how the rate at a given age responds to the state of charge
 the cell rests at now: r_cal ∝ e^(k·soc). When the fade grows as a power of time, the rate at
 a given loss q is p·K^(1/p)·q^(1 − 1/p), so k = k_K / p. The script prints that value (the
-`[model] soc_exponent` of a checkpoint trained on this cell's EV-usage records) and checks it
+`[model] calendar_soc_exponent` of a checkpoint trained on this cell's EV-usage records) and checks it
 against the generator's own response: a cell pre-aged at 0.6 for a year, then rested one more
 day at each state of charge.
 
@@ -96,7 +96,7 @@ def main():
     print(f"fade ∝ t^p with p = {p:.3f}; d ln K / d soc = {k_storage:.3f}")
     kappa = k_storage / p
     print(f"the rate at a given age: k = {k_storage:.3f} / {p:.3f} = {kappa:.3f} per unit of soc "
-          f"([model] soc_exponent = {kappa:.2f})")
+          f"([model] calendar_soc_exponent = {kappa:.2f})")
     response = one_day_response(args.model, args.celsius)
     k_day, _ = np.polyfit(socs, response, 1)
     print(f"check, the generator's own response (one day at each soc after a year at 0.6): "

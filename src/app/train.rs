@@ -211,10 +211,10 @@ pub fn run(config_path: &Path, quiet: bool) -> Result<()> {
         );
     }
     if let Some(k) = metrics.power_laws.and_then(|l| l.calendar_soc_exponent) {
-        let how = if config.model.soc_exponent.is_some() {
-            "held (model.soc_exponent)"
+        let how = if config.model.calendar_soc_exponent.is_some() {
+            "held (model.calendar_soc_exponent)"
         } else {
-            "trained (capacities fix it only weakly; storage tests can hold it: model.soc_exponent)"
+            "trained (capacities fix it only weakly; storage tests can hold it: model.calendar_soc_exponent)"
         };
         println!("calendar part ∝ e^({k:.3}·soc): {how}");
     }

@@ -25,7 +25,7 @@
 //! One exponent, κ = softplus(θ) ≥ 0 in the normalised state of charge, keeps the rate convex
 //! in s; EV capacity records fix even that one only weakly (training ends near where it
 //! starts), so it may be held from storage tests (`soc_slope`, the configuration's
-//! `soc_exponent`).
+//! `calendar_soc_exponent`).
 //!
 //! Why the even part ½·(f(c) + f(−c)) − f(0): between two reference discharges a cell ends
 //! where it began, so every interval charges as much as it discharges. A term a(x)·c in the
@@ -198,7 +198,7 @@ pub struct FadeNet {
     calendar_scale: AdditiveScale,
     /// θ of κ = softplus(θ), present when the state of charge is an input.
     soc_exponent: Option<Param<Tensor<1>>>,
-    /// Whether κ is held (`soc_exponent` in the configuration): no gradient reaches it.
+    /// Whether κ is held (`calendar_soc_exponent` in the configuration): no gradient reaches it.
     soc_exponent_held: bool,
     cycling_scale: AdditiveScale,
     /// θ of a = softplus(θ), the wear per unit of |c|.
