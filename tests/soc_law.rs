@@ -121,8 +121,7 @@ fn a_soc_law_is_checked_and_needs_the_soc_input() {
         let dir = tempfile::tempdir().unwrap();
         let config = config_with(dir.path(), key);
         if !soc_input {
-            let text = std::fs::read_to_string(&config).unwrap();
-            std::fs::write(&config, text.replace("\"soc\", ", "")).unwrap();
+            common::drop_input(&config, "soc");
         }
         common::assert_train_refused(dir.path(), &config, &expected);
     }

@@ -276,8 +276,7 @@ fn a_depth_law_is_checked_and_needs_the_window_term() {
         let dir = tempfile::tempdir().unwrap();
         let config = config_with_depth_law(dir.path(), law);
         if !depth {
-            let text = std::fs::read_to_string(&config).unwrap();
-            std::fs::write(&config, text.replace("\"depth\", ", "")).unwrap();
+            common::drop_input(&config, "depth");
         }
         common::assert_train_refused(dir.path(), &config, &expected);
     }

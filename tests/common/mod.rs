@@ -154,6 +154,19 @@ pub fn assert_input_error(output: &Output, needles: &[&str]) {
     }
 }
 
+/// Removes `input` from the model inputs of the config file at `config`.
+pub fn drop_input(config: &Path, input: &str) {
+    let text = std::fs::read_to_string(config).unwrap();
+    let dropped = text.replace(&format!("\"{input}\", "), "");
+    assert_ne!(
+        text,
+        dropped,
+        "{input} is not among the inputs of {}",
+        config.display()
+    );
+    std::fs::write(config, dropped).unwrap();
+}
+
 /// `v2g train --config config` in `dir` is refused: exit 2, one error line with `needles`, and
 /// no checkpoint written (the test config writes to `dir/ckpt`).
 pub fn assert_train_refused(dir: &Path, config: &Path, needles: &[&str]) {
