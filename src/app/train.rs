@@ -193,7 +193,7 @@ pub fn run(config_path: &Path, quiet: bool) -> Result<()> {
     if let Some(fall) = metrics.late_train_loss_fall.filter(|&f| f > STILL_FALLING) {
         let last = late_epochs(metrics.epochs);
         eprintln!(
-            "warning: the training loss still fell {:.1} % over the last {last} epochs: more [training] epochs (in {}) may fit the capacities better",
+            "warning: the training loss still fell {:.1} % over the last {last} epochs: more [training] epochs or a higher learning_rate (in {}) may fit the capacities better",
             100.0 * fall,
             config_path.display()
         );
