@@ -303,6 +303,14 @@ impl TrainConfig {
             value,
             fix: fix.to_string(),
         };
+        // A law held for an input the model does not take.
+        let needs_input = |key: &str, value: String, input: &str, role: &str| {
+            invalid(
+                key,
+                value,
+                &format!("add {input} to model.inputs ({role}) or remove the key"),
+            )
+        };
         if self.data.train.is_empty() {
             return Err(invalid(
                 "data.train",
@@ -375,10 +383,11 @@ impl TrainConfig {
         }
         if let Some(law) = self.model.depth_law {
             if !self.model.depth_wear() {
-                return Err(invalid(
+                return Err(needs_input(
                     "model.depth_law",
                     format!("{law:?}"),
-                    "add depth to model.inputs (the law shapes the window term) or remove the key",
+                    "depth",
+                    "the law shapes the window term",
                 ));
             }
             if !(law.exponent.is_finite() && law.exponent >= 1.0) {
@@ -398,10 +407,11 @@ impl TrainConfig {
         }
         if let Some(exponent) = self.model.efc_exponent {
             if !self.model.optional_inputs().efc {
-                return Err(invalid(
+                return Err(needs_input(
                     "model.efc_exponent",
                     exponent.to_string(),
-                    "add efc to model.inputs (the exponent is the cycling rate's in throughput) or remove the key",
+                    "efc",
+                    "the exponent is the cycling rate's in throughput",
                 ));
             }
             if !(exponent.is_finite() && exponent > -1.0 && exponent <= 0.0) {
@@ -414,10 +424,11 @@ impl TrainConfig {
         }
         if let Some(exponent) = self.model.calendar_soc_exponent {
             if !self.model.optional_inputs().soc {
-                return Err(invalid(
+                return Err(needs_input(
                     "model.calendar_soc_exponent",
                     exponent.to_string(),
-                    "add soc to model.inputs (the exponent is the calendar rate's in the state of charge) or remove the key",
+                    "soc",
+                    "the exponent is the calendar rate's in the state of charge",
                 ));
             }
             if !(exponent.is_finite() && exponent > 0.0) {

@@ -187,12 +187,14 @@ pub fn run(checkpoint: &Path, query: &RateQuery, out: &Path, json: bool) -> Resu
             );
         }
         if let (Some(p), Some(q)) = (laws.calendar_age_exponent, laws.calendar_per_kelvin) {
-            let soc = laws
+            let (soc, per_soc) = laws
                 .calendar_soc_exponent
-                .map_or(String::new(), |k| format!(" · e^({k:.3}·soc)"));
-            let per_soc = laws.calendar_soc_exponent.map_or(String::new(), |k| {
-                format!(", ×{:.2} per 0.1 of soc", (0.1 * k).exp())
-            });
+                .map_or_else(Default::default, |k| {
+                    (
+                        format!(" · e^({k:.3}·soc)"),
+                        format!(", ×{:.2} per 0.1 of soc", (0.1 * k).exp()),
+                    )
+                });
             println!(
                 "calendar part ∝ (1 + age)^{p:.3} · e^({q:.4}·T){soc}: ×{:.2} per 10 K{per_soc}",
                 (10.0 * q).exp()

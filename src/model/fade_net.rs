@@ -55,9 +55,9 @@
 //!
 //! with Θ = ∫|c| dt the charge the window moved and D = max s − min s its swing of the state
 //! of charge ([`crate::data::windows`]). γ and κ are trained, or held from a cell's
-//! cycle-ageing tests ([`DepthLaw`]); so may be B's exponent in throughput. Θ is linear and D convex in the schedule (a max
-//! minus a min of affine maps), (u + ε)^γ is convex and non-decreasing for u ≥ 0, so w is
-//! convex in the schedule; it is 0 for a window at rest.
+//! cycle-ageing tests ([`DepthLaw`]); so may be B's exponent in throughput. Θ is linear and
+//! D convex in the schedule (a max minus a min of affine maps), (u + ε)^γ is convex and
+//! non-decreasing for u ≥ 0, so w is convex in the schedule; it is 0 for a window at rest.
 //!
 //! Why this form: in lithium-ion cell models wear per equivalent full cycle grows with the
 //! depth of the cycles (≈ Θ·g(D), g increasing: the generator of the shipped cells has
@@ -174,18 +174,22 @@ const DEPTH_START: f32 = -4.0;
 /// The initial (θ_β, θ_γ, θ_κ): β ≈ 0.44 h and, unless the law is held, γ = 1 + ln 2, κ = 1.
 fn depth_start(law: Option<DepthLaw>, device: &Device) -> Param<Tensor<1>> {
     let (theta_gamma, theta_kappa) = law.map_or((0.0, 0.0), |law| {
-        // The inverse of γ = 1 + softplus(θ): θ = ln(e^(γ − 1) − 1) (ln of expm1).
-        let theta_gamma = (law.exponent - 1.0).exp_m1().ln();
+        // γ = 1 + softplus(θ).
+        let theta_gamma = inverse_softplus(law.exponent - 1.0);
         (theta_gamma as f32, law.depth_weight.ln() as f32)
     });
     let start = TensorData::new(vec![DEPTH_START, theta_gamma, theta_kappa], [3]);
     Param::from_tensor(Tensor::from_data(start, device))
 }
 
+/// The θ with softplus(θ) = y > 0: ln(e^y − 1).
+fn inverse_softplus(y: f64) -> f64 {
+    y.exp_m1().ln()
+}
+
 /// θ of κ = softplus(θ): 0 (κ = ln 2) unless κ is held.
 fn soc_start(held: Option<f64>, device: &Device) -> Param<Tensor<1>> {
-    // The inverse of κ = softplus(θ): θ = ln(e^κ − 1).
-    let theta = held.map_or(0.0, |kappa| kappa.exp_m1().ln());
+    let theta = held.map_or(0.0, inverse_softplus);
     Param::from_tensor(Tensor::from_data(
         TensorData::new(vec![theta as f32], [1]),
         device,
