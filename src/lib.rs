@@ -25,6 +25,8 @@ pub mod training;
 pub fn is_input_error(err: &anyhow::Error) -> bool {
     err.chain().any(|cause| {
         cause.is::<data::DataError>()
+            || cause.is::<data::storage_tests::StorageTestError>()
+            || cause.is::<training::storage_law::StorageFitError>()
             || cause.is::<config::ConfigError>()
             || cause.is::<checkpoint::CheckpointError>()
             || cause.is::<schedule::feasible::Infeasible>()

@@ -152,6 +152,17 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// The calendar part's growth with the state of charge from a cell's storage tests: the
+    /// value of `[model] calendar_soc_exponent`.
+    StorageLaw {
+        /// CSV, one row per capacity check: soc, days, relative_capacity (÷ the cell's first
+        /// check) and optionally celsius (each temperature is fitted apart).
+        #[arg(long)]
+        tests: PathBuf,
+        /// Print exactly one JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
     /// Schedule many EV sessions (one per row of a CSV) in parallel.
     Fleet {
         #[arg(long, default_value = "checkpoints/picnn")]
@@ -256,6 +267,7 @@ fn run(cli: Cli) -> Result<()> {
             algorithm,
             json,
         } => app::fleet::run(&checkpoint, &sessions, &session, algorithm, &out, json),
+        Command::StorageLaw { tests, json } => app::storage_law::run(&tests, json),
         Command::Eval {
             checkpoint,
             cells,

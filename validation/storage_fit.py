@@ -16,6 +16,8 @@ against the generator's own response: a cell pre-aged at 0.6 for a year, then re
 day at each state of charge.
 
 Usage (outside CI): .venv/bin/python validation/storage_fit.py [--model CLASS] [--celsius T]
+[--csv PATH] (`--csv` writes the checks in the table `v2g storage-law --tests` fits, the
+capacity each check would read: 1 − the total loss)
 """
 
 import argparse
@@ -41,13 +43,25 @@ def rest(cell, day, soc, celsius):
 
 
 def storage_test(model, soc, celsius):
-    """The calendar loss at each of CHECK_DAYS of a fresh cell stored at `soc`."""
-    cell, losses = new_cell(model), []
+    """The calendar and the total loss at each of CHECK_DAYS of a fresh cell stored at `soc`."""
+    cell, calendar, total = new_cell(model), [], []
     for day in range(STORAGE_DAYS):
         rest(cell, day, soc, celsius)
         if day + 1 in CHECK_DAYS:
-            losses.append(loss_parts(cell)[1])
-    return np.array(losses)
+            parts = loss_parts(cell)
+            calendar.append(parts[1])
+            total.append(parts[0])
+    return np.array(calendar), np.array(total)
+
+
+def write_csv(path, socs, totals, celsius):
+    """The tests as `v2g storage-law --tests` reads them: the capacity a check would read."""
+    with open(path, "w") as f:
+        f.write("soc,days,relative_capacity,celsius\n")
+        for soc, losses in zip(socs, totals):
+            f.write(f"{soc},0,1,{celsius}\n")
+            for day, loss in zip(CHECK_DAYS, losses):
+                f.write(f"{soc},{day},{1.0 - loss:.9f},{celsius}\n")
 
 
 def fit(tests):
@@ -82,10 +96,15 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--model", default=CELL_MODEL, help="BLAST-Lite cell model class")
     parser.add_argument("--celsius", type=float, default=25.0, help="storage temperature, °C")
+    parser.add_argument("--csv", metavar="PATH",
+                        help="also write the tests' capacity checks for `v2g storage-law --tests`")
     args = parser.parse_args()
 
     socs = np.array(STORAGE_SOCS)
-    tests = [storage_test(args.model, soc, args.celsius) for soc in socs]
+    runs = [storage_test(args.model, soc, args.celsius) for soc in socs]
+    tests = [calendar for calendar, _ in runs]
+    if args.csv:
+        write_csv(args.csv, socs, [total for _, total in runs], args.celsius)
     p, ln_k = fit(tests)
     k_storage, intercept = np.polyfit(socs, ln_k, 1)
     line_error = ln_k - (intercept + k_storage * socs)

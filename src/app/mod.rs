@@ -8,5 +8,6 @@ pub mod progress;
 pub mod rates;
 pub mod schedule;
 pub mod simulate;
+pub mod storage_law;
 pub mod tradeoff;
 pub mod train;

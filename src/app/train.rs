@@ -214,7 +214,7 @@ pub fn run(config_path: &Path, quiet: bool) -> Result<()> {
         let how = if config.model.calendar_soc_exponent.is_some() {
             "held (model.calendar_soc_exponent)"
         } else {
-            "trained (capacities fix it only weakly; storage tests can hold it: model.calendar_soc_exponent)"
+            "trained (capacities fix it only weakly; storage tests can hold it: v2g storage-law, model.calendar_soc_exponent)"
         };
         println!("calendar part ∝ e^({k:.3}·soc): {how}");
     }

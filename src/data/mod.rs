@@ -6,6 +6,7 @@ pub mod error;
 pub mod mat;
 pub mod prepare;
 pub mod reference;
+pub mod storage_tests;
 pub mod tables;
 pub mod usage;
 pub mod windows;

@@ -6,6 +6,7 @@ pub mod evaluate;
 pub mod metrics;
 pub mod reading;
 pub mod report;
+pub mod storage_law;
 pub mod train;
 
 pub use metrics::Fit;

@@ -1,0 +1,78 @@
+//! `v2g storage-law`: the calendar part's growth with the state of charge from a cell's storage
+//! tests, as the value of `[model] calendar_soc_exponent`.
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use serde::Serialize;
+
+use crate::data::storage_tests::read_checks;
+use crate::training::storage_law::{StorageLaw, fit};
+
+/// A ln K this far off the straight line marks a law that e^(k·soc) follows only as a chord.
+const CURVED: f64 = 0.1;
+
+#[derive(Serialize)]
+struct Output<'a> {
+    tests: String,
+    checks: usize,
+    laws: &'a [StorageLaw],
+}
+
+pub fn run(tests: &Path, json: bool) -> Result<()> {
+    let checks = read_checks(tests)?;
+    let laws = fit(&checks).with_context(|| format!("{}: cannot fit", tests.display()))?;
+    if json {
+        let output = Output {
+            tests: tests.display().to_string(),
+            checks: checks.len(),
+            laws: &laws,
+        };
+        println!("{}", serde_json::to_string(&output)?);
+        return Ok(());
+    }
+    println!(
+        "storage tests: {} ({} checks)",
+        tests.display(),
+        checks.len()
+    );
+    for law in &laws {
+        if let Some(t) = law.celsius {
+            println!("at {t} °C:");
+        }
+        println!("soc    checks  last day  loss at it   ln K     off the line");
+        for l in &law.levels {
+            println!(
+                "{:<6} {:>6}  {:>8}  {:>10.4e}  {:>7.3}  {:>+8.3}",
+                l.soc, l.checks, l.last_days, l.last_loss, l.ln_k, l.off_line
+            );
+        }
+        println!(
+            "fade = K(soc)·t^p: p = {:.3}, d ln K / d soc = {:.3}",
+            law.p, law.ln_k_slope
+        );
+        let k = law.calendar_soc_exponent;
+        println!(
+            "calendar part ∝ e^(k·soc) at a given state of the cell: k = {:.3} / {:.3} = {k:.3} per unit of soc",
+            law.ln_k_slope, law.p
+        );
+        if k > 0.0 {
+            println!("[model] calendar_soc_exponent = {k:.2}");
+        } else {
+            println!(
+                "k ≤ 0: calendar ageing does not grow with the state of charge in these tests; a model for them leaves soc out of model.inputs"
+            );
+        }
+        let off = law
+            .levels
+            .iter()
+            .map(|l| l.off_line.abs())
+            .fold(0.0, f64::max);
+        if off > CURVED {
+            println!(
+                "ln K is off its straight line by up to {off:.2}: e^(k·soc) follows this law only as a chord over the tested states of charge"
+            );
+        }
+    }
+    Ok(())
+}
