@@ -9,8 +9,6 @@
 
 use std::path::{Path, PathBuf};
 
-use polars::prelude::*;
-
 /// The columns of a storage-test table; the last is optional.
 pub const COLUMNS: [&str; 4] = ["soc", "days", "relative_capacity", "celsius"];
 
@@ -41,8 +39,8 @@ pub enum StorageTestError {
         value: String,
         fix: String,
     },
-    #[error("{}: {problem}", path.display())]
-    TooFew { path: PathBuf, problem: String },
+    #[error("{}: no rows; one row per capacity check", path.display())]
+    Empty { path: PathBuf },
 }
 
 /// Reads and checks the rows of a storage-test table.
@@ -55,52 +53,28 @@ pub fn read_checks(path: &Path) -> Result<Vec<StorageCheck>, StorageTestError> {
         return Err(unreadable("file not found".to_string()));
     }
     let bytes = std::fs::read(path).map_err(|e| unreadable(e.to_string()))?;
-    // The CSV reader runs inside the panic guard: malformed bytes become an error.
-    let frame = crate::foreign::contain(|| {
-        CsvReadOptions::default()
-            .with_has_header(true)
-            .with_infer_schema_length(Some(0))
-            .into_reader_with_file_handle(std::io::Cursor::new(bytes))
-            .finish()
-    })
-    .map_err(unreadable)?
-    .map_err(|e| unreadable(e.to_string()))?;
-    let names: Vec<String> = frame
-        .get_column_names()
-        .iter()
-        .map(|c| c.to_string())
-        .collect();
+    let table = super::tables::text_table(bytes).map_err(unreadable)?;
+    let names = &table.names;
     if let Some(column) = names.iter().find(|n| !COLUMNS.contains(&n.as_str())) {
         return Err(StorageTestError::UnknownColumn {
             path: path.to_path_buf(),
             column: column.clone(),
         });
     }
-    let text = |name: &str| -> Result<Option<Vec<Option<String>>>, StorageTestError> {
-        if !names.iter().any(|n| n == name) {
-            return Ok(None);
-        }
-        let column = frame.column(name).map_err(|e| unreadable(e.to_string()))?;
-        let values = column.str().map_err(|e| unreadable(e.to_string()))?;
-        Ok(Some(
-            values
-                .into_iter()
-                .map(|v| v.map(|s| s.trim().to_string()))
-                .collect(),
-        ))
-    };
     let required = |name: &str| {
-        text(name)?.ok_or_else(|| StorageTestError::MissingColumn {
-            path: path.to_path_buf(),
-            column: name.to_string(),
-        })
+        table
+            .column(name)
+            .ok_or_else(|| StorageTestError::MissingColumn {
+                path: path.to_path_buf(),
+                column: name.to_string(),
+            })
     };
     let (soc, days, capacity) = (
         required("soc")?,
         required("days")?,
         required("relative_capacity")?,
     );
-    let celsius = text("celsius")?;
+    let celsius = table.column("celsius");
     let invalid = |row: usize, column: &str, value: &str, fix: &str| StorageTestError::Invalid {
         path: path.to_path_buf(),
         row,
@@ -116,8 +90,8 @@ pub fn read_checks(path: &Path) -> Result<Vec<StorageCheck>, StorageTestError> {
             .filter(|v| v.is_finite())
             .ok_or_else(|| invalid(row, column, &format!("{value:?}"), "must be a number"))
     };
-    let mut checks = Vec::with_capacity(frame.height());
-    for i in 0..frame.height() {
+    let mut checks = Vec::with_capacity(table.height);
+    for i in 0..table.height {
         let row = i + 2;
         let check = StorageCheck {
             row,
@@ -166,9 +140,8 @@ pub fn read_checks(path: &Path) -> Result<Vec<StorageCheck>, StorageTestError> {
         checks.push(check);
     }
     if checks.is_empty() {
-        return Err(StorageTestError::TooFew {
+        return Err(StorageTestError::Empty {
             path: path.to_path_buf(),
-            problem: "no rows; one row per capacity check".to_string(),
         });
     }
     Ok(checks)

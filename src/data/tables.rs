@@ -138,3 +138,59 @@ pub fn read_csv(path: &Path, columns: &[(&str, DataType)]) -> Result<DataFrame> 
     }
     Ok(frame)
 }
+
+/// A CSV read as text: every cell trimmed and nothing inferred, so that the caller checks each
+/// value and names its row.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TextTable {
+    /// The header, in file order.
+    pub names: Vec<String>,
+    /// One column per name: the cells, `None` where empty.
+    pub columns: Vec<Vec<Option<String>>>,
+    /// Rows below the header.
+    pub height: usize,
+}
+
+impl TextTable {
+    /// The cells of column `name`, if the table has it.
+    pub fn column(&self, name: &str) -> Option<&[Option<String>]> {
+        self.names
+            .iter()
+            .position(|n| n == name)
+            .map(|k| self.columns[k].as_slice())
+    }
+}
+
+/// Parses CSV `bytes` with a header row into a [`TextTable`]. The CSV reader runs inside the
+/// panic guard: malformed bytes become an error message, never a crash.
+pub fn text_table(bytes: Vec<u8>) -> Result<TextTable, String> {
+    let frame = crate::foreign::contain(|| {
+        CsvReadOptions::default()
+            .with_has_header(true)
+            .with_infer_schema_length(Some(0))
+            .into_reader_with_file_handle(std::io::Cursor::new(bytes))
+            .finish()
+    })?
+    .map_err(|e| e.to_string())?;
+    let names: Vec<String> = frame
+        .get_column_names()
+        .iter()
+        .map(|c| c.to_string())
+        .collect();
+    let columns = names
+        .iter()
+        .map(|n| {
+            let column = frame.column(n).map_err(|e| e.to_string())?;
+            let text = column.str().map_err(|e| e.to_string())?;
+            Ok(text
+                .into_iter()
+                .map(|v| v.map(|s| s.trim().to_string()))
+                .collect())
+        })
+        .collect::<Result<_, String>>()?;
+    Ok(TextTable {
+        names,
+        columns,
+        height: frame.height(),
+    })
+}

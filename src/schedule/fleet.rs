@@ -10,7 +10,6 @@
 use std::path::{Path, PathBuf};
 
 use chrono::{DateTime, FixedOffset};
-use polars::prelude::*;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -90,20 +89,8 @@ pub fn parse_rows(path: &Path, bytes: Vec<u8>) -> Result<Vec<FleetRow>, FleetErr
         path: path.to_path_buf(),
         reason,
     };
-    let frame = crate::foreign::contain(|| {
-        CsvReadOptions::default()
-            .with_has_header(true)
-            .with_infer_schema_length(Some(0))
-            .into_reader_with_file_handle(std::io::Cursor::new(bytes))
-            .finish()
-    })
-    .map_err(unreadable)?
-    .map_err(|e| unreadable(e.to_string()))?;
-    let names: Vec<String> = frame
-        .get_column_names()
-        .iter()
-        .map(|c| c.to_string())
-        .collect();
+    let table = crate::data::tables::text_table(bytes).map_err(unreadable)?;
+    let names = &table.names;
     if let Some(column) = names.iter().find(|n| !COLUMNS.contains(&n.as_str())) {
         return Err(FleetError::UnknownColumn {
             path: path.to_path_buf(),
@@ -115,22 +102,12 @@ pub fn parse_rows(path: &Path, bytes: Vec<u8>) -> Result<Vec<FleetRow>, FleetErr
             path: path.to_path_buf(),
         });
     }
-    let columns: Vec<Vec<Option<String>>> = names
-        .iter()
-        .map(|n| {
-            let column = frame.column(n).map_err(|e| unreadable(e.to_string()))?;
-            let text = column.str().map_err(|e| unreadable(e.to_string()))?;
-            Ok(text
-                .into_iter()
-                .map(|v| v.map(|s| s.trim().to_string()))
-                .collect())
-        })
-        .collect::<Result<_, FleetError>>()?;
-    let rows = (0..frame.height())
+    let columns = &table.columns;
+    let rows = (0..table.height)
         .map(|i| {
             let fields: Vec<(String, String)> = names
                 .iter()
-                .zip(&columns)
+                .zip(columns)
                 .filter_map(|(n, c)| {
                     c[i].clone()
                         .filter(|v| !v.is_empty())
