@@ -14,6 +14,7 @@ use pyo3::types::PyBytes;
 
 use v2g::checkpoint::load_model;
 use v2g::config::{parse_toml, read_toml};
+use v2g::data::storage_tests::parse_checks;
 use v2g::model::evaluator::RateEvaluator;
 use v2g::model::export::ExportedModel;
 use v2g::model::rate_query::RateQuery;
@@ -27,6 +28,7 @@ use v2g::schedule::series::SeriesCache;
 use v2g::schedule::session::{Session, SessionFile};
 use v2g::schedule::step_pool::StepPool;
 use v2g::schedule::{Algorithm, Scheduler};
+use v2g::training::storage_law::StorageFit;
 
 create_exception!(
     v2g,
@@ -383,9 +385,24 @@ fn column_values(py: Python<'_>, column: &Column) -> PyResult<Py<PyAny>> {
     Ok(values)
 }
 
+/// Fits the calendar part's state-of-charge law to the CSV `tests` of a storage-test table
+/// (named `label` in errors), as `v2g storage-law --json` does; returns that JSON without
+/// the file name.
+#[pyfunction]
+fn storage_law(py: Python<'_>, label: &str, tests: Vec<u8>) -> PyResult<String> {
+    detached(py, || {
+        let path = Path::new(label);
+        let checks = parse_checks(path, tests)?;
+        let fit =
+            StorageFit::of(&checks).with_context(|| format!("{}: cannot fit", path.display()))?;
+        Ok(serde_json::to_string(&fit)?)
+    })
+}
+
 #[pymodule]
 fn _v2g(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Model>()?;
+    m.add_function(wrap_pyfunction!(storage_law, m)?)?;
     m.add("InfeasibleSession", m.py().get_type::<InfeasibleSession>())?;
     m.add("FLEET_COLUMNS", v2g::schedule::fleet::COLUMNS.to_vec())?;
     Ok(())

@@ -27,8 +27,9 @@ import numpy as np
 from ._v2g import FLEET_COLUMNS as _FLEET_COLUMNS
 from ._v2g import InfeasibleSession
 from ._v2g import Model as _NativeModel
+from ._v2g import storage_law as _native_storage_law
 
-__all__ = ["Model", "InfeasibleSession", "V2GWarning", "FLEET_COLUMNS"]
+__all__ = ["Model", "InfeasibleSession", "V2GWarning", "FLEET_COLUMNS", "storage_law"]
 
 #: The columns a fleet's sessions table may have (``id`` is required).
 FLEET_COLUMNS: tuple[str, ...] = tuple(_FLEET_COLUMNS)
@@ -69,22 +70,52 @@ def _csv_of_rows(rows: Sequence[Mapping[str, Any]]) -> str:
     return out.getvalue()
 
 
+def _table_csv(table: Any) -> Optional[tuple[bytes, str]]:
+    """A pandas or polars DataFrame or a CSV path as CSV bytes, with "polars" for a polars
+    table and "pandas" otherwise; None for anything else."""
+    module = type(table).__module__.split(".")[0]
+    if module == "polars":
+        return table.write_csv().encode(), "polars"
+    if module == "pandas":
+        return table.to_csv(index=False).encode(), "pandas"
+    if isinstance(table, (str, os.PathLike)):
+        with open(table, "rb") as f:
+            return f.read(), "pandas"
+    return None
+
+
 def _sessions_csv(sessions: Any) -> tuple[bytes, str]:
     """The sessions as CSV bytes, and the kind of table to return ("polars" or "pandas")."""
-    module = type(sessions).__module__.split(".")[0]
-    if module == "polars":
-        return sessions.write_csv().encode(), "polars"
-    if module == "pandas":
-        return sessions.to_csv(index=False).encode(), "pandas"
-    if isinstance(sessions, (str, os.PathLike)):
-        with open(sessions, "rb") as f:
-            return f.read(), "pandas"
+    table = _table_csv(sessions)
+    if table is not None:
+        return table
     if isinstance(sessions, Sequence):
         return _csv_of_rows(sessions).encode(), "pandas"
     raise TypeError(
         "sessions: expected a pandas or polars DataFrame, a list of dicts or a CSV path, "
         f"got {type(sessions).__name__}"
     )
+
+
+def storage_law(tests: Any) -> dict[str, Any]:
+    """The calendar part's growth with the state of charge from a cell's storage tests, as
+    ``v2g storage-law --json`` gives it (without the file name): ``checks`` (rows) and
+    ``laws``, one per storage temperature, each with ``celsius``, ``p`` (fade ∝ tᵖ),
+    ``ln_k_slope`` (d ln K / d soc), ``calendar_soc_exponent`` (k, the value of the training
+    configuration's ``[model] calendar_soc_exponent``) and ``levels`` (per state of charge:
+    ``soc``, ``checks``, ``last_days``, ``last_loss``, ``ln_k``, ``off_line``).
+
+    ``tests`` is a CSV path or a pandas or polars DataFrame with one row per capacity check
+    and the columns ``soc``, ``days``, ``relative_capacity`` (÷ the cell's first check) and
+    optionally ``celsius``. A bad row raises ``ValueError`` naming the row, the column and
+    the fix."""
+    table = _table_csv(tests)
+    if table is None:
+        raise TypeError(
+            f"tests: expected a pandas or polars DataFrame or a CSV path, got {type(tests).__name__}"
+        )
+    label = os.fspath(tests) if isinstance(tests, (str, os.PathLike)) else "tests"
+    return json.loads(_native_storage_law(label, table[0]))
 
 
 class Model:

@@ -7,7 +7,7 @@ use anyhow::{Context, Result};
 use serde::Serialize;
 
 use crate::data::storage_tests::read_checks;
-use crate::training::storage_law::{StorageLaw, fit};
+use crate::training::storage_law::StorageFit;
 
 /// A ln K this far off the straight line marks a law that e^(k·soc) follows only as a chord.
 const CURVED: f64 = 0.1;
@@ -15,28 +15,24 @@ const CURVED: f64 = 0.1;
 #[derive(Serialize)]
 struct Output<'a> {
     tests: String,
-    checks: usize,
-    laws: &'a [StorageLaw],
+    #[serde(flatten)]
+    fit: &'a StorageFit,
 }
 
 pub fn run(tests: &Path, json: bool) -> Result<()> {
     let checks = read_checks(tests)?;
-    let laws = fit(&checks).with_context(|| format!("{}: cannot fit", tests.display()))?;
+    let fit =
+        StorageFit::of(&checks).with_context(|| format!("{}: cannot fit", tests.display()))?;
     if json {
         let output = Output {
             tests: tests.display().to_string(),
-            checks: checks.len(),
-            laws: &laws,
+            fit: &fit,
         };
         println!("{}", serde_json::to_string(&output)?);
         return Ok(());
     }
-    println!(
-        "storage tests: {} ({} checks)",
-        tests.display(),
-        checks.len()
-    );
-    for law in &laws {
+    println!("storage tests: {} ({} checks)", tests.display(), fit.checks);
+    for law in &fit.laws {
         if let Some(t) = law.celsius {
             println!("at {t} °C:");
         }

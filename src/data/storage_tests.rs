@@ -53,6 +53,15 @@ pub fn read_checks(path: &Path) -> Result<Vec<StorageCheck>, StorageTestError> {
         return Err(unreadable("file not found".to_string()));
     }
     let bytes = std::fs::read(path).map_err(|e| unreadable(e.to_string()))?;
+    parse_checks(path, bytes)
+}
+
+/// Parses and checks the CSV `bytes` of a storage-test table (named `path` in errors).
+pub fn parse_checks(path: &Path, bytes: Vec<u8>) -> Result<Vec<StorageCheck>, StorageTestError> {
+    let unreadable = |reason: String| StorageTestError::Unreadable {
+        path: path.to_path_buf(),
+        reason,
+    };
     let table = super::tables::text_table(bytes).map_err(unreadable)?;
     let names = &table.names;
     if let Some(column) = names.iter().find(|n| !COLUMNS.contains(&n.as_str())) {

@@ -51,6 +51,24 @@ pub struct StorageLaw {
     pub calendar_soc_exponent: f64,
 }
 
+/// The laws of a storage-test table: what `v2g storage-law --json` prints beside the file.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StorageFit {
+    /// Rows of the table (day-0 checks included).
+    pub checks: usize,
+    /// One fit per storage temperature, in increasing temperature.
+    pub laws: Vec<StorageLaw>,
+}
+
+impl StorageFit {
+    pub fn of(checks: &[StorageCheck]) -> Result<Self, StorageFitError> {
+        Ok(Self {
+            checks: checks.len(),
+            laws: fit(checks)?,
+        })
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum StorageFitError {
     #[error(
