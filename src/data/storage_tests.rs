@@ -15,8 +15,6 @@ pub const COLUMNS: [&str; 4] = ["soc", "days", "relative_capacity", "celsius"];
 /// One capacity check.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StorageCheck {
-    /// Row number in the file (the header is row 1).
-    pub row: usize,
     pub soc: f64,
     pub days: f64,
     pub relative_capacity: f64,
@@ -103,7 +101,6 @@ pub fn parse_checks(path: &Path, bytes: Vec<u8>) -> Result<Vec<StorageCheck>, St
     for i in 0..table.height {
         let row = i + 2;
         let check = StorageCheck {
-            row,
             soc: number(row, "soc", &soc[i])?,
             days: number(row, "days", &days[i])?,
             relative_capacity: number(row, "relative_capacity", &capacity[i])?,

@@ -202,7 +202,6 @@ mod tests {
 
     fn check(soc: f64, days: f64, loss: f64, celsius: Option<f64>) -> StorageCheck {
         StorageCheck {
-            row: 0,
             soc,
             days,
             relative_capacity: 1.0 - loss,
