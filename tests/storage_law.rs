@@ -39,6 +39,31 @@ fn the_shipped_tests_give_the_generators_law_in_text_and_json() {
     let ratio = law["ln_k_slope"].as_f64().unwrap() / law["p"].as_f64().unwrap();
     assert!((k - ratio).abs() < 1e-12);
     assert!((k - 2.335).abs() < 5e-4, "k = {k}");
+    for level in law["levels"].as_array().unwrap() {
+        let own = level["own_p"].as_f64().unwrap();
+        assert!((own - 0.507).abs() < 5e-4, "own p {own}");
+    }
+    assert!(!text.contains("different powers of time"), "{text}");
+}
+
+#[test]
+fn levels_ageing_with_different_powers_of_time_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut text = String::from("soc,days,relative_capacity\n");
+    for (soc, p) in [(0.3, 0.4), (0.9, 0.6)] {
+        for days in [30.0_f64, 300.0] {
+            let loss = 1e-3 * days.powf(p);
+            text.push_str(&format!("{soc},{days},{}\n", 1.0 - loss));
+        }
+    }
+    let path = table(dir.path(), &text);
+    let out = common::v2g(dir.path(), &["storage-law", "--tests", &path]);
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let printed = common::stdout(&out);
+    assert!(
+        printed.contains("different powers of time (0.400–0.600)"),
+        "{printed}"
+    );
 }
 
 /// A storage table in `dir` with `text` as its content; returns its path.

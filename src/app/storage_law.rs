@@ -11,6 +11,8 @@ use crate::training::storage_law::StorageFit;
 
 /// A ln K this far off the straight line marks a law that e^(k·soc) follows only as a chord.
 const CURVED: f64 = 0.1;
+/// Levels whose own powers of time spread this far are not one power law of time.
+const P_SPREAD: f64 = 0.05;
 
 #[derive(Serialize)]
 struct Output<'a> {
@@ -36,10 +38,11 @@ pub fn run(tests: &Path, json: bool) -> Result<()> {
         if let Some(t) = law.celsius {
             println!("at {t} °C:");
         }
-        println!("soc    checks  last day  loss at it   ln K     off the line");
+        println!("soc    checks  last day  loss at it   ln K     off the line  own p");
         for l in &law.levels {
+            let own = l.own_p.map_or("—".to_string(), |p| format!("{p:.3}"));
             println!(
-                "{:<6} {:>6}  {:>8}  {:>10.4e}  {:>7.3}  {:>+8.3}",
+                "{:<6} {:>6}  {:>8}  {:>10.4e}  {:>7.3}  {:>+8.3}      {own}",
                 l.soc, l.checks, l.last_days, l.last_loss, l.ln_k, l.off_line
             );
         }
@@ -64,6 +67,17 @@ pub fn run(tests: &Path, json: bool) -> Result<()> {
             .iter()
             .map(|l| l.off_line.abs())
             .fold(0.0, f64::max);
+        let own: Vec<f64> = law.levels.iter().filter_map(|l| l.own_p).collect();
+        let (low, high) = own
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &p| {
+                (a.min(p), b.max(p))
+            });
+        if high - low > P_SPREAD {
+            println!(
+                "the states of charge age with different powers of time ({low:.3}–{high:.3}): more than one loss mechanism, so these constant-soc tests may give another k than the cell's response to the state of charge it rests at now"
+            );
+        }
         if off > CURVED {
             println!(
                 "ln K is off its straight line by up to {off:.2}: e^(k·soc) follows this law only as a chord over the tested states of charge"

@@ -35,6 +35,9 @@ pub struct StorageLevel {
     pub ln_k: f64,
     /// ln K(s) minus the straight line through all of them.
     pub off_line: f64,
+    /// This state of charge's own power of time (None with checks on one day only): where
+    /// the levels' p differ, the loss is not one power law of time (several mechanisms).
+    pub own_p: Option<f64>,
 }
 
 /// The fit of the tests at one temperature.
@@ -168,7 +171,10 @@ fn fit_one(celsius: Option<f64>, checks: &[&StorageCheck]) -> Result<StorageLaw,
     let levels = socs
         .iter()
         .zip(&ln_k)
-        .map(|(&soc, &lk)| {
+        .zip(points.iter().zip(&means))
+        .map(|((&soc, &lk), (v, (mx, my)))| {
+            let sxx: f64 = v.iter().map(|(x, _)| (x - mx) * (x - mx)).sum();
+            let sxy: f64 = v.iter().map(|(x, y)| (x - mx) * (y - my)).sum();
             let last = checks
                 .iter()
                 .filter(|c| c.soc == soc && c.days > 0.0)
@@ -184,6 +190,7 @@ fn fit_one(celsius: Option<f64>, checks: &[&StorageCheck]) -> Result<StorageLaw,
                 last_loss: last.map_or(f64::NAN, |c| 1.0 - c.relative_capacity),
                 ln_k: lk,
                 off_line: lk - (mk + slope * (soc - ms)),
+                own_p: (sxx > 1e-12).then(|| sxy / sxx),
             }
         })
         .collect();
@@ -230,6 +237,11 @@ mod tests {
         assert!((law.ln_k_slope - 1.2).abs() < 1e-12);
         assert!((law.calendar_soc_exponent - 2.4).abs() < 1e-12);
         assert!(law.levels.iter().all(|l| l.off_line.abs() < 1e-12));
+        assert!(
+            law.levels
+                .iter()
+                .all(|l| (l.own_p.unwrap() - 0.5).abs() < 1e-12)
+        );
         assert_eq!(law.levels[0].checks, 3);
         assert_eq!(law.levels[2].last_days, 300.0);
     }
