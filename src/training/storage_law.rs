@@ -108,6 +108,31 @@ pub fn fit(checks: &[StorageCheck]) -> Result<Vec<StorageLaw>, StorageFitError> 
         .collect()
 }
 
+/// A spread of ln t below this is one check day.
+const MIN_SPREAD: f64 = 1e-12;
+
+/// Means and centred sums of one state of charge's (ln t, ln q).
+struct Moments {
+    mean_x: f64,
+    mean_y: f64,
+    sxx: f64,
+    sxy: f64,
+}
+
+impl Moments {
+    fn of(xy: &[(f64, f64)]) -> Self {
+        let n = xy.len() as f64;
+        let mean_x = xy.iter().map(|p| p.0).sum::<f64>() / n;
+        let mean_y = xy.iter().map(|p| p.1).sum::<f64>() / n;
+        Self {
+            mean_x,
+            mean_y,
+            sxx: xy.iter().map(|(x, _)| (x - mean_x) * (x - mean_x)).sum(),
+            sxy: xy.iter().map(|(x, y)| (x - mean_x) * (y - mean_y)).sum(),
+        }
+    }
+}
+
 fn fit_one(celsius: Option<f64>, checks: &[&StorageCheck]) -> Result<StorageLaw, StorageFitError> {
     let at = celsius.map_or("storage tests".to_string(), |t| {
         format!("storage at {t} °C")
@@ -125,41 +150,40 @@ fn fit_one(celsius: Option<f64>, checks: &[&StorageCheck]) -> Result<StorageLaw,
             found: socs.len(),
         });
     }
-    // (ln t, ln q) of each state of charge's checks after storage.
-    let points: Vec<Vec<(f64, f64)>> = socs
+    // Each state of charge's checks after storage.
+    let groups: Vec<Vec<&StorageCheck>> = socs
         .iter()
         .map(|&s| {
             checks
                 .iter()
+                .copied()
                 .filter(|c| c.soc == s && c.days > 0.0)
-                .map(|c| (c.days.ln(), (1.0 - c.relative_capacity).ln()))
                 .collect()
         })
         .collect();
-    let mean = |v: &[(f64, f64)]| {
-        let n = v.len() as f64;
-        (
-            v.iter().map(|p| p.0).sum::<f64>() / n,
-            v.iter().map(|p| p.1).sum::<f64>() / n,
-        )
-    };
-    let means: Vec<(f64, f64)> = points.iter().map(|v| mean(v)).collect();
-    let (mut sxy, mut sxx) = (0.0, 0.0);
-    for (v, (mx, my)) in points.iter().zip(&means) {
-        for (x, y) in v {
-            sxy += (x - mx) * (y - my);
-            sxx += (x - mx) * (x - mx);
-        }
-    }
+    // Per state of charge: the means of ln t and ln q and the sums Σ(ln t − mean)² and
+    // Σ(ln t − mean)(ln q − mean), whose totals give the shared p.
+    let moments: Vec<Moments> = groups
+        .iter()
+        .map(|g| {
+            let xy: Vec<(f64, f64)> = g
+                .iter()
+                .map(|c| (c.days.ln(), (1.0 - c.relative_capacity).ln()))
+                .collect();
+            Moments::of(&xy)
+        })
+        .collect();
+    let sxx: f64 = moments.iter().map(|m| m.sxx).sum();
+    let sxy: f64 = moments.iter().map(|m| m.sxy).sum();
     // Days that differ by rounding only carry no information on p.
-    if sxx <= 1e-12 {
+    if sxx <= MIN_SPREAD {
         return Err(StorageFitError::OneDay { at });
     }
     let p = sxy / sxx;
     if p.is_nan() || p <= 0.0 {
         return Err(StorageFitError::NotGrowing { at, p });
     }
-    let ln_k: Vec<f64> = means.iter().map(|(mx, my)| my - p * mx).collect();
+    let ln_k: Vec<f64> = moments.iter().map(|m| m.mean_y - p * m.mean_x).collect();
     let n = socs.len() as f64;
     let (ms, mk) = (socs.iter().sum::<f64>() / n, ln_k.iter().sum::<f64>() / n);
     let slope = socs
@@ -171,26 +195,17 @@ fn fit_one(celsius: Option<f64>, checks: &[&StorageCheck]) -> Result<StorageLaw,
     let levels = socs
         .iter()
         .zip(&ln_k)
-        .zip(points.iter().zip(&means))
-        .map(|((&soc, &lk), (v, (mx, my)))| {
-            let sxx: f64 = v.iter().map(|(x, _)| (x - mx) * (x - mx)).sum();
-            let sxy: f64 = v.iter().map(|(x, y)| (x - mx) * (y - my)).sum();
-            let last = checks
-                .iter()
-                .filter(|c| c.soc == soc && c.days > 0.0)
-                .max_by(|a, b| a.days.total_cmp(&b.days))
-                .copied();
+        .zip(groups.iter().zip(&moments))
+        .map(|((&soc, &lk), (group, m))| {
+            let last = group.iter().max_by(|a, b| a.days.total_cmp(&b.days));
             StorageLevel {
                 soc,
-                checks: checks
-                    .iter()
-                    .filter(|c| c.soc == soc && c.days > 0.0)
-                    .count(),
+                checks: group.len(),
                 last_days: last.map_or(f64::NAN, |c| c.days),
                 last_loss: last.map_or(f64::NAN, |c| 1.0 - c.relative_capacity),
                 ln_k: lk,
                 off_line: lk - (mk + slope * (soc - ms)),
-                own_p: (sxx > 1e-12).then(|| sxy / sxx),
+                own_p: (m.sxx > MIN_SPREAD).then(|| m.sxy / m.sxx),
             }
         })
         .collect();
