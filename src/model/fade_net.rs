@@ -123,7 +123,7 @@ pub struct FadeNetConfig {
 
 /// The window term's depth law held from outside the capacity data: γ, the growth of a
 /// cycle's wear with its depth (one cycle down by D and back wears ∝ ((2 + κ)·D + ε)^γ,
-/// so γ is the exponent of a cycle-life curve N(D) ∝ D^−γ), and κ, the weight of the depth
+/// ∝ D^(γ − 1) per equivalent full cycle, ε aside), and κ, the weight of the depth
 /// beside the charge moved (it sets what charging alone costs against a cycle).
 ///
 /// Why: capacity records of EV use tell the depth of the days' cycling apart from their
