@@ -25,8 +25,8 @@ pub mod training;
 pub fn is_input_error(err: &anyhow::Error) -> bool {
     err.chain().any(|cause| {
         cause.is::<data::DataError>()
-            || cause.is::<data::storage_tests::StorageTestError>()
-            || cause.is::<training::storage_law::StorageFitError>()
+            || cause.is::<data::ageing_tests::AgeingTestError>()
+            || cause.is::<training::power_fit::LawFitError>()
             || cause.is::<config::ConfigError>()
             || cause.is::<checkpoint::CheckpointError>()
             || cause.is::<schedule::feasible::Infeasible>()

@@ -163,6 +163,19 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// The window term's depth law and the cycling part's throughput law from a cell's
+    /// cycle-ageing tests: the values of `[model] depth_law`'s exponent and
+    /// `[model] efc_exponent`.
+    CycleLaw {
+        /// CSV, one row per capacity check: depth (of discharge, per unit), efc (equivalent
+        /// full cycles), relative_capacity (÷ the cell's first check) and optionally celsius
+        /// (each temperature is fitted apart).
+        #[arg(long)]
+        tests: PathBuf,
+        /// Print exactly one JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
     /// Schedule many EV sessions (one per row of a CSV) in parallel.
     Fleet {
         #[arg(long, default_value = "checkpoints/picnn")]
@@ -268,6 +281,7 @@ fn run(cli: Cli) -> Result<()> {
             json,
         } => app::fleet::run(&checkpoint, &sessions, &session, algorithm, &out, json),
         Command::StorageLaw { tests, json } => app::storage_law::run(&tests, json),
+        Command::CycleLaw { tests, json } => app::cycle_law::run(&tests, json),
         Command::Eval {
             checkpoint,
             cells,

@@ -14,7 +14,7 @@ use pyo3::types::PyBytes;
 
 use v2g::checkpoint::load_model;
 use v2g::config::{parse_toml, read_toml};
-use v2g::data::storage_tests::parse_checks;
+use v2g::data::ageing_tests::{AgeingCheck, CYCLE_TESTS, STORAGE_TESTS, TestLayout, parse_checks};
 use v2g::model::evaluator::RateEvaluator;
 use v2g::model::export::ExportedModel;
 use v2g::model::rate_query::RateQuery;
@@ -28,6 +28,7 @@ use v2g::schedule::series::SeriesCache;
 use v2g::schedule::session::{Session, SessionFile};
 use v2g::schedule::step_pool::StepPool;
 use v2g::schedule::{Algorithm, Scheduler};
+use v2g::training::cycle_law::CycleFit;
 use v2g::training::storage_law::StorageFit;
 
 create_exception!(
@@ -385,17 +386,37 @@ fn column_values(py: Python<'_>, column: &Column) -> PyResult<Py<PyAny>> {
     Ok(values)
 }
 
-/// Fits the calendar part's state-of-charge law to the CSV `tests` of a storage-test table
-/// (named `label` in errors), as `v2g storage-law --json` does; returns that JSON without
-/// the file name.
-#[pyfunction]
-fn storage_law(py: Python<'_>, label: &str, tests: Vec<u8>) -> PyResult<String> {
+/// The JSON of `fit` on the CSV `tests` of an ageing-test table of `layout` (named `label` in
+/// errors), as the CLI's `--json` gives it without the file name.
+fn law_json(
+    py: Python<'_>,
+    layout: &'static TestLayout,
+    label: &str,
+    tests: Vec<u8>,
+    fit: fn(&[AgeingCheck]) -> Result<String>,
+) -> PyResult<String> {
     detached(py, || {
         let path = Path::new(label);
-        let checks = parse_checks(path, tests)?;
-        let fit =
-            StorageFit::of(&checks).with_context(|| format!("{}: cannot fit", path.display()))?;
-        Ok(serde_json::to_string(&fit)?)
+        let checks = parse_checks(layout, path, tests)?;
+        fit(&checks).with_context(|| format!("{}: cannot fit", path.display()))
+    })
+}
+
+/// Fits the calendar part's state-of-charge law to a storage-test table, as
+/// `v2g storage-law --json` does.
+#[pyfunction]
+fn storage_law(py: Python<'_>, label: &str, tests: Vec<u8>) -> PyResult<String> {
+    law_json(py, &STORAGE_TESTS, label, tests, |checks| {
+        Ok(serde_json::to_string(&StorageFit::of(checks)?)?)
+    })
+}
+
+/// Fits the window term's depth law and the throughput law to a cycle-test table, as
+/// `v2g cycle-law --json` does.
+#[pyfunction]
+fn cycle_law(py: Python<'_>, label: &str, tests: Vec<u8>) -> PyResult<String> {
+    law_json(py, &CYCLE_TESTS, label, tests, |checks| {
+        Ok(serde_json::to_string(&CycleFit::of(checks)?)?)
     })
 }
 
@@ -403,6 +424,7 @@ fn storage_law(py: Python<'_>, label: &str, tests: Vec<u8>) -> PyResult<String> 
 fn _v2g(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Model>()?;
     m.add_function(wrap_pyfunction!(storage_law, m)?)?;
+    m.add_function(wrap_pyfunction!(cycle_law, m)?)?;
     m.add("InfeasibleSession", m.py().get_type::<InfeasibleSession>())?;
     m.add("FLEET_COLUMNS", v2g::schedule::fleet::COLUMNS.to_vec())?;
     Ok(())

@@ -27,9 +27,10 @@ import numpy as np
 from ._v2g import FLEET_COLUMNS as _FLEET_COLUMNS
 from ._v2g import InfeasibleSession
 from ._v2g import Model as _NativeModel
+from ._v2g import cycle_law as _native_cycle_law
 from ._v2g import storage_law as _native_storage_law
 
-__all__ = ["Model", "InfeasibleSession", "V2GWarning", "FLEET_COLUMNS", "storage_law"]
+__all__ = ["Model", "InfeasibleSession", "V2GWarning", "FLEET_COLUMNS", "storage_law", "cycle_law"]
 
 #: The columns a fleet's sessions table may have (``id`` is required).
 FLEET_COLUMNS: tuple[str, ...] = tuple(_FLEET_COLUMNS)
@@ -97,6 +98,17 @@ def _sessions_csv(sessions: Any) -> tuple[bytes, str]:
     )
 
 
+def _fitted_law(native: Any, tests: Any) -> dict[str, Any]:
+    """The JSON of `native` (a law fit of the binding) on an ageing-test table."""
+    table = _table_csv(tests)
+    if table is None:
+        raise TypeError(
+            f"tests: expected a pandas or polars DataFrame or a CSV path, got {type(tests).__name__}"
+        )
+    label = os.fspath(tests) if isinstance(tests, (str, os.PathLike)) else "tests"
+    return json.loads(native(label, table[0]))
+
+
 def storage_law(tests: Any) -> dict[str, Any]:
     """The calendar part's growth with the state of charge from a cell's storage tests, as
     ``v2g storage-law --json`` gives it (without the file name): ``checks`` (rows) and
@@ -109,13 +121,23 @@ def storage_law(tests: Any) -> dict[str, Any]:
     and the columns ``soc``, ``days``, ``relative_capacity`` (÷ the cell's first check) and
     optionally ``celsius``. A bad row raises ``ValueError`` naming the row, the column and
     the fix."""
-    table = _table_csv(tests)
-    if table is None:
-        raise TypeError(
-            f"tests: expected a pandas or polars DataFrame or a CSV path, got {type(tests).__name__}"
-        )
-    label = os.fspath(tests) if isinstance(tests, (str, os.PathLike)) else "tests"
-    return json.loads(_native_storage_law(label, table[0]))
+    return _fitted_law(_native_storage_law, tests)
+
+
+def cycle_law(tests: Any) -> dict[str, Any]:
+    """The window term's depth law and the cycling part's throughput law from a cell's
+    cycle-ageing tests, as ``v2g cycle-law --json`` gives it (without the file name):
+    ``checks`` (rows) and ``laws``, one per test temperature, each with ``celsius``, ``p``
+    (fade ∝ EFCᵖ), ``ln_f_slope`` (d ln F / d ln depth), ``depth_exponent`` (γ = 1 +
+    ln_f_slope / p, the ``exponent`` of the training configuration's ``[model] depth_law``),
+    ``efc_exponent`` (p − 1, its ``[model] efc_exponent``) and ``levels`` (per depth:
+    ``depth``, ``checks``, ``last_efc``, ``last_loss``, ``ln_f``, ``off_line``, ``own_p``).
+
+    ``tests`` is a CSV path or a pandas or polars DataFrame with one row per capacity check
+    and the columns ``depth`` (of discharge, per unit), ``efc`` (equivalent full cycles),
+    ``relative_capacity`` (÷ the cell's first check) and optionally ``celsius``. A bad row
+    raises ``ValueError`` naming the row, the column and the fix."""
+    return _fitted_law(_native_cycle_law, tests)
 
 
 class Model:

@@ -6,6 +6,7 @@ from typing import Optional, Union
 FLEET_COLUMNS: list[str]
 
 def storage_law(label: str, tests: bytes) -> str: ...
+def cycle_law(label: str, tests: bytes) -> str: ...
 
 class InfeasibleSession(ValueError):
     """No schedule meets the session's target."""

@@ -6,7 +6,8 @@ use std::path::Path;
 use anyhow::{Context, Result};
 use serde::Serialize;
 
-use crate::data::storage_tests::read_checks;
+use crate::data::ageing_tests::{STORAGE_TESTS, read_checks};
+use crate::training::power_fit::spread;
 use crate::training::storage_law::StorageFit;
 
 /// A ln K this far off the straight line marks a law that e^(k·soc) follows only as a chord.
@@ -22,7 +23,7 @@ struct Output<'a> {
 }
 
 pub fn run(tests: &Path, json: bool) -> Result<()> {
-    let checks = read_checks(tests)?;
+    let checks = read_checks(&STORAGE_TESTS, tests)?;
     let fit =
         StorageFit::of(&checks).with_context(|| format!("{}: cannot fit", tests.display()))?;
     if json {
@@ -67,13 +68,9 @@ pub fn run(tests: &Path, json: bool) -> Result<()> {
             .iter()
             .map(|l| l.off_line.abs())
             .fold(0.0, f64::max);
-        let own: Vec<f64> = law.levels.iter().filter_map(|l| l.own_p).collect();
-        let (low, high) = own
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &p| {
-                (a.min(p), b.max(p))
-            });
-        if high - low > P_SPREAD {
+        if let Some((low, high)) = spread(law.levels.iter().filter_map(|l| l.own_p))
+            && high - low > P_SPREAD
+        {
             println!(
                 "the states of charge age with different powers of time ({low:.3}–{high:.3}): more than one loss mechanism, so these constant-soc tests may give another k than the cell's response to the state of charge it rests at now"
             );

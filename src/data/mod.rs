@@ -1,12 +1,12 @@
 //! Battery-cell data: NASA's Randomized Battery Usage `.mat` files → capacity curves and
 //! usage tables.
 
+pub mod ageing_tests;
 pub mod cell;
 pub mod error;
 pub mod mat;
 pub mod prepare;
 pub mod reference;
-pub mod storage_tests;
 pub mod tables;
 pub mod usage;
 pub mod windows;

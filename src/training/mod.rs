@@ -1,9 +1,11 @@
 //! Fitting fade-rate models to measured capacity curves, and scoring them.
 
 pub mod convergence;
+pub mod cycle_law;
 pub mod dataset;
 pub mod evaluate;
 pub mod metrics;
+pub mod power_fit;
 pub mod reading;
 pub mod report;
 pub mod storage_law;

@@ -1,0 +1,96 @@
+//! `v2g cycle-law`: the window term's depth law and the cycling part's throughput law from a
+//! cell's cycle-ageing tests, as the values of `[model] depth_law` and `[model] efc_exponent`.
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use serde::Serialize;
+
+use crate::data::ageing_tests::{CYCLE_TESTS, read_checks};
+use crate::training::cycle_law::CycleFit;
+use crate::training::power_fit::spread;
+
+/// A ln F this far off the straight line in ln D marks a law that D^(γ − 1) follows only as
+/// a chord.
+const CURVED: f64 = 0.1;
+/// Depths whose own powers of the throughput spread this far are not one power law.
+const P_SPREAD: f64 = 0.05;
+
+#[derive(Serialize)]
+struct Output<'a> {
+    tests: String,
+    #[serde(flatten)]
+    fit: &'a CycleFit,
+}
+
+pub fn run(tests: &Path, json: bool) -> Result<()> {
+    let checks = read_checks(&CYCLE_TESTS, tests)?;
+    let fit = CycleFit::of(&checks).with_context(|| format!("{}: cannot fit", tests.display()))?;
+    if json {
+        let output = Output {
+            tests: tests.display().to_string(),
+            fit: &fit,
+        };
+        println!("{}", serde_json::to_string(&output)?);
+        return Ok(());
+    }
+    println!("cycle tests: {} ({} checks)", tests.display(), fit.checks);
+    for law in &fit.laws {
+        if let Some(t) = law.celsius {
+            println!("at {t} °C:");
+        }
+        println!("depth  checks  last efc  loss at it   ln F     off the line  own p");
+        for l in &law.levels {
+            let own = l.own_p.map_or("—".to_string(), |p| format!("{p:.3}"));
+            println!(
+                "{:<6} {:>6}  {:>8}  {:>10.4e}  {:>7.3}  {:>+8.3}      {own}",
+                l.depth, l.checks, l.last_efc, l.last_loss, l.ln_f, l.off_line
+            );
+        }
+        println!(
+            "fade = F(depth)·EFC^p: p = {:.3}, d ln F / d ln depth = {:.3}",
+            law.p, law.ln_f_slope
+        );
+        let gamma = law.depth_exponent;
+        println!(
+            "wear per EFC ∝ depth^(γ − 1) at a given state of the cell: γ = 1 + {:.3} / {:.3} = {gamma:.3}",
+            law.ln_f_slope, law.p
+        );
+        if gamma >= 1.0 {
+            println!(
+                "[model] depth_law = {{ exponent = {gamma:.2} }}  (training fits depth_weight, the weight of the depth beside charge moved without a matching discharge, which full cycles do not show)"
+            );
+        } else {
+            println!(
+                "γ < 1: the wear per EFC falls with the depth in these tests, which the window term (convex, γ ≥ 1) cannot hold; a model for them leaves depth out of model.inputs"
+            );
+        }
+        let p_prime = law.efc_exponent;
+        if p_prime > -1.0 && p_prime <= 0.0 {
+            println!("[model] efc_exponent = {p_prime:.2}");
+        } else {
+            println!(
+                "p = {:.3} > 1: the fade accelerates with the cycles, which the throughput law (1 + efc)^(p − 1) with −1 < p − 1 ≤ 0 cannot hold; leave efc_exponent to training",
+                law.p
+            );
+        }
+        if let Some((low, high)) = spread(law.levels.iter().filter_map(|l| l.own_p))
+            && high - low > P_SPREAD
+        {
+            println!(
+                "the depths age with different powers of the throughput ({low:.3}–{high:.3}): more than one loss mechanism (break-in, a knee), so p and γ hold only over the tested range"
+            );
+        }
+        let off = law
+            .levels
+            .iter()
+            .map(|l| l.off_line.abs())
+            .fold(0.0, f64::max);
+        if off > CURVED {
+            println!(
+                "ln F is off its straight line in ln depth by up to {off:.2}: depth^(γ − 1) follows this law only as a chord over the tested depths"
+            );
+        }
+    }
+    Ok(())
+}

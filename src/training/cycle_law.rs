@@ -1,0 +1,168 @@
+//! The window term's depth law and the cycling part's throughput law, from cycle-ageing tests
+//! ([`crate::data::ageing_tests::CYCLE_TESTS`]).
+//!
+//! A cell cycled over one depth of discharge D loses q = F(D)·EFCᵖ of its capacity after EFC
+//! equivalent full cycles: [`super::power_fit::pooled`] fits one p and ln F(D) per depth, and
+//! a straight line through ln F against ln D gives s = d ln F / d ln D. As with the storage
+//! law, the rate at a given state of the cell grows as F^(1/p), so the cycling wear per EFC of
+//! a cell in a given state grows with the depth as D^(s/p). The window term prices one cycle
+//! down by D and back (Θ = 2·D) as ((2 + κ)·D + ε)^γ − ε^γ, ∝ D^(γ − 1) per EFC (a cycle is
+//! D of them) where (2 + κ)·D ≫ ε: so γ = 1 + s/p, the `exponent` of `[model] depth_law`.
+//! The fade ∝ EFCᵖ is the cycling scale's throughput law (1 + efc)^(p − 1):
+//! `[model] efc_exponent = p − 1`.
+//!
+//! κ (`depth_weight`) does not show in full cycles: it scales one cycle's wear by
+//! (2 + κ)^γ, which the trained β takes. It weighs a window's depth against charge moved
+//! without a matching discharge, which only tests of partial cycles show.
+
+use serde::Serialize;
+
+use super::power_fit::{LawFitError, Words, by_temperature, line, pooled};
+use crate::data::ageing_tests::AgeingCheck;
+
+/// One depth of a fit.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CycleLevel {
+    pub depth: f64,
+    /// Checks fitted (efc > 0).
+    pub checks: usize,
+    pub last_efc: f64,
+    /// 1 − relative capacity at the last check.
+    pub last_loss: f64,
+    pub ln_f: f64,
+    /// ln F(D) minus the straight line through all of them in ln D.
+    pub off_line: f64,
+    /// This depth's own power of the throughput (None with checks at one EFC only).
+    pub own_p: Option<f64>,
+}
+
+/// The fit of the tests at one temperature.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CycleLaw {
+    /// The test temperature, if the table gives one.
+    pub celsius: Option<f64>,
+    pub levels: Vec<CycleLevel>,
+    /// The power of the throughput, q ∝ EFCᵖ.
+    pub p: f64,
+    /// s = d ln F / d ln D.
+    pub ln_f_slope: f64,
+    /// γ = 1 + s/p: below 1 the wear per EFC falls with the depth, which the window term
+    /// (convex, γ ≥ 1) cannot hold.
+    pub depth_exponent: f64,
+    /// p − 1: the cycling rate ∝ (1 + efc)^(p − 1).
+    pub efc_exponent: f64,
+}
+
+/// The laws of a cycle-test table: what `v2g cycle-law --json` prints beside the file.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CycleFit {
+    /// Rows of the table (0-efc checks included).
+    pub checks: usize,
+    /// One fit per test temperature, in increasing temperature.
+    pub laws: Vec<CycleLaw>,
+}
+
+impl CycleFit {
+    pub fn of(checks: &[AgeingCheck]) -> Result<Self, LawFitError> {
+        Ok(Self {
+            checks: checks.len(),
+            laws: fit(checks)?,
+        })
+    }
+}
+
+const WORDS: Words = Words {
+    level: "depth",
+    clock: "throughput",
+};
+
+/// Fits the laws at each test temperature (one fit when the table gives none), in increasing
+/// temperature.
+pub fn fit(checks: &[AgeingCheck]) -> Result<Vec<CycleLaw>, LawFitError> {
+    by_temperature(checks)
+        .into_iter()
+        .map(|(celsius, group)| {
+            let at = celsius.map_or("cycle tests".to_string(), |t| format!("cycling at {t} °C"));
+            let fit = pooled(&at, WORDS, &group)?;
+            let ln_d: Vec<f64> = fit.levels.iter().map(|l| l.level.ln()).collect();
+            let ln_f: Vec<f64> = fit.levels.iter().map(|l| l.ln_k).collect();
+            let (md, mf, slope) = line(&ln_d, &ln_f);
+            let levels = fit
+                .levels
+                .iter()
+                .zip(&ln_d)
+                .map(|(l, d)| CycleLevel {
+                    depth: l.level,
+                    checks: l.checks,
+                    last_efc: l.last_clock,
+                    last_loss: l.last_loss,
+                    ln_f: l.ln_k,
+                    off_line: l.ln_k - (mf + slope * (d - md)),
+                    own_p: l.own_p,
+                })
+                .collect();
+            Ok(CycleLaw {
+                celsius,
+                levels,
+                p: fit.p,
+                ln_f_slope: slope,
+                depth_exponent: 1.0 + slope / fit.p,
+                efc_exponent: fit.p - 1.0,
+            })
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Exact q = c·D^s·EFCᵖ at a few depths and throughputs.
+    fn exact(c: f64, s: f64, p: f64) -> Vec<AgeingCheck> {
+        let mut rows = vec![];
+        for depth in [0.1, 0.3, 0.9] {
+            for efc in [0.0, 50.0, 150.0, 400.0] {
+                let loss = c * f64::powf(depth, s) * f64::powf(efc, p);
+                rows.push(AgeingCheck {
+                    level: depth,
+                    clock: efc,
+                    relative_capacity: 1.0 - loss,
+                    celsius: None,
+                });
+            }
+        }
+        rows
+    }
+
+    #[test]
+    fn an_exact_law_gives_gamma_one_plus_s_over_p() {
+        let law = &fit(&exact(2e-4, 0.96, 0.68)).unwrap()[0];
+        assert!((law.p - 0.68).abs() < 1e-12, "p {}", law.p);
+        assert!((law.ln_f_slope - 0.96).abs() < 1e-12);
+        assert!((law.depth_exponent - (1.0 + 0.96 / 0.68)).abs() < 1e-12);
+        assert!((law.efc_exponent + 0.32).abs() < 1e-12);
+        assert!(law.levels.iter().all(|l| l.off_line.abs() < 1e-12));
+        assert_eq!(law.levels[2].last_efc, 400.0);
+        assert_eq!(law.levels[0].checks, 3);
+    }
+
+    #[test]
+    fn a_wear_per_cycle_that_falls_with_depth_gives_gamma_below_one() {
+        let law = &fit(&exact(2e-4, -0.2, 0.5)).unwrap()[0];
+        assert!((law.depth_exponent - 0.6).abs() < 1e-12);
+    }
+
+    #[test]
+    fn one_depth_is_refused_in_the_tests_words() {
+        let one: Vec<AgeingCheck> = exact(2e-4, 0.96, 0.68)
+            .into_iter()
+            .filter(|c| c.level == 0.3)
+            .collect();
+        let err = fit(&one).unwrap_err();
+        assert!(matches!(err, LawFitError::OneLevel { found: 1, .. }));
+        assert!(
+            err.to_string()
+                .starts_with("cycle tests: tests at 1 depth level(s)")
+        );
+    }
+}

@@ -1,0 +1,218 @@
+//! One power of the clock shared by an ageing test's levels: the fit that
+//! [`super::storage_law`] and [`super::cycle_law`] share.
+//!
+//! A cell tested at one level (a state of charge, a depth of discharge) loses q = K·clockᵖ of
+//! its capacity. With one p shared by all levels and one ln K per level, least squares of
+//!
+//! ```text
+//! ln q = ln K(level) + p·ln clock
+//! ```
+//!
+//! gives p = Σ (ln c − mean_l ln c)(ln q − mean_l ln q) / Σ (ln c − mean_l ln c)² (means over
+//! each level's checks) and ln K(level) = mean_l ln q − p·mean_l ln c. Checks at clock 0 (the
+//! first check) are not fitted. Where the fade grows as a power of the clock, the rate at a
+//! loss q is p·K^(1/p)·q^(1 − 1/p): at a given state of the cell the rate grows as K^(1/p),
+//! so a law in ln K becomes the rate's law divided by p.
+
+use serde::Serialize;
+
+use crate::data::ageing_tests::AgeingCheck;
+
+/// One level of a fit.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LevelFit {
+    /// The state of charge or depth of discharge, per unit.
+    pub level: f64,
+    /// Checks fitted (clock > 0).
+    pub checks: usize,
+    /// The clock (days, equivalent full cycles) of the last check.
+    pub last_clock: f64,
+    /// 1 − relative capacity at the last check.
+    pub last_loss: f64,
+    pub ln_k: f64,
+    /// This level's own power of the clock (None with checks at one clock only): where the
+    /// levels' p differ, the loss is not one power law (several mechanisms).
+    pub own_p: Option<f64>,
+}
+
+/// The shared power p and each level's ln K.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PooledFit {
+    /// In increasing level.
+    pub levels: Vec<LevelFit>,
+    pub p: f64,
+}
+
+/// Why a table gives no law: `at` names the tests ("storage at 25 °C"), `level` and `clock`
+/// what they vary ("state of charge", "storage time").
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LawFitError {
+    #[error("{at}: tests at {found} {level} level(s); the law needs checks at two or more")]
+    OneLevel {
+        at: String,
+        found: usize,
+        level: &'static str,
+    },
+    #[error(
+        "{at}: each {level} was checked after one {clock} only; p needs checks after two or more at one {level} at least"
+    )]
+    OneClock {
+        at: String,
+        level: &'static str,
+        clock: &'static str,
+    },
+    #[error(
+        "{at}: the loss does not grow with the {clock} (p = {p:.3}); check the {clock} and capacities"
+    )]
+    NotGrowing {
+        at: String,
+        p: f64,
+        clock: &'static str,
+    },
+}
+
+/// What a law's tests vary, in its errors.
+#[derive(Debug, Clone, Copy)]
+pub struct Words {
+    pub level: &'static str,
+    pub clock: &'static str,
+}
+
+/// The checks grouped by temperature (one group when the table gives none), in increasing
+/// temperature.
+pub fn by_temperature(checks: &[AgeingCheck]) -> Vec<(Option<f64>, Vec<&AgeingCheck>)> {
+    let mut temperatures: Vec<Option<f64>> = Vec::new();
+    for c in checks {
+        if !temperatures.contains(&c.celsius) {
+            temperatures.push(c.celsius);
+        }
+    }
+    temperatures.sort_by(|a, b| a.unwrap_or(f64::NAN).total_cmp(&b.unwrap_or(f64::NAN)));
+    temperatures
+        .into_iter()
+        .map(|celsius| {
+            let group = checks.iter().filter(|c| c.celsius == celsius).collect();
+            (celsius, group)
+        })
+        .collect()
+}
+
+/// A spread of ln clock below this is one check.
+const MIN_SPREAD: f64 = 1e-12;
+
+/// Means and centred sums of one level's (ln clock, ln q).
+struct Moments {
+    mean_x: f64,
+    mean_y: f64,
+    sxx: f64,
+    sxy: f64,
+}
+
+impl Moments {
+    fn of(xy: &[(f64, f64)]) -> Self {
+        let n = xy.len() as f64;
+        let mean_x = xy.iter().map(|p| p.0).sum::<f64>() / n;
+        let mean_y = xy.iter().map(|p| p.1).sum::<f64>() / n;
+        Self {
+            mean_x,
+            mean_y,
+            sxx: xy.iter().map(|(x, _)| (x - mean_x) * (x - mean_x)).sum(),
+            sxy: xy.iter().map(|(x, y)| (x - mean_x) * (y - mean_y)).sum(),
+        }
+    }
+}
+
+/// Fits one p and a ln K per level to the checks of one temperature (`at` in errors).
+pub fn pooled(at: &str, words: Words, checks: &[&AgeingCheck]) -> Result<PooledFit, LawFitError> {
+    let mut levels: Vec<f64> = Vec::new();
+    for c in checks.iter().filter(|c| c.clock > 0.0) {
+        if !levels.contains(&c.level) {
+            levels.push(c.level);
+        }
+    }
+    levels.sort_by(f64::total_cmp);
+    if levels.len() < 2 {
+        return Err(LawFitError::OneLevel {
+            at: at.to_string(),
+            found: levels.len(),
+            level: words.level,
+        });
+    }
+    let groups: Vec<Vec<&AgeingCheck>> = levels
+        .iter()
+        .map(|&l| {
+            checks
+                .iter()
+                .copied()
+                .filter(|c| c.level == l && c.clock > 0.0)
+                .collect()
+        })
+        .collect();
+    // Per level: the means of ln clock and ln q and the centred sums, whose totals give p.
+    let moments: Vec<Moments> = groups
+        .iter()
+        .map(|g| {
+            let xy: Vec<(f64, f64)> = g
+                .iter()
+                .map(|c| (c.clock.ln(), (1.0 - c.relative_capacity).ln()))
+                .collect();
+            Moments::of(&xy)
+        })
+        .collect();
+    let sxx: f64 = moments.iter().map(|m| m.sxx).sum();
+    let sxy: f64 = moments.iter().map(|m| m.sxy).sum();
+    // Clocks that differ by rounding only carry no information on p.
+    if sxx <= MIN_SPREAD {
+        return Err(LawFitError::OneClock {
+            at: at.to_string(),
+            level: words.level,
+            clock: words.clock,
+        });
+    }
+    let p = sxy / sxx;
+    if p.is_nan() || p <= 0.0 {
+        return Err(LawFitError::NotGrowing {
+            at: at.to_string(),
+            p,
+            clock: words.clock,
+        });
+    }
+    let levels = levels
+        .iter()
+        .zip(groups.iter().zip(&moments))
+        .map(|(&level, (group, m))| {
+            let last = group.iter().max_by(|a, b| a.clock.total_cmp(&b.clock));
+            LevelFit {
+                level,
+                checks: group.len(),
+                last_clock: last.map_or(f64::NAN, |c| c.clock),
+                last_loss: last.map_or(f64::NAN, |c| 1.0 - c.relative_capacity),
+                ln_k: m.mean_y - p * m.mean_x,
+                own_p: (m.sxx > MIN_SPREAD).then(|| m.sxy / m.sxx),
+            }
+        })
+        .collect();
+    Ok(PooledFit { levels, p })
+}
+
+/// The least-squares line y = mean_y + slope·(x − mean_x): (mean_x, mean_y, slope).
+pub fn line(x: &[f64], y: &[f64]) -> (f64, f64, f64) {
+    let n = x.len() as f64;
+    let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
+    let slope = x
+        .iter()
+        .zip(y)
+        .map(|(a, b)| (a - mx) * (b - my))
+        .sum::<f64>()
+        / x.iter().map(|a| (a - mx) * (a - mx)).sum::<f64>();
+    (mx, my, slope)
+}
+
+/// The lowest and highest of `values` (None when there are none): the spread of the levels'
+/// own powers, which marks more than one loss mechanism.
+pub fn spread(values: impl IntoIterator<Item = f64>) -> Option<(f64, f64)> {
+    values.into_iter().fold(None, |range, v| match range {
+        None => Some((v, v)),
+        Some((low, high)) => Some((f64::min(low, v), f64::max(high, v))),
+    })
+}

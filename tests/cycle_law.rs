@@ -1,0 +1,124 @@
+//! `v2g cycle-law`: the window term's depth law and the throughput law from cycle tests.
+
+mod common;
+
+use std::path::Path;
+
+/// The shipped simulated cycle tests of the cells' generating cell model.
+fn shipped() -> String {
+    common::repo()
+        .join("data/cycling/sim-cycle-nca-25c.csv")
+        .display()
+        .to_string()
+}
+
+#[test]
+fn the_shipped_tests_give_the_generators_depth_law_in_text_and_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = common::v2g(dir.path(), &["cycle-law", "--tests", &shipped()]);
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let text = common::stdout(&out);
+    // validation/cycle_fit.py fits the same tests to p = 0.683 and γ = 2.405 (the
+    // generator's own one-day response in the depth gives γ − 1 = 1.377).
+    assert!(text.contains("p = 0.683"), "{text}");
+    assert!(
+        text.contains("[model] depth_law = { exponent = 2.40 }"),
+        "{text}"
+    );
+    assert!(text.contains("[model] efc_exponent = -0.32"), "{text}");
+    let out = common::v2g(dir.path(), &["cycle-law", "--tests", &shipped(), "--json"]);
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let json: serde_json::Value = serde_json::from_str(&common::stdout(&out)).unwrap();
+    assert_eq!(json["checks"].as_u64(), Some(126));
+    let law = &json["laws"][0];
+    assert_eq!(law["celsius"].as_f64(), Some(25.0));
+    assert_eq!(law["levels"].as_array().unwrap().len(), 6);
+    let p = law["p"].as_f64().unwrap();
+    let gamma = law["depth_exponent"].as_f64().unwrap();
+    assert!((gamma - (1.0 + law["ln_f_slope"].as_f64().unwrap() / p)).abs() < 1e-12);
+    assert!((gamma - 2.405).abs() < 5e-4, "γ = {gamma}");
+    assert!((law["efc_exponent"].as_f64().unwrap() - (p - 1.0)).abs() < 1e-12);
+    assert!(!text.contains("different powers"), "{text}");
+    assert!(!text.contains("off its straight line"), "{text}");
+}
+
+/// A cycle-test table in `dir` with `text` as its content; returns its path.
+fn table(dir: &Path, text: &str) -> String {
+    let path = dir.join("cycles.csv");
+    std::fs::write(&path, text).unwrap();
+    path.display().to_string()
+}
+
+/// Checks of loss c·D^s·EFC^0.5 at depths 0.2 and 0.8.
+fn exact(s: f64) -> String {
+    let mut text = String::from("depth,efc,relative_capacity\n");
+    for depth in [0.2_f64, 0.8] {
+        text.push_str(&format!("{depth},0,1\n"));
+        for efc in [100.0_f64, 400.0] {
+            let loss = 1e-3 * depth.powf(s) * efc.sqrt();
+            text.push_str(&format!("{depth},{efc},{}\n", 1.0 - loss));
+        }
+    }
+    text
+}
+
+#[test]
+fn a_wear_per_cycle_falling_with_depth_gives_no_depth_law() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = table(dir.path(), &exact(-0.25));
+    let out = common::v2g(dir.path(), &["cycle-law", "--tests", &path]);
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let printed = common::stdout(&out);
+    assert!(
+        printed.contains("γ = 1 + -0.250 / 0.500 = 0.500"),
+        "{printed}"
+    );
+    assert!(printed.contains("γ < 1"), "{printed}");
+    assert!(!printed.contains("depth_law ="), "{printed}");
+    assert!(
+        printed.contains("[model] efc_exponent = -0.50"),
+        "{printed}"
+    );
+}
+
+#[test]
+fn a_bad_cycle_table_is_refused_naming_the_row_and_the_fix() {
+    let good = exact(0.9);
+    for (text, needles) in [
+        (
+            good.replace("depth,efc", "soc,efc"),
+            vec!["unknown column `soc`", "depth, efc, relative_capacity"],
+        ),
+        (
+            good.replacen("0.2,0,1", "0,0,1", 1),
+            vec!["row 2", "`depth` = 0", "above 0 and at most 1"],
+        ),
+        (
+            good.replacen("0.8,0,1", "80,0,1", 1),
+            vec!["row 5", "`depth` = 80", "percent ÷ 100"],
+        ),
+        (
+            good.replacen("0.2,0,1", "0.2,0,0.99", 1),
+            vec!["row 2", "1 at 0 efc"],
+        ),
+        (
+            good.replacen(",100,", ",-100,", 1),
+            vec!["row 3", "`efc` = -100", "equivalent full cycles"],
+        ),
+        (
+            good.replace("0.8,", "0.2,"),
+            vec!["cannot fit", "1 depth level(s)", "two or more"],
+        ),
+        (
+            good.replace(",400,", ",100,"),
+            vec!["cannot fit", "one throughput only"],
+        ),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let path = table(dir.path(), &text);
+        let out = common::v2g(dir.path(), &["cycle-law", "--tests", &path]);
+        let mut expected = vec!["cycles.csv"];
+        expected.extend(needles);
+        common::assert_input_error(&out, &expected);
+    }
+}

@@ -1,0 +1,132 @@
+"""The window term's depth law from cycle-ageing tests of the cell model.
+
+A cycle-ageing test cycles a fresh cell over one depth of discharge D and measures its
+capacity now and then; cells cycled at several depths give F(D) in the cycling fade
+q = F(D)·EFCᵖ. This script runs such tests on a BLAST-Lite cell model (default: the shipped
+cells' generator) at 25 °C: cycles at 0.5 C around a state of charge of 0.5, as many a day as
+fit in 24 h, one state update per day, depths 0.1-1, checks every 20 EFC to 400 EFC. Each
+check reads the capacity less the cycling loss only (the generator's calendar states are left
+out, as a storage control at the tests' state of charge would remove them).
+
+`v2g cycle-law --tests` fits the table this script writes (`--csv`): p, ln F per depth,
+s = d ln F / d ln D, and γ = 1 + s/p. The script checks that against the generator's own
+response: a cell pre-aged by 200 EFC at D = 0.5, then cycled one more day at each depth; the
+slope of ln(cycling loss per EFC) against ln D is what γ − 1 prices.
+
+Usage (outside CI): .venv/bin/python validation/cycle_fit.py [--model CLASS] [--celsius T]
+[--csv PATH]
+"""
+
+import argparse
+import copy
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from blast_check import CELL_MODEL, DAY, loss_parts, new_cell  # noqa: E402
+
+DEPTHS = (0.1, 0.2, 0.4, 0.6, 0.8, 1.0)
+C_RATE = 0.5
+CHECK_EFC = np.arange(20, 401, 20)
+MID_SOC = 0.5
+
+
+def cycling_day(cell, day, depth, celsius):
+    """One day of cycles over `depth` around MID_SOC at C_RATE; returns the EFC done."""
+    half_h = depth / C_RATE
+    cycles = max(1, int(24 // (2 * half_h)))
+    low, high = MID_SOC - depth / 2, MID_SOC + depth / 2
+    t, soc = [0.0], [low]
+    for _ in range(cycles):
+        t += [t[-1] + half_h * 1800, t[-1] + half_h * 3600, t[-1] + half_h * 5400,
+              t[-1] + 2 * half_h * 3600]
+        soc += [(low + high) / 2, high, (low + high) / 2, low]
+    if t[-1] < 24 * 3600:
+        t.append(24 * 3600.0)
+        soc.append(low)
+    seconds = day * DAY + np.array(t)
+    cell.update_battery_state(seconds, np.array(soc), np.full(len(t), celsius))
+    return cycles * depth
+
+
+def cycle_test(model, depth, celsius):
+    """The cycling loss at each of CHECK_EFC of a fresh cell cycled over `depth`."""
+    cell, efc, losses, day = new_cell(model), 0.0, [], 0
+    for target in CHECK_EFC:
+        while efc < target - 1e-9:
+            efc += cycling_day(cell, day, depth, celsius)
+            day += 1
+        losses.append((efc, loss_parts(cell)[2]))
+    return losses
+
+
+def write_csv(path, depths, tests, celsius):
+    """The tests as `v2g cycle-law --tests` reads them."""
+    with open(path, "w") as f:
+        f.write("depth,efc,relative_capacity,celsius\n")
+        for depth, checks in zip(depths, tests):
+            f.write(f"{depth},0,1,{celsius}\n")
+            for efc, loss in checks:
+                f.write(f"{depth},{efc:.6f},{1.0 - loss:.9f},{celsius}\n")
+
+
+def fit(tests):
+    """Least squares of ln q = ln F_D + p·ln EFC over all tests: (p, [ln F_D])."""
+    n = len(tests)
+    rows, rhs = [], []
+    for i, checks in enumerate(tests):
+        for efc, q in checks:
+            row = np.zeros(n + 1)
+            row[i], row[n] = 1.0, np.log(efc)
+            rows.append(row)
+            rhs.append(np.log(q))
+    solution, *_ = np.linalg.lstsq(np.array(rows), np.array(rhs), rcond=None)
+    return solution[n], solution[:n]
+
+
+def one_day_response(model, celsius):
+    """ln of one more day's cycling loss per EFC at each depth, after 200 EFC at 0.5."""
+    aged, efc, day = new_cell(model), 0.0, 0
+    while efc < 200:
+        efc += cycling_day(aged, day, 0.5, celsius)
+        day += 1
+    before = loss_parts(aged)[2]
+    responses = []
+    for depth in DEPTHS:
+        cell = copy.deepcopy(aged)
+        done = cycling_day(cell, day, depth, celsius)
+        responses.append(np.log((loss_parts(cell)[2] - before) / done))
+    return np.array(responses)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--model", default=CELL_MODEL, help="BLAST-Lite cell model class")
+    parser.add_argument("--celsius", type=float, default=25.0, help="test temperature, °C")
+    parser.add_argument("--csv", metavar="PATH",
+                        help="also write the tests' capacity checks for `v2g cycle-law --tests`")
+    args = parser.parse_args()
+
+    depths = np.array(DEPTHS)
+    tests = [cycle_test(args.model, depth, args.celsius) for depth in depths]
+    if args.csv:
+        write_csv(args.csv, depths, tests, args.celsius)
+    p, ln_f = fit(tests)
+    s, intercept = np.polyfit(np.log(depths), ln_f, 1)
+    off = ln_f - (intercept + s * np.log(depths))
+    print(f"{args.model}, cycles at {C_RATE} C around {MID_SOC} at {args.celsius:g} °C (simulated)")
+    print("depth  loss at 400 EFC   ln F    off the line")
+    for depth, checks, lf, o in zip(depths, tests, ln_f, off):
+        print(f"{depth:.2f}   {checks[-1][1]:.4e}      {lf:+.3f}   {o:+.3f}")
+    print(f"fade ∝ EFC^p with p = {p:.3f}; d ln F / d ln D = {s:.3f}")
+    print(f"γ = 1 + {s:.3f} / {p:.3f} = {1 + s / p:.3f}; efc_exponent = {p - 1:.3f}")
+    response = one_day_response(args.model, args.celsius)
+    slope, _ = np.polyfit(np.log(depths), response, 1)
+    print(f"check, the generator's own response (one day at each depth after 200 EFC at 0.5): "
+          f"d ln(loss per EFC) / d ln D = {slope:.3f}")
+
+
+if __name__ == "__main__":
+    main()
