@@ -397,12 +397,10 @@ impl TrainConfig {
                     "at least 1 (below it the window term is not convex), e.g. 2.4",
                 ));
             }
-            if let Some(weight) = law.depth_weight
-                && !(weight.is_finite() && weight > 0.0)
-            {
+            if !(law.depth_weight.is_finite() && law.depth_weight > 0.0) {
                 return Err(invalid(
                     "model.depth_law.depth_weight",
-                    weight.to_string(),
+                    law.depth_weight.to_string(),
                     "a positive weight of the depth beside the charge moved, e.g. 3.6",
                 ));
             }

@@ -22,7 +22,7 @@ fn the_shipped_tests_give_the_generators_depth_law_in_text_and_json() {
     // generator's own one-day response in the depth gives γ − 1 = 1.377).
     assert!(text.contains("p = 0.683"), "{text}");
     assert!(
-        text.contains("[model] depth_law = { exponent = 2.40 }"),
+        text.contains("[model] depth_law = { exponent = 2.40, depth_weight = κ }"),
         "{text}"
     );
     assert!(text.contains("[model] efc_exponent = -0.32"), "{text}");

@@ -199,41 +199,6 @@ fn config_with_depth_law(dir: &Path, law: &str) -> PathBuf {
     config
 }
 
-/// The `depth` object (β, γ, κ) of `v2g export` of `checkpoint`, written in `dir`.
-fn exported_depth(dir: &Path, checkpoint: &Path) -> serde_json::Value {
-    let path = dir.join("weights.json");
-    let out = common::v2g(
-        dir,
-        &[
-            "export",
-            "--checkpoint",
-            checkpoint.to_str().unwrap(),
-            "--out",
-            path.to_str().unwrap(),
-        ],
-    );
-    assert!(out.status.success(), "{}", common::stderr(&out));
-    let text = std::fs::read_to_string(&path).unwrap();
-    serde_json::from_str::<serde_json::Value>(&text).unwrap()["depth"].clone()
-}
-
-#[test]
-fn a_depth_law_without_its_weight_holds_gamma_and_trains_kappa() {
-    let dir = tempfile::tempdir().unwrap();
-    let config = config_with_depth_law(dir.path(), "{ exponent = 2.4 }");
-    let out = common::v2g(
-        dir.path(),
-        &["train", "--config", config.to_str().unwrap(), "--quiet"],
-    );
-    assert!(out.status.success(), "{}", common::stderr(&out));
-    let depth = exported_depth(dir.path(), &dir.path().join("ckpt"));
-    let gamma = depth["gamma"].as_f64().unwrap();
-    assert!((gamma - 2.4).abs() < 1e-5, "γ = {gamma}");
-    // κ leaves its start of 1.
-    let kappa = depth["kappa"].as_f64().unwrap();
-    assert!((kappa - 1.0).abs() > 1e-3, "κ = {kappa}");
-}
-
 #[test]
 fn a_held_depth_law_is_what_training_ends_with_and_what_export_reports() {
     let dir = tempfile::tempdir().unwrap();
@@ -246,7 +211,22 @@ fn a_held_depth_law_is_what_training_ends_with_and_what_export_reports() {
         &["train", "--config", config.to_str().unwrap(), "--quiet"],
     );
     assert!(out.status.success(), "{}", common::stderr(&out));
-    let weights = |checkpoint: &Path| exported_depth(dir.path(), checkpoint);
+    let weights = |checkpoint: &Path| -> serde_json::Value {
+        let path = dir.path().join("weights.json");
+        let out = common::v2g(
+            dir.path(),
+            &[
+                "export",
+                "--checkpoint",
+                checkpoint.to_str().unwrap(),
+                "--out",
+                path.to_str().unwrap(),
+            ],
+        );
+        assert!(out.status.success(), "{}", common::stderr(&out));
+        let text = std::fs::read_to_string(&path).unwrap();
+        serde_json::from_str::<serde_json::Value>(&text).unwrap()["depth"].clone()
+    };
     let held = weights(&dir.path().join("ckpt"));
     // Held in f32 parameters: within their rounding of the configured values.
     let gamma = held["gamma"].as_f64().unwrap();

@@ -13,6 +13,8 @@ use crate::training::power_fit::spread;
 /// A ln F this far off the straight line in ln D marks a law that D^(γ − 1) follows only as
 /// a chord.
 const CURVED: f64 = 0.1;
+/// A γ this close to 1 is a wear per EFC that does not depend on the depth.
+const NO_DEPTH: f64 = 0.02;
 /// Depths whose own powers of the throughput spread this far are not one power law.
 const P_SPREAD: f64 = 0.05;
 
@@ -56,9 +58,14 @@ pub fn run(tests: &Path, json: bool) -> Result<()> {
             "wear per EFC ∝ depth^(γ − 1) at a given state of the cell: γ = 1 + {:.3} / {:.3} = {gamma:.3}",
             law.ln_f_slope, law.p
         );
-        if gamma >= 1.0 {
+        if gamma - 1.0 < NO_DEPTH && gamma >= 1.0 - NO_DEPTH {
             println!(
-                "[model] depth_law = {{ exponent = {gamma:.2} }}  (training fits depth_weight, the weight of the depth beside charge moved without a matching discharge, which full cycles do not show)"
+                "γ ≈ 1: the wear per EFC does not grow with the depth in these tests; the rate terms price it without the window term (leave depth out of model.inputs)"
+            );
+        } else if gamma >= 1.0 {
+            println!("[model] depth_law = {{ exponent = {gamma:.2}, depth_weight = κ }}");
+            println!(
+                "κ > 0 weighs a window's depth beside its charge moved; full cycles do not show it (it scales their wear by (2 + κ)^γ, which training's β takes): the shipped cells' generator's EV days give 3.57 (validation/window_fit.py)"
             );
         } else {
             println!(

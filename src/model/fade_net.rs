@@ -123,9 +123,8 @@ pub struct FadeNetConfig {
 
 /// The window term's depth law held from outside the capacity data: γ, the growth of a
 /// cycle's wear with its depth (one cycle down by D and back wears ∝ ((2 + κ)·D + ε)^γ,
-/// ∝ D^(γ − 1) per equivalent full cycle, ε aside), and optionally κ, the weight of the
-/// depth beside the charge moved (it sets what charging alone costs against a cycle; full
-/// cycles do not show it, so without it training fits κ).
+/// ∝ D^(γ − 1) per equivalent full cycle, ε aside), and κ, the weight of the depth
+/// beside the charge moved (it sets what charging alone costs against a cycle).
 ///
 /// Why: capacity records of EV use tell the depth of the days' cycling apart from their
 /// charge moved and rate only weakly (README, "The window term"); a cell's cycle-ageing
@@ -135,9 +134,8 @@ pub struct FadeNetConfig {
 pub struct DepthLaw {
     /// γ ≥ 1.
     pub exponent: f64,
-    /// κ > 0; trained when absent.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub depth_weight: Option<f64>,
+    /// κ > 0.
+    pub depth_weight: f64,
 }
 
 /// The terms of the calendar and the cycling scale over x = (age, temperature, efc).
@@ -173,15 +171,12 @@ pub fn scale_terms(n_x: usize) -> (Vec<TermSpec>, Vec<TermSpec>) {
 /// cycles and training stalls: 5.0e-3 training loss against 6.6e-4 on the default data.
 const DEPTH_START: f32 = -4.0;
 
-/// The initial (θ_β, θ_γ, θ_κ): β ≈ 0.44 h and, unless held, γ = 1 + ln 2 and κ = 1.
+/// The initial (θ_β, θ_γ, θ_κ): β ≈ 0.44 h and, unless the law is held, γ = 1 + ln 2, κ = 1.
 fn depth_start(law: Option<DepthLaw>, device: &Device) -> Param<Tensor<1>> {
     let (theta_gamma, theta_kappa) = law.map_or((0.0, 0.0), |law| {
         // γ = 1 + softplus(θ).
         let theta_gamma = inverse_softplus(law.exponent - 1.0);
-        (
-            theta_gamma as f32,
-            law.depth_weight.map_or(0.0, f64::ln) as f32,
-        )
+        (theta_gamma as f32, law.depth_weight.ln() as f32)
     });
     let start = TensorData::new(vec![DEPTH_START, theta_gamma, theta_kappa], [3]);
     Param::from_tensor(Tensor::from_data(start, device))
@@ -216,10 +211,8 @@ pub struct FadeNet {
     /// (θ_β, θ_γ, θ_κ) of β = DEPTH_HOURS·exp(θ_β), γ = 1 + softplus(θ_γ) and κ = exp(θ_κ),
     /// present when the depth of cycling is an input.
     depth: Option<Param<Tensor<1>>>,
-    /// Whether θ_γ is held ([`DepthLaw`]): no gradient reaches it.
+    /// Whether θ_γ and θ_κ are held ([`DepthLaw`]): no gradient reaches them.
     depth_law_held: bool,
-    /// Whether θ_κ is held ([`DepthLaw::depth_weight`]).
-    depth_weight_held: bool,
 }
 
 /// Normalised inputs of a batch.
@@ -272,7 +265,6 @@ impl FadeNetConfig {
             cycling: convex.init(device),
             depth: self.depth.then(|| depth_start(self.depth_law, device)),
             depth_law_held: self.depth_law.is_some(),
-            depth_weight_held: self.depth_law.is_some_and(|l| l.depth_weight.is_some()),
         }
     }
 }
@@ -361,16 +353,12 @@ impl FadeNet {
     ) -> Option<Tensor<2>> {
         let theta = self.depth.as_ref()?.val();
         let beta = (theta.clone().narrow(0, 0, 1).exp() * DEPTH_HOURS).reshape([1, 1]);
-        let (mut theta_gamma, mut theta_kappa) =
-            (theta.clone().narrow(0, 1, 1), theta.narrow(0, 2, 1));
+        let mut law = theta.narrow(0, 1, 2);
         if self.depth_law_held {
-            theta_gamma = theta_gamma.detach();
+            law = law.detach();
         }
-        if self.depth_weight_held {
-            theta_kappa = theta_kappa.detach();
-        }
-        let gamma = (softplus(theta_gamma, 1.0) + 1.0).reshape([1, 1]);
-        let kappa = theta_kappa.exp().reshape([1, 1]);
+        let gamma = (softplus(law.clone().narrow(0, 0, 1), 1.0) + 1.0).reshape([1, 1]);
+        let kappa = law.narrow(0, 1, 1).exp().reshape([1, 1]);
         let eps = DEPTH_SMOOTHING;
         let u = moved + depth * kappa + eps;
         // (u + ε)^γ − ε^γ as exp(γ·ln(u + ε)) − exp(γ·ln ε): differentiable in γ.

@@ -54,7 +54,7 @@ pub enum LawFitError {
         level: &'static str,
     },
     #[error(
-        "{at}: each {level} was checked after one {clock} only; p needs checks after two or more at one {level} at least"
+        "{at}: each {level} has checks after one {clock} only; p needs checks after two or more {clock}s at one {level} at least"
     )]
     OneClock {
         at: String,
