@@ -4,8 +4,8 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use serde::Serialize;
 
+use super::ageing_table::{LevelRow, print_json, print_levels};
 use crate::data::ageing_tests::{CYCLE_TESTS, read_checks};
 use crate::training::cycle_law::CycleFit;
 use crate::training::power_fit::spread;
@@ -18,37 +18,29 @@ const NO_DEPTH: f64 = 0.02;
 /// Depths whose own powers of the throughput spread this far are not one power law.
 const P_SPREAD: f64 = 0.05;
 
-#[derive(Serialize)]
-struct Output<'a> {
-    tests: String,
-    #[serde(flatten)]
-    fit: &'a CycleFit,
-}
-
 pub fn run(tests: &Path, json: bool) -> Result<()> {
     let checks = read_checks(&CYCLE_TESTS, tests)?;
     let fit = CycleFit::of(&checks).with_context(|| format!("{}: cannot fit", tests.display()))?;
     if json {
-        let output = Output {
-            tests: tests.display().to_string(),
-            fit: &fit,
-        };
-        println!("{}", serde_json::to_string(&output)?);
-        return Ok(());
+        return print_json(tests, &fit);
     }
     println!("cycle tests: {} ({} checks)", tests.display(), fit.checks);
     for law in &fit.laws {
         if let Some(t) = law.celsius {
             println!("at {t} °C:");
         }
-        println!("depth  checks  last efc  loss at it   ln F     off the line  own p");
-        for l in &law.levels {
-            let own = l.own_p.map_or("—".to_string(), |p| format!("{p:.3}"));
-            println!(
-                "{:<6} {:>6}  {:>8}  {:>10.4e}  {:>7.3}  {:>+8.3}      {own}",
-                l.depth, l.checks, l.last_efc, l.last_loss, l.ln_f, l.off_line
-            );
-        }
+        print_levels(
+            "depth  checks  last efc  loss at it   ln F     off the line  own p",
+            law.levels.iter().map(|l| LevelRow {
+                level: l.depth,
+                checks: l.checks,
+                last_clock: l.last_efc,
+                last_loss: l.last_loss,
+                ln_k: l.ln_f,
+                off_line: l.off_line,
+                own_p: l.own_p,
+            }),
+        );
         println!(
             "fade = F(depth)·EFC^p: p = {:.3}, d ln F / d ln depth = {:.3}",
             law.p, law.ln_f_slope
@@ -58,7 +50,7 @@ pub fn run(tests: &Path, json: bool) -> Result<()> {
             "wear per EFC ∝ depth^(γ − 1) at a given state of the cell: γ = 1 + {:.3} / {:.3} = {gamma:.3}",
             law.ln_f_slope, law.p
         );
-        if gamma - 1.0 < NO_DEPTH && gamma >= 1.0 - NO_DEPTH {
+        if (gamma - 1.0).abs() < NO_DEPTH {
             println!(
                 "γ ≈ 1: the wear per EFC does not grow with the depth in these tests; the rate terms price it without the window term (leave depth out of model.inputs)"
             );

@@ -1,5 +1,6 @@
 //! The `v2g` subcommands: each reads its inputs, runs the library and writes its outputs.
 
+pub mod ageing_table;
 pub mod cycle_law;
 pub mod evaluate;
 pub mod export;

@@ -4,8 +4,8 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use serde::Serialize;
 
+use super::ageing_table::{LevelRow, print_json, print_levels};
 use crate::data::ageing_tests::{STORAGE_TESTS, read_checks};
 use crate::training::power_fit::spread;
 use crate::training::storage_law::StorageFit;
@@ -15,38 +15,30 @@ const CURVED: f64 = 0.1;
 /// Levels whose own powers of time spread this far are not one power law of time.
 const P_SPREAD: f64 = 0.05;
 
-#[derive(Serialize)]
-struct Output<'a> {
-    tests: String,
-    #[serde(flatten)]
-    fit: &'a StorageFit,
-}
-
 pub fn run(tests: &Path, json: bool) -> Result<()> {
     let checks = read_checks(&STORAGE_TESTS, tests)?;
     let fit =
         StorageFit::of(&checks).with_context(|| format!("{}: cannot fit", tests.display()))?;
     if json {
-        let output = Output {
-            tests: tests.display().to_string(),
-            fit: &fit,
-        };
-        println!("{}", serde_json::to_string(&output)?);
-        return Ok(());
+        return print_json(tests, &fit);
     }
     println!("storage tests: {} ({} checks)", tests.display(), fit.checks);
     for law in &fit.laws {
         if let Some(t) = law.celsius {
             println!("at {t} °C:");
         }
-        println!("soc    checks  last day  loss at it   ln K     off the line  own p");
-        for l in &law.levels {
-            let own = l.own_p.map_or("—".to_string(), |p| format!("{p:.3}"));
-            println!(
-                "{:<6} {:>6}  {:>8}  {:>10.4e}  {:>7.3}  {:>+8.3}      {own}",
-                l.soc, l.checks, l.last_days, l.last_loss, l.ln_k, l.off_line
-            );
-        }
+        print_levels(
+            "soc    checks  last day  loss at it   ln K     off the line  own p",
+            law.levels.iter().map(|l| LevelRow {
+                level: l.soc,
+                checks: l.checks,
+                last_clock: l.last_days,
+                last_loss: l.last_loss,
+                ln_k: l.ln_k,
+                off_line: l.off_line,
+                own_p: l.own_p,
+            }),
+        );
         println!(
             "fade = K(soc)·t^p: p = {:.3}, d ln K / d soc = {:.3}",
             law.p, law.ln_k_slope
