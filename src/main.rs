@@ -169,7 +169,8 @@ enum Command {
     CycleLaw {
         /// CSV, one row per capacity check: depth (of discharge, per unit), efc (equivalent
         /// full cycles), relative_capacity (÷ the cell's first check) and optionally celsius
-        /// (each temperature is fitted apart).
+        /// (each temperature is fitted apart) and calendar_loss (a stored control's loss on
+        /// the check's day, taken off each check's loss).
         #[arg(long)]
         tests: PathBuf,
         /// Print exactly one JSON object on stdout.

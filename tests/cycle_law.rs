@@ -18,11 +18,12 @@ fn the_shipped_tests_give_the_generators_depth_law_in_text_and_json() {
     let out = common::v2g(dir.path(), &["cycle-law", "--tests", &shipped()]);
     assert!(out.status.success(), "{}", common::stderr(&out));
     let text = common::stdout(&out);
-    // validation/cycle_fit.py fits the same tests to p = 0.683 and γ = 2.405 (the
-    // generator's own one-day response in the depth gives γ − 1 = 1.377).
-    assert!(text.contains("p = 0.683"), "{text}");
+    // With the stored control's calendar loss taken off, the cycling loss of these tests
+    // fits p = 0.679 and γ = 2.454 (validation/cycle_fit.py fits the generator's cycling
+    // state alone to 0.683 and 2.405; its one-day response in the depth gives γ − 1 = 1.377).
+    assert!(text.contains("p = 0.679"), "{text}");
     assert!(
-        text.contains("[model] depth_law = { exponent = 2.40, depth_weight = κ }"),
+        text.contains("[model] depth_law = { exponent = 2.45, depth_weight = κ }"),
         "{text}"
     );
     assert!(text.contains("[model] efc_exponent = -0.32"), "{text}");
@@ -36,7 +37,7 @@ fn the_shipped_tests_give_the_generators_depth_law_in_text_and_json() {
     let p = law["p"].as_f64().unwrap();
     let gamma = law["depth_exponent"].as_f64().unwrap();
     assert!((gamma - (1.0 + law["ln_f_slope"].as_f64().unwrap() / p)).abs() < 1e-12);
-    assert!((gamma - 2.405).abs() < 5e-4, "γ = {gamma}");
+    assert!((gamma - 2.454).abs() < 5e-4, "γ = {gamma}");
     assert!((law["efc_exponent"].as_f64().unwrap() - (p - 1.0)).abs() < 1e-12);
     assert!(!text.contains("different powers"), "{text}");
     assert!(!text.contains("off its straight line"), "{text}");
@@ -113,6 +114,10 @@ fn a_bad_cycle_table_is_refused_naming_the_row_and_the_fix() {
             good.replace(",400,", ",100,"),
             vec!["cannot fit", "one throughput only"],
         ),
+        (
+            with_control_losing_all(&good),
+            vec!["row 3", "`calendar_loss`", "no cycling loss is left"],
+        ),
     ] {
         let dir = tempfile::tempdir().unwrap();
         let path = table(dir.path(), &text);
@@ -121,4 +126,54 @@ fn a_bad_cycle_table_is_refused_naming_the_row_and_the_fix() {
         expected.extend(needles);
         common::assert_input_error(&out, &expected);
     }
+}
+
+/// `text` with a `calendar_loss` column equal to each check's whole loss.
+fn with_control_losing_all(text: &str) -> String {
+    let mut lines = text.lines();
+    let mut out = format!("{},calendar_loss\n", lines.next().unwrap());
+    for line in lines {
+        let capacity: f64 = line.rsplit(',').next().unwrap().parse().unwrap();
+        out.push_str(&format!("{line},{}\n", 1.0 - capacity));
+    }
+    out
+}
+
+#[test]
+fn a_stored_controls_calendar_loss_is_taken_off_before_the_fit() {
+    // Each check's loss is its cycling law plus the calendar loss 2e-3·efc^0.3 that the
+    // stored control shows: taking the control off leaves the cycling law exactly.
+    let mut text = String::from("depth,efc,relative_capacity,calendar_loss\n");
+    for depth in [0.2_f64, 0.8] {
+        text.push_str(&format!("{depth},0,1,0\n"));
+        for efc in [100.0_f64, 400.0] {
+            let cycling = 1e-3 * depth.powf(0.9) * efc.sqrt();
+            let control = 2e-3 * efc.powf(0.3);
+            text.push_str(&format!(
+                "{depth},{efc},{},{control}\n",
+                1.0 - cycling - control
+            ));
+        }
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let path = table(dir.path(), &text);
+    let out = common::v2g(dir.path(), &["cycle-law", "--tests", &path, "--json"]);
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let json: serde_json::Value = serde_json::from_str(&common::stdout(&out)).unwrap();
+    let law = &json["laws"][0];
+    assert!((law["p"].as_f64().unwrap() - 0.5).abs() < 1e-9, "{law}");
+    assert!(
+        (law["ln_f_slope"].as_f64().unwrap() - 0.9).abs() < 1e-9,
+        "{law}"
+    );
+    // Without the column the calendar loss is fitted as cycling: another law.
+    let plain: String = text
+        .lines()
+        .map(|l| l.rsplit_once(',').unwrap().0.to_string() + "\n")
+        .collect();
+    let path = table(dir.path(), &plain);
+    let out = common::v2g(dir.path(), &["cycle-law", "--tests", &path, "--json"]);
+    let json: serde_json::Value = serde_json::from_str(&common::stdout(&out)).unwrap();
+    let p = json["laws"][0]["p"].as_f64().unwrap();
+    assert!((p - 0.5).abs() > 0.05, "p = {p}");
 }

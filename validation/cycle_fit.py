@@ -4,11 +4,13 @@ A cycle-ageing test cycles a fresh cell over one depth of discharge D and measur
 capacity now and then; cells cycled at several depths give F(D) in the cycling fade
 q = F(D)·EFCᵖ. This script runs such tests on a BLAST-Lite cell model (default: the shipped
 cells' generator) at 25 °C: cycles at 0.5 C around a state of charge of 0.5, as many a day as
-fit in 24 h, one state update per day, depths 0.1-1, checks every 20 EFC to 400 EFC. Each
-check reads the capacity less the cycling loss only (the generator's calendar states are left
-out, as a storage control at the tests' state of charge would remove them).
+fit in 24 h, one state update per day, depths 0.1-1, checks every 20 EFC to 400 EFC. A
+control cell stored at the tests' mean state of charge and temperature gives the calendar
+loss at each check's day; the fit takes it off (the generator's own cycling state is what it
+should then see).
 
-`v2g cycle-law --tests` fits the table this script writes (`--csv`): p, ln F per depth,
+`v2g cycle-law --tests` fits the table this script writes (`--csv`: each check's capacity and
+the control's loss, `calendar_loss`): p, ln F per depth,
 s = d ln F / d ln D, and γ = 1 + s/p. The script checks that against the generator's own
 response: a cell pre-aged by 200 EFC at D = 0.5, then cycled one more day at each depth; the
 slope of ln(cycling loss per EFC) against ln D is what γ − 1 prices.
@@ -26,6 +28,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from blast_check import CELL_MODEL, DAY, loss_parts, new_cell  # noqa: E402
+from storage_fit import rest  # noqa: E402
 
 DEPTHS = (0.1, 0.2, 0.4, 0.6, 0.8, 1.0)
 C_RATE = 0.5
@@ -52,24 +55,36 @@ def cycling_day(cell, day, depth, celsius):
 
 
 def cycle_test(model, depth, celsius):
-    """The cycling loss at each of CHECK_EFC of a fresh cell cycled over `depth`."""
-    cell, efc, losses, day = new_cell(model), 0.0, [], 0
+    """(efc, day, total loss, cycling loss) at each of CHECK_EFC of a fresh cell cycled over
+    `depth`."""
+    cell, efc, checks, day = new_cell(model), 0.0, [], 0
     for target in CHECK_EFC:
         while efc < target - 1e-9:
             efc += cycling_day(cell, day, depth, celsius)
             day += 1
-        losses.append((efc, loss_parts(cell)[2]))
+        total, _, cycling = loss_parts(cell)
+        checks.append((efc, day, total, cycling))
+    return checks
+
+
+def control_losses(model, days, celsius):
+    """The total loss of a cell stored at MID_SOC after each of 0…days days."""
+    cell, losses = new_cell(model), [0.0]
+    for day in range(days):
+        rest(cell, day, MID_SOC, celsius)
+        losses.append(loss_parts(cell)[0])
     return losses
 
 
-def write_csv(path, depths, tests, celsius):
-    """The tests as `v2g cycle-law --tests` reads them."""
+def write_csv(path, depths, tests, control, celsius):
+    """The tests as `v2g cycle-law --tests` reads them: the capacity a check would read and
+    the control's loss on its day."""
     with open(path, "w") as f:
-        f.write("depth,efc,relative_capacity,celsius\n")
+        f.write("depth,efc,relative_capacity,calendar_loss,celsius\n")
         for depth, checks in zip(depths, tests):
-            f.write(f"{depth},0,1,{celsius}\n")
-            for efc, loss in checks:
-                f.write(f"{depth},{efc:.6f},{1.0 - loss:.9f},{celsius}\n")
+            f.write(f"{depth},0,1,0,{celsius}\n")
+            for efc, day, total, _ in checks:
+                f.write(f"{depth},{efc:.6f},{1.0 - total:.9f},{control[day]:.9f},{celsius}\n")
 
 
 def fit(tests):
@@ -77,7 +92,7 @@ def fit(tests):
     n = len(tests)
     rows, rhs = [], []
     for i, checks in enumerate(tests):
-        for efc, q in checks:
+        for efc, _, _, q in checks:
             row = np.zeros(n + 1)
             row[i], row[n] = 1.0, np.log(efc)
             rows.append(row)
@@ -112,14 +127,16 @@ def main():
     depths = np.array(DEPTHS)
     tests = [cycle_test(args.model, depth, args.celsius) for depth in depths]
     if args.csv:
-        write_csv(args.csv, depths, tests, args.celsius)
+        days = max(day for checks in tests for _, day, _, _ in checks)
+        write_csv(args.csv, depths, tests, control_losses(args.model, days, args.celsius),
+                  args.celsius)
     p, ln_f = fit(tests)
     s, intercept = np.polyfit(np.log(depths), ln_f, 1)
     off = ln_f - (intercept + s * np.log(depths))
     print(f"{args.model}, cycles at {C_RATE} C around {MID_SOC} at {args.celsius:g} °C (simulated)")
     print("depth  loss at 400 EFC   ln F    off the line")
     for depth, checks, lf, o in zip(depths, tests, ln_f, off):
-        print(f"{depth:.2f}   {checks[-1][1]:.4e}      {lf:+.3f}   {o:+.3f}")
+        print(f"{depth:.2f}   {checks[-1][3]:.4e}      {lf:+.3f}   {o:+.3f}")
     print(f"fade ∝ EFC^p with p = {p:.3f}; d ln F / d ln D = {s:.3f}")
     print(f"γ = 1 + {s:.3f} / {p:.3f} = {1 + s / p:.3f}; efc_exponent = {p - 1:.3f}")
     response = one_day_response(args.model, args.celsius)

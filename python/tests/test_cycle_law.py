@@ -20,7 +20,7 @@ def test_a_path_and_both_dataframes_give_the_cli_json(v2g_bin):
     for tests in (SHIPPED, str(SHIPPED), pd.read_csv(SHIPPED), pl.read_csv(SHIPPED)):
         assert v2g.cycle_law(tests) == cli
     law = cli["laws"][0]
-    assert law["depth_exponent"] == pytest.approx(2.405, abs=5e-4)
+    assert law["depth_exponent"] == pytest.approx(2.454, abs=5e-4)
     assert [level["depth"] for level in law["levels"]] == [0.1, 0.2, 0.4, 0.6, 0.8, 1.0]
 
 

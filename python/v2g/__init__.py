@@ -135,7 +135,8 @@ def cycle_law(tests: Any) -> dict[str, Any]:
 
     ``tests`` is a CSV path or a pandas or polars DataFrame with one row per capacity check
     and the columns ``depth`` (of discharge, per unit), ``efc`` (equivalent full cycles),
-    ``relative_capacity`` (÷ the cell's first check) and optionally ``celsius``. A bad row
+    ``relative_capacity`` (÷ the cell's first check) and optionally ``celsius`` and
+    ``calendar_loss`` (a stored control's loss on the check's day, taken off). A bad row
     raises ``ValueError`` naming the row, the column and the fix."""
     return _fitted_law(_native_cycle_law, tests)
 

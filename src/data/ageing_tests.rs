@@ -7,7 +7,10 @@
 //!   twice the capacity), at the check (0: the first check);
 //! - `relative_capacity`: the capacity at the check ÷ the cell's capacity at its first check;
 //! - `celsius` (optional): the test temperature; tests at several temperatures are fitted
-//!   apart.
+//!   apart;
+//! - `calendar_loss` (optional, cycle tests only): the loss of a stored control cell at the
+//!   check's day, at the tests' temperature and mean state of charge, taken off the check's
+//!   loss so that the fit sees cycling alone.
 
 use std::path::{Path, PathBuf};
 
@@ -25,6 +28,8 @@ pub struct TestLayout {
     pub clock_fix: &'static str,
     /// The first check, in an error: "day 0".
     pub start: &'static str,
+    /// Whether a `calendar_loss` column may take a control's calendar ageing off each check.
+    pub calendar_control: bool,
 }
 
 fn state_of_charge(soc: f64) -> bool {
@@ -43,6 +48,7 @@ pub const STORAGE_TESTS: TestLayout = TestLayout {
     clock: "days",
     clock_fix: "days of storage at the check, from 0",
     start: "day 0",
+    calendar_control: false,
 };
 
 /// Cycle-ageing tests: `depth`, `efc`, `relative_capacity`, optionally `celsius`.
@@ -53,13 +59,19 @@ pub const CYCLE_TESTS: TestLayout = TestLayout {
     clock: "efc",
     clock_fix: "equivalent full cycles at the check (charge moved ÷ twice the capacity), from 0",
     start: "0 efc",
+    calendar_control: true,
 };
 
 impl TestLayout {
     /// The columns in an error: "soc, days, relative_capacity and optionally celsius".
     fn columns(&self) -> String {
+        let optional = if self.calendar_control {
+            "celsius and calendar_loss"
+        } else {
+            "celsius"
+        };
         format!(
-            "{}, {}, relative_capacity and optionally celsius",
+            "{}, {}, relative_capacity and optionally {optional}",
             self.level, self.clock
         )
     }
@@ -74,6 +86,16 @@ pub struct AgeingCheck {
     pub clock: f64,
     pub relative_capacity: f64,
     pub celsius: Option<f64>,
+    /// A stored control's loss at the check, taken off: see [`AgeingCheck::loss`].
+    pub calendar_loss: Option<f64>,
+}
+
+impl AgeingCheck {
+    /// The loss the test's stress caused: 1 − relative capacity, less the control's calendar
+    /// loss where the table gives one.
+    pub fn loss(&self) -> f64 {
+        1.0 - self.relative_capacity - self.calendar_loss.unwrap_or(0.0)
+    }
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -130,7 +152,8 @@ pub fn parse_checks(
     };
     let table = super::tables::text_table(bytes).map_err(unreadable)?;
     let known = [layout.level, layout.clock, "relative_capacity", "celsius"];
-    if let Some(column) = table.names.iter().find(|n| !known.contains(&n.as_str())) {
+    let allowed = |n: &str| known.contains(&n) || (layout.calendar_control && n == "calendar_loss");
+    if let Some(column) = table.names.iter().find(|n| !allowed(n)) {
         return Err(AgeingTestError::UnknownColumn {
             path: path.to_path_buf(),
             column: column.clone(),
@@ -152,6 +175,7 @@ pub fn parse_checks(
         required("relative_capacity")?,
     );
     let celsius = table.column("celsius");
+    let control = table.column("calendar_loss");
     let invalid = |row: usize, column: &str, value: &str, fix: &str| AgeingTestError::Invalid {
         path: path.to_path_buf(),
         row,
@@ -177,6 +201,10 @@ pub fn parse_checks(
             celsius: celsius
                 .as_ref()
                 .map(|c| number(row, "celsius", &c[i]))
+                .transpose()?,
+            calendar_loss: control
+                .as_ref()
+                .map(|c| number(row, "calendar_loss", &c[i]))
                 .transpose()?,
         };
         let value = |v: f64| v.to_string();
@@ -215,6 +243,30 @@ pub fn parse_checks(
                 &value(q),
                 "between 0 and 1 after ageing: the capacity ÷ the cell's first capacity (a value above 1 may be amp-hours, or a check that read high; drop that row)",
             ));
+        }
+        if let Some(control) = check.calendar_loss {
+            if control < 0.0 || (check.clock == 0.0 && control != 0.0) {
+                return Err(invalid(
+                    row,
+                    "calendar_loss",
+                    &value(control),
+                    &format!(
+                        "the stored control's loss at the check, from 0 at {}",
+                        layout.start
+                    ),
+                ));
+            }
+            if check.clock > 0.0 && check.loss() <= 0.0 {
+                return Err(invalid(
+                    row,
+                    "calendar_loss",
+                    &value(control),
+                    &format!(
+                        "below the check's loss 1 − relative_capacity = {}: the control lost at least as much as the cycled cell, so no cycling loss is left to fit",
+                        1.0 - q
+                    ),
+                ));
+            }
         }
         checks.push(check);
     }

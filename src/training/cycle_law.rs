@@ -27,7 +27,7 @@ pub struct CycleLevel {
     /// Checks fitted (efc > 0).
     pub checks: usize,
     pub last_efc: f64,
-    /// 1 − relative capacity at the last check.
+    /// The loss at the last check, the control's calendar loss taken off.
     pub last_loss: f64,
     pub ln_f: f64,
     /// ln F(D) minus the straight line through all of them in ln D.
@@ -128,6 +128,7 @@ mod tests {
                     clock: efc,
                     relative_capacity: 1.0 - loss,
                     celsius: None,
+                    calendar_loss: None,
                 });
             }
         }

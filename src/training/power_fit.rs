@@ -27,7 +27,7 @@ pub struct LevelFit {
     pub checks: usize,
     /// The clock (days, equivalent full cycles) of the last check.
     pub last_clock: f64,
-    /// 1 − relative capacity at the last check.
+    /// The loss at the last check ([`AgeingCheck::loss`]).
     pub last_loss: f64,
     pub ln_k: f64,
     /// This level's own power of the clock (None with checks at one clock only): where the
@@ -152,10 +152,7 @@ pub fn pooled(at: &str, words: Words, checks: &[&AgeingCheck]) -> Result<PooledF
     let moments: Vec<Moments> = groups
         .iter()
         .map(|g| {
-            let xy: Vec<(f64, f64)> = g
-                .iter()
-                .map(|c| (c.clock.ln(), (1.0 - c.relative_capacity).ln()))
-                .collect();
+            let xy: Vec<(f64, f64)> = g.iter().map(|c| (c.clock.ln(), c.loss().ln())).collect();
             Moments::of(&xy)
         })
         .collect();
@@ -186,7 +183,7 @@ pub fn pooled(at: &str, words: Words, checks: &[&AgeingCheck]) -> Result<PooledF
                 level,
                 checks: group.len(),
                 last_clock: last.map_or(f64::NAN, |c| c.clock),
-                last_loss: last.map_or(f64::NAN, |c| 1.0 - c.relative_capacity),
+                last_loss: last.map_or(f64::NAN, |c| c.loss()),
                 ln_k: m.mean_y - p * m.mean_x,
                 own_p: (m.sxx > MIN_SPREAD).then(|| m.sxy / m.sxx),
             }

@@ -118,6 +118,7 @@ mod tests {
             clock: days,
             relative_capacity: 1.0 - loss,
             celsius,
+            calendar_loss: None,
         }
     }
 
