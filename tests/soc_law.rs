@@ -75,6 +75,11 @@ fn a_held_soc_law_is_what_training_ends_with_and_what_rates_reports() {
         trained.contains("calendar part ∝ e^(0.260·soc): held (model.calendar_soc_exponent)"),
         "{trained}"
     );
+    // The throughput law is still trained, and the line names where it can come from.
+    assert!(
+        trained.contains("): trained (capacities fix it only weakly; cycle-ageing tests can hold it: v2g cycle-law, model.efc_exponent)"),
+        "{trained}"
+    );
     let held = dir.path().join("ckpt");
     let text = rates(dir.path(), &held, &[]);
     let json = rates_json(dir.path(), &held, &[]);

@@ -211,6 +211,11 @@ fn a_held_depth_law_is_what_training_ends_with_and_what_export_reports() {
         &["train", "--config", config.to_str().unwrap(), "--quiet"],
     );
     assert!(out.status.success(), "{}", common::stderr(&out));
+    let trained = common::stdout(&out);
+    assert!(
+        trained.contains("cycling part ∝ (1 + efc)^(-0.300): held (model.efc_exponent)"),
+        "{trained}"
+    );
     let weights = |checkpoint: &Path| -> serde_json::Value {
         let path = dir.path().join("weights.json");
         let out = common::v2g(

@@ -218,6 +218,14 @@ pub fn run(config_path: &Path, quiet: bool) -> Result<()> {
         };
         println!("calendar part ∝ e^({k:.3}·soc): {how}");
     }
+    if let Some(p) = metrics.power_laws.and_then(|l| l.cycling_efc_exponent) {
+        let how = if config.model.efc_exponent.is_some() {
+            "held (model.efc_exponent)"
+        } else {
+            "trained (capacities fix it only weakly; cycle-ageing tests can hold it: v2g cycle-law, model.efc_exponent)"
+        };
+        println!("cycling part ∝ (1 + efc)^({p:.3}): {how}");
+    }
     println!("{}", super::evaluate::score_table(&metrics.evaluation));
     println!(
         "checkpoint written to {}",
