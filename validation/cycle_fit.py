@@ -28,7 +28,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from blast_check import CELL_MODEL, DAY, loss_parts, new_cell  # noqa: E402
-from storage_fit import rest  # noqa: E402
+from storage_fit import pooled_fit, rest  # noqa: E402
 
 DEPTHS = (0.1, 0.2, 0.4, 0.6, 0.8, 1.0)
 C_RATE = 0.5
@@ -89,16 +89,7 @@ def write_csv(path, depths, tests, control, celsius):
 
 def fit(tests):
     """Least squares of ln q = ln F_D + p·ln EFC over all tests: (p, [ln F_D])."""
-    n = len(tests)
-    rows, rhs = [], []
-    for i, checks in enumerate(tests):
-        for efc, _, _, q in checks:
-            row = np.zeros(n + 1)
-            row[i], row[n] = 1.0, np.log(efc)
-            rows.append(row)
-            rhs.append(np.log(q))
-    solution, *_ = np.linalg.lstsq(np.array(rows), np.array(rhs), rcond=None)
-    return solution[n], solution[:n]
+    return pooled_fit([[(efc, q) for efc, _, _, q in checks] for checks in tests])
 
 
 def one_day_response(model, celsius):

@@ -64,18 +64,24 @@ def write_csv(path, socs, totals, celsius):
                 f.write(f"{soc},{day},{1.0 - loss:.9f},{celsius}\n")
 
 
-def fit(tests):
-    """Least squares of ln q = ln K_s + p·ln t over all tests: (p, [ln K_s])."""
+def pooled_fit(tests):
+    """Least squares of ln q = ln K_i + p·ln c over tests i of (clock c, loss q) checks:
+    (p, [ln K_i])."""
     n = len(tests)
     rows, rhs = [], []
-    for i, losses in enumerate(tests):
-        for t, q in zip(CHECK_DAYS, losses):
+    for i, checks in enumerate(tests):
+        for clock, q in checks:
             row = np.zeros(n + 1)
-            row[i], row[n] = 1.0, np.log(t)
+            row[i], row[n] = 1.0, np.log(clock)
             rows.append(row)
             rhs.append(np.log(q))
     solution, *_ = np.linalg.lstsq(np.array(rows), np.array(rhs), rcond=None)
     return solution[n], solution[:n]
+
+
+def fit(tests):
+    """Least squares of ln q = ln K_s + p·ln t over all tests: (p, [ln K_s])."""
+    return pooled_fit([list(zip(CHECK_DAYS, losses)) for losses in tests])
 
 
 def one_day_response(model, celsius):

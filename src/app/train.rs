@@ -210,20 +210,21 @@ pub fn run(config_path: &Path, quiet: bool) -> Result<()> {
             metrics.reference_span_k
         );
     }
-    if let Some(k) = metrics.power_laws.and_then(|l| l.calendar_soc_exponent) {
-        let how = if config.model.calendar_soc_exponent.is_some() {
-            "held (model.calendar_soc_exponent)"
-        } else {
-            "trained (capacities fix it only weakly; storage tests can hold it: v2g storage-law, model.calendar_soc_exponent)"
-        };
+    let laws = metrics.power_laws;
+    if let Some(k) = laws.and_then(|l| l.calendar_soc_exponent) {
+        let how = origin(
+            config.model.calendar_soc_exponent.is_some(),
+            "model.calendar_soc_exponent",
+            "storage tests can hold it: v2g storage-law",
+        );
         println!("calendar part ∝ e^({k:.3}·soc): {how}");
     }
-    if let Some(p) = metrics.power_laws.and_then(|l| l.cycling_efc_exponent) {
-        let how = if config.model.efc_exponent.is_some() {
-            "held (model.efc_exponent)"
-        } else {
-            "trained (capacities fix it only weakly; cycle-ageing tests can hold it: v2g cycle-law, model.efc_exponent)"
-        };
+    if let Some(p) = laws.and_then(|l| l.cycling_efc_exponent) {
+        let how = origin(
+            config.model.efc_exponent.is_some(),
+            "model.efc_exponent",
+            "cycle-ageing tests can hold it: v2g cycle-law",
+        );
         println!("cycling part ∝ (1 + efc)^({p:.3}): {how}");
     }
     println!("{}", super::evaluate::score_table(&metrics.evaluation));
@@ -232,4 +233,14 @@ pub fn run(config_path: &Path, quiet: bool) -> Result<()> {
         config.output.checkpoint.display()
     );
     Ok(())
+}
+
+/// How a law of the model was set: held by the configuration's `key`, or trained, with the
+/// tests and command that can hold it.
+fn origin(held: bool, key: &str, tests: &str) -> String {
+    if held {
+        format!("held ({key})")
+    } else {
+        format!("trained (capacities fix it only weakly; {tests}, {key})")
+    }
 }

@@ -17,7 +17,7 @@
 
 use serde::Serialize;
 
-use super::power_fit::{LawFitError, Words, by_temperature, line, pooled};
+use super::power_fit::{LawFitError, Words, law_lines};
 use crate::data::ageing_tests::AgeingCheck;
 
 /// One depth of a fit.
@@ -72,6 +72,8 @@ impl CycleFit {
 }
 
 const WORDS: Words = Words {
+    tests: "cycle tests",
+    at: "cycling at",
     level: "depth",
     clock: "throughput",
 };
@@ -79,38 +81,31 @@ const WORDS: Words = Words {
 /// Fits the laws at each test temperature (one fit when the table gives none), in increasing
 /// temperature.
 pub fn fit(checks: &[AgeingCheck]) -> Result<Vec<CycleLaw>, LawFitError> {
-    by_temperature(checks)
+    Ok(law_lines(checks, WORDS, f64::ln)?
         .into_iter()
-        .map(|(celsius, group)| {
-            let at = celsius.map_or("cycle tests".to_string(), |t| format!("cycling at {t} °C"));
-            let fit = pooled(&at, WORDS, &group)?;
-            let ln_d: Vec<f64> = fit.levels.iter().map(|l| l.level.ln()).collect();
-            let ln_f: Vec<f64> = fit.levels.iter().map(|l| l.ln_k).collect();
-            let (md, mf, slope) = line(&ln_d, &ln_f);
-            let levels = fit
+        .map(|line| CycleLaw {
+            celsius: line.celsius,
+            levels: line
+                .fit
                 .levels
                 .iter()
-                .zip(&ln_d)
-                .map(|(l, d)| CycleLevel {
+                .zip(&line.off_line)
+                .map(|(l, &off_line)| CycleLevel {
                     depth: l.level,
                     checks: l.checks,
                     last_efc: l.last_clock,
                     last_loss: l.last_loss,
                     ln_f: l.ln_k,
-                    off_line: l.ln_k - (mf + slope * (d - md)),
+                    off_line,
                     own_p: l.own_p,
                 })
-                .collect();
-            Ok(CycleLaw {
-                celsius,
-                levels,
-                p: fit.p,
-                ln_f_slope: slope,
-                depth_exponent: 1.0 + slope / fit.p,
-                efc_exponent: fit.p - 1.0,
-            })
+                .collect(),
+            p: line.fit.p,
+            ln_f_slope: line.slope,
+            depth_exponent: 1.0 + line.slope / line.fit.p,
+            efc_exponent: line.fit.p - 1.0,
         })
-        .collect()
+        .collect())
 }
 
 #[cfg(test)]

@@ -71,16 +71,60 @@ pub enum LawFitError {
     },
 }
 
-/// What a law's tests vary, in its errors.
+/// What a law's tests are and vary, in its errors.
 #[derive(Debug, Clone, Copy)]
 pub struct Words {
+    /// The tests of a table without temperatures: "storage tests".
+    pub tests: &'static str,
+    /// Before a temperature: "storage at".
+    pub at: &'static str,
     pub level: &'static str,
     pub clock: &'static str,
 }
 
+/// One temperature's pooled fit and the least-squares line of its ln K against x(level).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LawLine {
+    pub celsius: Option<f64>,
+    pub fit: PooledFit,
+    /// d ln K / d x.
+    pub slope: f64,
+    /// Per level, ln K minus the line.
+    pub off_line: Vec<f64>,
+}
+
+/// Fits the checks at each temperature (one fit when the table gives none), in increasing
+/// temperature, and a line through each fit's ln K against `x` of the level.
+pub fn law_lines(
+    checks: &[AgeingCheck],
+    words: Words,
+    x: fn(f64) -> f64,
+) -> Result<Vec<LawLine>, LawFitError> {
+    by_temperature(checks)
+        .into_iter()
+        .map(|(celsius, group)| {
+            let at = celsius.map_or(words.tests.to_string(), |t| format!("{} {t} °C", words.at));
+            let fit = pooled(&at, words, &group)?;
+            let xy: Vec<(f64, f64)> = fit.levels.iter().map(|l| (x(l.level), l.ln_k)).collect();
+            let m = Moments::of(&xy);
+            let slope = m.sxy / m.sxx;
+            let off_line = xy
+                .iter()
+                .map(|(x, y)| y - (m.mean_y + slope * (x - m.mean_x)))
+                .collect();
+            Ok(LawLine {
+                celsius,
+                fit,
+                slope,
+                off_line,
+            })
+        })
+        .collect()
+}
+
 /// The checks grouped by temperature (one group when the table gives none), in increasing
 /// temperature.
-pub fn by_temperature(checks: &[AgeingCheck]) -> Vec<(Option<f64>, Vec<&AgeingCheck>)> {
+fn by_temperature(checks: &[AgeingCheck]) -> Vec<(Option<f64>, Vec<&AgeingCheck>)> {
     let mut temperatures: Vec<Option<f64>> = Vec::new();
     for c in checks {
         if !temperatures.contains(&c.celsius) {
@@ -123,7 +167,7 @@ impl Moments {
 }
 
 /// Fits one p and a ln K per level to the checks of one temperature (`at` in errors).
-pub fn pooled(at: &str, words: Words, checks: &[&AgeingCheck]) -> Result<PooledFit, LawFitError> {
+fn pooled(at: &str, words: Words, checks: &[&AgeingCheck]) -> Result<PooledFit, LawFitError> {
     let mut levels: Vec<f64> = Vec::new();
     for c in checks.iter().filter(|c| c.clock > 0.0) {
         if !levels.contains(&c.level) {
@@ -190,19 +234,6 @@ pub fn pooled(at: &str, words: Words, checks: &[&AgeingCheck]) -> Result<PooledF
         })
         .collect();
     Ok(PooledFit { levels, p })
-}
-
-/// The least-squares line y = mean_y + slope·(x − mean_x): (mean_x, mean_y, slope).
-pub fn line(x: &[f64], y: &[f64]) -> (f64, f64, f64) {
-    let n = x.len() as f64;
-    let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
-    let slope = x
-        .iter()
-        .zip(y)
-        .map(|(a, b)| (a - mx) * (b - my))
-        .sum::<f64>()
-        / x.iter().map(|a| (a - mx) * (a - mx)).sum::<f64>();
-    (mx, my, slope)
 }
 
 /// The lowest and highest of `values` (None when there are none): the spread of the levels'

@@ -14,7 +14,7 @@
 
 use serde::Serialize;
 
-use super::power_fit::{LawFitError, Words, by_temperature, line, pooled};
+use super::power_fit::{LawFitError, Words, law_lines};
 use crate::data::ageing_tests::AgeingCheck;
 
 /// One state of charge of a fit.
@@ -67,6 +67,8 @@ impl StorageFit {
 }
 
 const WORDS: Words = Words {
+    tests: "storage tests",
+    at: "storage at",
     level: "state of charge",
     clock: "storage time",
 };
@@ -74,38 +76,30 @@ const WORDS: Words = Words {
 /// Fits the law at each storage temperature (one fit when the table gives none), in
 /// increasing temperature.
 pub fn fit(checks: &[AgeingCheck]) -> Result<Vec<StorageLaw>, LawFitError> {
-    by_temperature(checks)
+    Ok(law_lines(checks, WORDS, |soc| soc)?
         .into_iter()
-        .map(|(celsius, group)| {
-            let at = celsius.map_or("storage tests".to_string(), |t| {
-                format!("storage at {t} °C")
-            });
-            let fit = pooled(&at, WORDS, &group)?;
-            let socs: Vec<f64> = fit.levels.iter().map(|l| l.level).collect();
-            let ln_k: Vec<f64> = fit.levels.iter().map(|l| l.ln_k).collect();
-            let (ms, mk, slope) = line(&socs, &ln_k);
-            let levels = fit
+        .map(|line| StorageLaw {
+            celsius: line.celsius,
+            levels: line
+                .fit
                 .levels
                 .iter()
-                .map(|l| StorageLevel {
+                .zip(&line.off_line)
+                .map(|(l, &off_line)| StorageLevel {
                     soc: l.level,
                     checks: l.checks,
                     last_days: l.last_clock,
                     last_loss: l.last_loss,
                     ln_k: l.ln_k,
-                    off_line: l.ln_k - (mk + slope * (l.level - ms)),
+                    off_line,
                     own_p: l.own_p,
                 })
-                .collect();
-            Ok(StorageLaw {
-                celsius,
-                levels,
-                p: fit.p,
-                ln_k_slope: slope,
-                calendar_soc_exponent: slope / fit.p,
-            })
+                .collect(),
+            p: line.fit.p,
+            ln_k_slope: line.slope,
+            calendar_soc_exponent: line.slope / line.fit.p,
         })
-        .collect()
+        .collect())
 }
 
 #[cfg(test)]
