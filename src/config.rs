@@ -69,6 +69,33 @@ pub struct TrainConfig {
     pub model: ModelConfig,
     pub training: TrainingConfig,
     pub output: OutputConfig,
+    /// The cell's own ageing tests, whose laws training holds (none by default).
+    #[serde(default, skip_serializing_if = "LawsConfig::is_empty")]
+    pub laws: LawsConfig,
+}
+
+/// `[laws]`: tables of the cell's storage and cycle-ageing tests. Training fits each law as
+/// `v2g storage-law` and `v2g cycle-law` do and holds it, in place of the `[model]` key it
+/// sets (README, "Laws from the cell's tests in training").
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LawsConfig {
+    /// Storage tests: they set `model.calendar_soc_exponent` (needs `soc`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub storage_tests: Option<PathBuf>,
+    /// Cycle-ageing tests over depths: they set `model.efc_exponent` (needs `efc`) and, with
+    /// `depth` among the inputs, `model.depth_law`'s exponent.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cycle_tests: Option<PathBuf>,
+    /// κ of `model.depth_law` beside the cycle tests' exponent: full cycles do not show it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub depth_weight: Option<f64>,
+}
+
+impl LawsConfig {
+    pub fn is_empty(&self) -> bool {
+        *self == Self::default()
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -439,6 +466,7 @@ impl TrainConfig {
                 ));
             }
         }
+        self.validate_laws(&invalid)?;
         match self.model.scale_width {
             Some(0) => {
                 return Err(invalid(
@@ -494,5 +522,79 @@ impl TrainConfig {
             ));
         }
         Ok(())
+    }
+
+    /// `[laws]`: each table sets a `[model]` key, so the two cannot both be given, and the
+    /// law needs the input it shapes.
+    fn validate_laws(
+        &self,
+        invalid: &impl Fn(&str, String, &str) -> ConfigError,
+    ) -> Result<(), ConfigError> {
+        let laws = &self.laws;
+        let model = &self.model;
+        let shown = |path: &Path| format!("{:?}", path.display().to_string());
+        if let Some(tests) = &laws.storage_tests {
+            if let Some(k) = model.calendar_soc_exponent {
+                return Err(invalid(
+                    "model.calendar_soc_exponent",
+                    k.to_string(),
+                    &format!(
+                        "laws.storage_tests = {} sets it from the tests: remove one of the two",
+                        shown(tests)
+                    ),
+                ));
+            }
+            if !model.optional_inputs().soc {
+                return Err(invalid(
+                    "laws.storage_tests",
+                    shown(tests),
+                    "add soc to model.inputs (the storage tests' law is the calendar rate's in the state of charge) or remove the key",
+                ));
+            }
+        }
+        if let Some(tests) = &laws.cycle_tests {
+            let conflict = |key: &str, value: String| {
+                invalid(
+                    key,
+                    value,
+                    &format!(
+                        "laws.cycle_tests = {} sets it from the tests: remove one of the two",
+                        shown(tests)
+                    ),
+                )
+            };
+            if let Some(p) = model.efc_exponent {
+                return Err(conflict("model.efc_exponent", p.to_string()));
+            }
+            if let Some(law) = model.depth_law {
+                return Err(conflict("model.depth_law", format!("{law:?}")));
+            }
+            if !model.optional_inputs().efc {
+                return Err(invalid(
+                    "laws.cycle_tests",
+                    shown(tests),
+                    "add efc to model.inputs (the cycle tests' law is the cycling rate's in throughput) or remove the key",
+                ));
+            }
+        }
+        let depth_law_from_tests = laws.cycle_tests.is_some() && model.depth_wear();
+        match laws.depth_weight {
+            Some(kappa) if !depth_law_from_tests => Err(invalid(
+                "laws.depth_weight",
+                kappa.to_string(),
+                "remove the key: it weighs the depth in the depth law that laws.cycle_tests sets with depth among model.inputs",
+            )),
+            Some(kappa) if !(kappa.is_finite() && kappa > 0.0) => Err(invalid(
+                "laws.depth_weight",
+                kappa.to_string(),
+                "a positive weight of the depth beside the charge moved, e.g. 3.6",
+            )),
+            None if depth_law_from_tests => Err(invalid(
+                "laws.depth_weight",
+                "(missing)".into(),
+                "add laws.depth_weight = κ > 0: the cycle tests set the depth law's exponent, not the weight of the depth beside the charge moved (full cycles do not show it; validation/window_fit.py gives 3.57 for the shipped cells' generator)",
+            )),
+            _ => Ok(()),
+        }
     }
 }

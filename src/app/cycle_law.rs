@@ -7,16 +7,7 @@ use anyhow::{Context, Result};
 
 use super::ageing_table::{LevelRow, print_json, print_levels};
 use crate::data::ageing_tests::{CYCLE_TESTS, read_checks};
-use crate::training::cycle_law::CycleFit;
-use crate::training::power_fit::spread;
-
-/// A ln F this far off the straight line in ln D marks a law that D^(γ − 1) follows only as
-/// a chord.
-const CURVED: f64 = 0.1;
-/// A γ this close to 1 is a wear per EFC that does not depend on the depth.
-const NO_DEPTH: f64 = 0.02;
-/// Depths whose own powers of the throughput spread this far are not one power law.
-const P_SPREAD: f64 = 0.05;
+use crate::training::cycle_law::{CycleFit, CycleLaw, DepthResponse};
 
 pub fn run(tests: &Path, json: bool) -> Result<()> {
     let checks = read_checks(&CYCLE_TESTS, tests)?;
@@ -50,45 +41,29 @@ pub fn run(tests: &Path, json: bool) -> Result<()> {
             "wear per EFC ∝ depth^(γ − 1) at a given state of the cell: γ = 1 + {:.3} / {:.3} = {gamma:.3}",
             law.ln_f_slope, law.p
         );
-        if (gamma - 1.0).abs() < NO_DEPTH {
-            println!(
+        match law.depth_response() {
+            DepthResponse::Flat { .. } => println!(
                 "γ ≈ 1: the wear per EFC does not grow with the depth in these tests; the rate terms price it without the window term (leave depth out of model.inputs)"
-            );
-        } else if gamma >= 1.0 {
-            println!("[model] depth_law = {{ exponent = {gamma:.2}, depth_weight = κ }}");
-            println!(
-                "κ > 0 weighs a window's depth beside its charge moved; full cycles do not show it (it scales their wear by (2 + κ)^γ, which training's β takes): the shipped cells' generator's EV days give 3.57 (validation/window_fit.py)"
-            );
-        } else {
-            println!(
+            ),
+            DepthResponse::Grows { exponent } => {
+                println!("[model] depth_law = {{ exponent = {exponent:.2}, depth_weight = κ }}");
+                println!(
+                    "κ > 0 weighs a window's depth beside its charge moved; full cycles do not show it (it scales their wear by (2 + κ)^γ, which training's β takes): the shipped cells' generator's EV days give 3.57 (validation/window_fit.py)"
+                );
+            }
+            DepthResponse::Falls { .. } => println!(
                 "γ < 1: the wear per EFC falls with the depth in these tests, which the window term (convex, γ ≥ 1) cannot hold; a model for them leaves depth out of model.inputs"
-            );
+            ),
         }
-        let p_prime = law.efc_exponent;
-        if p_prime > -1.0 && p_prime <= 0.0 {
-            println!("[model] efc_exponent = {p_prime:.2}");
-        } else {
-            println!(
+        match law.holdable_efc_exponent() {
+            Some(p_prime) => println!("[model] efc_exponent = {p_prime:.2}"),
+            None => println!(
                 "p = {:.3} > 1: the fade accelerates with the cycles, which the throughput law (1 + efc)^(p − 1) with −1 < p − 1 ≤ 0 cannot hold; leave efc_exponent to training",
                 law.p
-            );
+            ),
         }
-        if let Some((low, high)) = spread(law.levels.iter().filter_map(|l| l.own_p))
-            && high - low > P_SPREAD
-        {
-            println!(
-                "the depths age with different powers of the throughput ({low:.3}–{high:.3}): more than one loss mechanism (break-in, a knee), so p and γ hold only over the tested range"
-            );
-        }
-        let off = law
-            .levels
-            .iter()
-            .map(|l| l.off_line.abs())
-            .fold(0.0, f64::max);
-        if off > CURVED {
-            println!(
-                "ln F is off its straight line in ln depth by up to {off:.2}: depth^(γ − 1) follows this law only as a chord over the tested depths"
-            );
+        for concern in law.concerns() {
+            println!("{}", CycleLaw::explain(concern));
         }
     }
     Ok(())

@@ -14,6 +14,7 @@ use crate::model::FadeModel;
 use crate::model::evaluator::RateEvaluator;
 use crate::model::mlp::mlp;
 use crate::model::power_laws::PowerLaws;
+use crate::training::cell_tests::{HeldLaw, hold_laws_of_tests};
 use crate::training::convergence::{STILL_FALLING, late_epochs, late_fall};
 use crate::training::evaluate::constant_rate;
 use crate::training::reading::{MIN_READING_SPAN_K, reference_span_k};
@@ -50,6 +51,10 @@ pub struct TrainMetrics {
     pub reference_span_k: f64,
     /// Scores on the validation cells, then the real-data cells.
     pub evaluation: Evaluation,
+    /// The laws fitted from the configuration's `[laws]` tables and held (the checkpoint's
+    /// config.toml has their values in `[model]`).
+    #[serde(default)]
+    pub held_from_tests: Vec<HeldLaw>,
 }
 
 fn loss_table(history: &[EpochLoss]) -> PolarsResult<DataFrame> {
@@ -61,8 +66,11 @@ fn loss_table(history: &[EpochLoss]) -> PolarsResult<DataFrame> {
     )
 }
 
-/// Trains from a configuration file and writes its checkpoint; returns the metrics.
+/// Trains from a configuration file and writes its checkpoint; returns the metrics. The laws
+/// of its `[laws]` tables are fitted first and held.
 pub fn train_from_config(config: &TrainConfig, progress: bool) -> Result<TrainMetrics> {
+    let (config, held_from_tests) = hold_laws_of_tests(config)?;
+    let config = &config;
     let binning = config.data.binning();
     let processed = &config.data.processed;
     let load = |paths: &[std::path::PathBuf]| prepare::load_all(processed, paths, binning);
@@ -153,6 +161,7 @@ pub fn train_from_config(config: &TrainConfig, progress: bool) -> Result<TrainMe
         reading_per_k: picnn.reading_per_k,
         reference_span_k: reference_span_k(&train_set),
         evaluation,
+        held_from_tests,
     };
     let history = picnn.history.clone();
     let extra = |dir: &Path| -> Result<()> {
@@ -177,8 +186,8 @@ pub fn train_from_config(config: &TrainConfig, progress: bool) -> Result<TrainMe
 }
 
 pub fn run(config_path: &Path, quiet: bool) -> Result<()> {
-    let config = TrainConfig::load(config_path)?;
-    let metrics = train_from_config(&config, !quiet)?;
+    let written = TrainConfig::load(config_path)?;
+    let metrics = train_from_config(&written, !quiet)?;
     println!(
         "trained {} epochs (start seed {}) in {:.1} s (MLP baseline {:.1} s); lr {:.3} → {:.4}; final loss train {:.3e}, validation {:.3e}",
         metrics.epochs,
@@ -210,37 +219,56 @@ pub fn run(config_path: &Path, quiet: bool) -> Result<()> {
             metrics.reference_span_k
         );
     }
+    for law in &metrics.held_from_tests {
+        for concern in &law.concerns {
+            eprintln!(
+                "warning: {} ({}): {concern}",
+                law.tests.display(),
+                law.source
+            );
+        }
+    }
     let laws = metrics.power_laws;
+    let how = |key: &str, in_config: bool, tests: &str| {
+        let from_tests = metrics.held_from_tests.iter().find(|l| l.key == key);
+        match from_tests {
+            Some(law) => format!("held ({}: {})", law.source, law.tests.display()),
+            None if in_config => format!("held (model.{key})"),
+            None => format!("trained (capacities fix it only weakly; {tests}, model.{key})"),
+        }
+    };
     if let Some(k) = laws.and_then(|l| l.calendar_soc_exponent) {
-        let how = origin(
-            config.model.calendar_soc_exponent.is_some(),
-            "model.calendar_soc_exponent",
+        let how = how(
+            "calendar_soc_exponent",
+            written.model.calendar_soc_exponent.is_some(),
             "storage tests can hold it: v2g storage-law",
         );
         println!("calendar part ∝ e^({k:.3}·soc): {how}");
     }
     if let Some(p) = laws.and_then(|l| l.cycling_efc_exponent) {
-        let how = origin(
-            config.model.efc_exponent.is_some(),
-            "model.efc_exponent",
+        let how = how(
+            "efc_exponent",
+            written.model.efc_exponent.is_some(),
             "cycle-ageing tests can hold it: v2g cycle-law",
         );
         println!("cycling part ∝ (1 + efc)^({p:.3}): {how}");
     }
+    if let Some(law) = metrics
+        .held_from_tests
+        .iter()
+        .find(|l| l.key == "depth_law.exponent")
+    {
+        println!(
+            "window term's depth law: exponent {:.3}: held ({}: {})",
+            law.value,
+            law.source,
+            law.tests.display()
+        );
+    }
     println!("{}", super::evaluate::score_table(&metrics.evaluation));
     println!(
         "checkpoint written to {}",
-        config.output.checkpoint.display()
+        written.output.checkpoint.display()
     );
     Ok(())
-}
-
-/// How a law of the model was set: held by the configuration's `key`, or trained, with the
-/// tests and command that can hold it.
-fn origin(held: bool, key: &str, tests: &str) -> String {
-    if held {
-        format!("held ({key})")
-    } else {
-        format!("trained (capacities fix it only weakly; {tests}, {key})")
-    }
 }

@@ -17,7 +17,7 @@
 
 use serde::Serialize;
 
-use super::power_fit::{LawFitError, Words, law_lines};
+use super::power_fit::{Concern, LawFitError, Words, concerns, law_lines};
 use crate::data::ageing_tests::AgeingCheck;
 
 /// One depth of a fit.
@@ -51,6 +51,59 @@ pub struct CycleLaw {
     pub depth_exponent: f64,
     /// p − 1: the cycling rate ∝ (1 + efc)^(p − 1).
     pub efc_exponent: f64,
+}
+
+/// A γ this close to 1 is a wear per EFC that does not depend on the depth.
+const NO_DEPTH: f64 = 0.02;
+
+/// How the tests' wear per EFC grows with the depth.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DepthResponse {
+    /// γ ≥ 1 + [`NO_DEPTH`]: the window term's depth law can hold it.
+    Grows { exponent: f64 },
+    /// |γ − 1| < [`NO_DEPTH`]: the rate terms price it without the window term.
+    Flat { exponent: f64 },
+    /// γ ≤ 1 − [`NO_DEPTH`]: falls with the depth, which the convex window term cannot hold.
+    Falls { exponent: f64 },
+}
+
+impl CycleLaw {
+    pub fn depth_response(&self) -> DepthResponse {
+        let exponent = self.depth_exponent;
+        if (exponent - 1.0).abs() < NO_DEPTH {
+            DepthResponse::Flat { exponent }
+        } else if exponent > 1.0 {
+            DepthResponse::Grows { exponent }
+        } else {
+            DepthResponse::Falls { exponent }
+        }
+    }
+
+    /// p − 1, if the fade does not accelerate with the cycles (0 < p ≤ 1): the value
+    /// `[model] efc_exponent` can hold.
+    pub fn holdable_efc_exponent(&self) -> Option<f64> {
+        Some(self.efc_exponent).filter(|&e| e > -1.0 && e <= 0.0)
+    }
+
+    /// What the fit shows that the held laws do not carry.
+    pub fn concerns(&self) -> Vec<Concern> {
+        concerns(
+            self.levels.iter().filter_map(|l| l.own_p),
+            self.levels.iter().map(|l| l.off_line),
+        )
+    }
+
+    /// A concern in the words of cycle tests.
+    pub fn explain(concern: Concern) -> String {
+        match concern {
+            Concern::SeveralPowers { low, high } => format!(
+                "the depths age with different powers of the throughput ({low:.3}–{high:.3}): more than one loss mechanism (break-in, a knee), so p and γ hold only over the tested range"
+            ),
+            Concern::Curved { off } => format!(
+                "ln F is off its straight line in ln depth by up to {off:.2}: depth^(γ − 1) follows this law only as a chord over the tested depths"
+            ),
+        }
+    }
 }
 
 /// The laws of a cycle-test table: what `v2g cycle-law --json` prints beside the file.

@@ -1,5 +1,6 @@
 //! Fitting fade-rate models to measured capacity curves, and scoring them.
 
+pub mod cell_tests;
 pub mod convergence;
 pub mod cycle_law;
 pub mod dataset;

@@ -236,11 +236,54 @@ fn pooled(at: &str, words: Words, checks: &[&AgeingCheck]) -> Result<PooledFit, 
     Ok(PooledFit { levels, p })
 }
 
-/// The lowest and highest of `values` (None when there are none): the spread of the levels'
-/// own powers, which marks more than one loss mechanism.
-pub fn spread(values: impl IntoIterator<Item = f64>) -> Option<(f64, f64)> {
-    values.into_iter().fold(None, |range, v| match range {
+/// A level's ln K this far off the line marks a law that the line follows only as a chord.
+pub const CURVED: f64 = 0.1;
+/// Levels whose own powers spread this far are not one power law.
+pub const POWERS_SPREAD: f64 = 0.05;
+
+/// What a fit shows beside its law that the held law does not carry.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Concern {
+    /// The levels' own powers run from `low` to `high`: more than one loss mechanism.
+    SeveralPowers { low: f64, high: f64 },
+    /// A level's ln K lies up to `off` from the line: the law is curved.
+    Curved { off: f64 },
+}
+
+/// The concerns of a fit whose levels have `own_p` (where known) and lie `off_line`.
+pub fn concerns(
+    own_p: impl IntoIterator<Item = f64>,
+    off_line: impl IntoIterator<Item = f64>,
+) -> Vec<Concern> {
+    let range = own_p.into_iter().fold(None, |range, v| match range {
         None => Some((v, v)),
         Some((low, high)) => Some((f64::min(low, v), f64::max(high, v))),
-    })
+    });
+    let off = off_line.into_iter().map(f64::abs).fold(0.0, f64::max);
+    let mut found = vec![];
+    if let Some((low, high)) = range.filter(|(low, high)| high - low > POWERS_SPREAD) {
+        found.push(Concern::SeveralPowers { low, high });
+    }
+    if off > CURVED {
+        found.push(Concern::Curved { off });
+    }
+    found
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn concerns_start_past_their_thresholds() {
+        assert!(concerns([0.5, 0.549], [0.1, -0.1]).is_empty());
+        assert_eq!(
+            concerns([0.5, 0.5501], [0.0]),
+            [Concern::SeveralPowers {
+                low: 0.5,
+                high: 0.5501
+            }]
+        );
+        assert_eq!(concerns([], [0.05, -0.11]), [Concern::Curved { off: 0.11 }]);
+    }
 }

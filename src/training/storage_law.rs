@@ -14,7 +14,7 @@
 
 use serde::Serialize;
 
-use super::power_fit::{LawFitError, Words, law_lines};
+use super::power_fit::{Concern, LawFitError, Words, concerns, law_lines};
 use crate::data::ageing_tests::AgeingCheck;
 
 /// One state of charge of a fit.
@@ -55,6 +55,34 @@ pub struct StorageFit {
     pub checks: usize,
     /// One fit per storage temperature, in increasing temperature.
     pub laws: Vec<StorageLaw>,
+}
+
+impl StorageLaw {
+    /// k, if the tests show a calendar rate that grows with the state of charge (k > 0): the
+    /// value `[model] calendar_soc_exponent` can hold.
+    pub fn holdable_exponent(&self) -> Option<f64> {
+        Some(self.calendar_soc_exponent).filter(|&k| k > 0.0)
+    }
+
+    /// What the fit shows that a held k does not carry.
+    pub fn concerns(&self) -> Vec<Concern> {
+        concerns(
+            self.levels.iter().filter_map(|l| l.own_p),
+            self.levels.iter().map(|l| l.off_line),
+        )
+    }
+
+    /// A concern in the words of storage tests.
+    pub fn explain(concern: Concern) -> String {
+        match concern {
+            Concern::SeveralPowers { low, high } => format!(
+                "the states of charge age with different powers of time ({low:.3}–{high:.3}): more than one loss mechanism, so these constant-soc tests may give another k than the cell's response to the state of charge it rests at now"
+            ),
+            Concern::Curved { off } => format!(
+                "ln K is off its straight line by up to {off:.2}: e^(k·soc) follows this law only as a chord over the tested states of charge"
+            ),
+        }
+    }
 }
 
 impl StorageFit {

@@ -1,0 +1,220 @@
+//! Laws from the cell's own ageing tests (`[laws]` of the configuration), for training to
+//! hold: the storage tests' k ([`super::storage_law`]) as `model.calendar_soc_exponent`, the
+//! cycle tests' p − 1 and γ ([`super::cycle_law`]) as `model.efc_exponent` and, with `depth`
+//! among the inputs, `model.depth_law` (beside `laws.depth_weight`, which full cycles do not
+//! show). Each is fitted as `v2g storage-law` and `v2g cycle-law` fit it, at full precision.
+//!
+//! A table fixes one law per temperature while the model holds one: tables at several
+//! temperatures are refused, as are laws the model's structure cannot hold (k ≤ 0, γ < 1 or
+//! ≈ 1 with the window term, p > 1).
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::cycle_law::{CycleFit, CycleLaw, DepthResponse};
+use super::power_fit::LawFitError;
+use super::storage_law::{StorageFit, StorageLaw};
+use crate::config::{LawsConfig, TrainConfig};
+use crate::data::ageing_tests::{AgeingTestError, CYCLE_TESTS, STORAGE_TESTS, read_checks};
+use crate::model::DepthLaw;
+
+#[derive(Debug, thiserror::Error)]
+pub enum CellTestsError {
+    #[error("laws.{key}")]
+    Read {
+        key: &'static str,
+        #[source]
+        source: AgeingTestError,
+    },
+    #[error("{} (laws.{key}): cannot fit", path.display())]
+    Fit {
+        path: PathBuf,
+        key: &'static str,
+        #[source]
+        source: LawFitError,
+    },
+    #[error(
+        "{} (laws.{key}): tests at {temperatures} °C, and training holds one law; keep the rows of one temperature, the one nearest the cars' use",
+        path.display()
+    )]
+    SeveralTemperatures {
+        path: PathBuf,
+        key: &'static str,
+        temperatures: String,
+    },
+    #[error(
+        "{} (laws.storage_tests): k = {k:.3} ≤ 0: calendar ageing does not grow with the state of charge in these tests; remove laws.storage_tests and soc from model.inputs",
+        path.display()
+    )]
+    SocLawNotGrowing { path: PathBuf, k: f64 },
+    #[error(
+        "{} (laws.cycle_tests): γ = {exponent:.3}: the wear per EFC {how} with the depth in these tests, which the window term cannot hold; remove depth from model.inputs and laws.depth_weight (the cycle tests still set model.efc_exponent)",
+        path.display()
+    )]
+    NoDepthLaw {
+        path: PathBuf,
+        exponent: f64,
+        how: &'static str,
+    },
+    #[error(
+        "{} (laws.cycle_tests): p = {p:.3} > 1: the fade accelerates with the cycles, which the throughput law (1 + efc)^(p − 1) with −1 < p − 1 ≤ 0 cannot hold; remove laws.cycle_tests and leave efc_exponent to training",
+        path.display()
+    )]
+    Accelerating { path: PathBuf, p: f64 },
+}
+
+/// A law fitted from a `[laws]` table and held in training (`metrics.json`'s
+/// `held_from_tests`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HeldLaw {
+    /// The `[model]` key it sets: `calendar_soc_exponent`, `efc_exponent` or
+    /// `depth_law.exponent`.
+    pub key: String,
+    pub value: f64,
+    /// The `[laws]` key that names the table, and the table.
+    pub source: String,
+    pub tests: PathBuf,
+    /// What the fit shows that the held value does not carry.
+    pub concerns: Vec<String>,
+}
+
+/// `config` with its `[laws]` fitted into `[model]` (and `[laws]` emptied: the checkpoint
+/// stores the values), and the laws held. A configuration without `[laws]` comes back as it is.
+pub fn hold_laws_of_tests(
+    config: &TrainConfig,
+) -> Result<(TrainConfig, Vec<HeldLaw>), CellTestsError> {
+    let mut resolved = config.clone();
+    resolved.laws = LawsConfig::default();
+    let mut held = vec![];
+    let laws = &config.laws;
+    if let Some(path) = &laws.storage_tests {
+        let law = storage_law(path)?;
+        let k = law
+            .holdable_exponent()
+            .ok_or_else(|| CellTestsError::SocLawNotGrowing {
+                path: path.clone(),
+                k: law.calendar_soc_exponent,
+            })?;
+        resolved.model.calendar_soc_exponent = Some(k);
+        let concerns: Vec<String> = law
+            .concerns()
+            .into_iter()
+            .map(StorageLaw::explain)
+            .collect();
+        held.push(held_law(
+            "calendar_soc_exponent",
+            k,
+            STORAGE,
+            path,
+            concerns,
+        ));
+    }
+    if let Some(path) = &laws.cycle_tests {
+        let law = cycle_law(path)?;
+        let concerns: Vec<String> = law.concerns().into_iter().map(CycleLaw::explain).collect();
+        let efc_exponent =
+            law.holdable_efc_exponent()
+                .ok_or_else(|| CellTestsError::Accelerating {
+                    path: path.clone(),
+                    p: law.p,
+                })?;
+        resolved.model.efc_exponent = Some(efc_exponent);
+        if let Some(depth_weight) = laws.depth_weight {
+            let no_depth_law = |exponent, how| CellTestsError::NoDepthLaw {
+                path: path.clone(),
+                exponent,
+                how,
+            };
+            let exponent = match law.depth_response() {
+                DepthResponse::Grows { exponent } => exponent,
+                DepthResponse::Flat { exponent } => {
+                    return Err(no_depth_law(exponent, "does not grow"));
+                }
+                DepthResponse::Falls { exponent } => return Err(no_depth_law(exponent, "falls")),
+            };
+            resolved.model.depth_law = Some(DepthLaw {
+                exponent,
+                depth_weight,
+            });
+            held.push(held_law(
+                "depth_law.exponent",
+                exponent,
+                CYCLE,
+                path,
+                concerns.clone(),
+            ));
+        }
+        held.push(held_law(
+            "efc_exponent",
+            efc_exponent,
+            CYCLE,
+            path,
+            concerns,
+        ));
+    }
+    Ok((resolved, held))
+}
+
+const STORAGE: &str = "storage_tests";
+const CYCLE: &str = "cycle_tests";
+
+fn held_law(key: &str, value: f64, source: &str, tests: &Path, concerns: Vec<String>) -> HeldLaw {
+    HeldLaw {
+        key: key.to_string(),
+        value,
+        source: format!("laws.{source}"),
+        tests: tests.to_path_buf(),
+        concerns,
+    }
+}
+
+fn storage_law(path: &Path) -> Result<StorageLaw, CellTestsError> {
+    let checks = read_checks(&STORAGE_TESTS, path).map_err(|source| CellTestsError::Read {
+        key: STORAGE,
+        source,
+    })?;
+    let fit = StorageFit::of(&checks).map_err(|source| CellTestsError::Fit {
+        path: path.to_path_buf(),
+        key: STORAGE,
+        source,
+    })?;
+    one_temperature(path, STORAGE, fit.laws, |l| l.celsius)
+}
+
+fn cycle_law(path: &Path) -> Result<CycleLaw, CellTestsError> {
+    let checks = read_checks(&CYCLE_TESTS, path)
+        .map_err(|source| CellTestsError::Read { key: CYCLE, source })?;
+    let fit = CycleFit::of(&checks).map_err(|source| CellTestsError::Fit {
+        path: path.to_path_buf(),
+        key: CYCLE,
+        source,
+    })?;
+    one_temperature(path, CYCLE, fit.laws, |l| l.celsius)
+}
+
+/// The one law of a table (its fits come one per temperature, at least one: a table without
+/// checks is refused when read).
+fn one_temperature<L>(
+    path: &Path,
+    key: &'static str,
+    laws: Vec<L>,
+    celsius: impl Fn(&L) -> Option<f64>,
+) -> Result<L, CellTestsError> {
+    let mut laws = laws.into_iter();
+    match (laws.next(), laws.next()) {
+        (Some(law), None) => Ok(law),
+        (first, second) => Err(CellTestsError::SeveralTemperatures {
+            path: path.to_path_buf(),
+            key,
+            temperatures: first
+                .iter()
+                .chain(&second)
+                .chain(&laws.collect::<Vec<_>>())
+                .filter_map(&celsius)
+                .map(|t| t.to_string())
+                .collect::<Vec<_>>()
+                .join(", "),
+        }),
+    }
+}

@@ -1,0 +1,275 @@
+//! `[laws]`: training fits the laws of the cell's storage and cycle-ageing tests and holds
+//! them, as `v2g storage-law` and `v2g cycle-law` fit them.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+fn shipped(table: &str) -> String {
+    common::repo().join(table).display().to_string()
+}
+
+const STORAGE: &str = "data/storage/sim-storage-nca-25c.csv";
+const CYCLES: &str = "data/cycling/sim-cycle-nca-25c.csv";
+
+/// The test config with `model` (TOML lines) after its inputs and `laws` as its `[laws]`.
+fn config_with(dir: &Path, model: &str, laws: &str) -> PathBuf {
+    let config = common::test_config(dir);
+    let text = std::fs::read_to_string(&config).unwrap();
+    let inputs = "\"soc\", \"c_rate\"]";
+    assert!(text.contains(inputs), "the test config lists its inputs");
+    let text = text.replace(inputs, &format!("{inputs}\n{model}"));
+    std::fs::write(&config, format!("{text}\n[laws]\n{laws}\n")).unwrap();
+    config
+}
+
+fn law_json(dir: &Path, command: &str, table: &str) -> serde_json::Value {
+    let out = common::v2g(dir, &[command, "--tests", table, "--json"]);
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    serde_json::from_str(&common::stdout(&out)).unwrap()
+}
+
+#[test]
+fn training_holds_the_laws_the_tests_fit_and_says_where_they_come_from() {
+    let dir = tempfile::tempdir().unwrap();
+    let laws = format!(
+        "storage_tests = {:?}\ncycle_tests = {:?}",
+        shipped(STORAGE),
+        shipped(CYCLES)
+    );
+    let config = config_with(dir.path(), "", &laws);
+    let out = common::v2g(
+        dir.path(),
+        &["train", "--config", config.to_str().unwrap(), "--quiet"],
+    );
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let printed = common::stdout(&out);
+    assert!(
+        printed.contains(&format!(
+            "calendar part ∝ e^(2.335·soc): held (laws.storage_tests: {})",
+            shipped(STORAGE)
+        )),
+        "{printed}"
+    );
+    assert!(
+        printed.contains(&format!(
+            "cycling part ∝ (1 + efc)^(-0.321): held (laws.cycle_tests: {})",
+            shipped(CYCLES)
+        )),
+        "{printed}"
+    );
+    // Without depth among the inputs the cycle tests hold the throughput law only.
+    assert!(!printed.contains("depth law"), "{printed}");
+
+    // Held at the fits' full precision: what the two commands report.
+    let k =
+        law_json(dir.path(), "storage-law", &shipped(STORAGE))["laws"][0]["calendar_soc_exponent"]
+            .as_f64()
+            .unwrap();
+    let p_prime = law_json(dir.path(), "cycle-law", &shipped(CYCLES))["laws"][0]["efc_exponent"]
+        .as_f64()
+        .unwrap();
+    let metrics: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("ckpt/metrics.json")).unwrap(),
+    )
+    .unwrap();
+    let held = metrics["held_from_tests"].as_array().unwrap();
+    let value = |key: &str| {
+        held.iter()
+            .find(|l| l["key"] == key)
+            .unwrap_or_else(|| panic!("{key} held: {held:?}"))["value"]
+            .as_f64()
+            .unwrap()
+    };
+    assert_eq!(held.len(), 2, "{held:?}");
+    assert_eq!(value("calendar_soc_exponent"), k);
+    assert_eq!(value("efc_exponent"), p_prime);
+    // The checkpoint's configuration holds the values, so it loads without the tables.
+    let stored = std::fs::read_to_string(dir.path().join("ckpt/config.toml")).unwrap();
+    assert!(!stored.contains("[laws]"), "{stored}");
+    assert!(
+        stored.contains(&format!("calendar_soc_exponent = {k}")),
+        "{stored}"
+    );
+    assert!(
+        stored.contains(&format!("efc_exponent = {p_prime}")),
+        "{stored}"
+    );
+    let out = common::v2g(
+        dir.path(),
+        &[
+            "rates",
+            "--checkpoint",
+            dir.path().join("ckpt").to_str().unwrap(),
+            "--age-days",
+            "200",
+            "--efc",
+            "120",
+            "--celsius",
+            "20",
+            "--json",
+            "--out",
+            dir.path().to_str().unwrap(),
+        ],
+    );
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let rates: serde_json::Value = serde_json::from_str(&common::stdout(&out)).unwrap();
+    let laws = &rates["power_laws"];
+    assert!((laws["calendar_soc_exponent"].as_f64().unwrap() - k).abs() < 1e-4);
+    assert!((laws["cycling_efc_exponent"].as_f64().unwrap() - p_prime).abs() < 1e-4);
+}
+
+/// A cycle-test table whose wear per EFC does not depend on the depth (γ = 1).
+const FLAT_CYCLES: &str = "depth,efc,relative_capacity\n0.2,0,1\n0.2,100,0.99\n0.2,400,0.98\n0.8,0,1\n0.8,100,0.99\n0.8,400,0.98\n";
+/// Storage tests at two temperatures.
+const TWO_TEMPERATURES: &str = "soc,days,relative_capacity,celsius\n0.2,0,1,25\n0.2,30,0.99,25\n0.2,90,0.985,25\n0.8,0,1,25\n0.8,30,0.98,25\n0.8,90,0.97,25\n0.2,0,1,45\n0.2,30,0.98,45\n0.2,90,0.97,45\n0.8,0,1,45\n0.8,30,0.96,45\n0.8,90,0.94,45\n";
+/// Storage tests whose loss falls with the state of charge (k < 0).
+const FALLING_STORAGE: &str = "soc,days,relative_capacity\n0.2,0,1\n0.2,30,0.98\n0.2,90,0.97\n0.8,0,1\n0.8,30,0.99\n0.8,90,0.985\n";
+
+#[test]
+fn laws_a_model_cannot_hold_or_keys_that_change_nothing_are_refused_before_training() {
+    let storage = format!("storage_tests = {:?}", shipped(STORAGE));
+    let cycles = format!("cycle_tests = {:?}", shipped(CYCLES));
+    let depth_inputs =
+        "inputs = [\"age_days\", \"temperature_c\", \"efc\", \"soc\", \"depth\", \"c_rate\"]";
+    for (model, laws, table, needles) in [
+        (
+            "calendar_soc_exponent = 2.3",
+            storage.clone(),
+            None,
+            vec![
+                "`model.calendar_soc_exponent` = 2.3",
+                "laws.storage_tests",
+                "remove one of the two",
+            ],
+        ),
+        (
+            "efc_exponent = -0.3",
+            cycles.clone(),
+            None,
+            vec!["`model.efc_exponent` = -0.3", "remove one of the two"],
+        ),
+        (
+            "",
+            "depth_weight = 3.6".to_string(),
+            None,
+            vec!["`laws.depth_weight` = 3.6", "remove the key"],
+        ),
+        (
+            depth_inputs,
+            cycles.clone(),
+            None,
+            vec!["`laws.depth_weight` = (missing)", "add laws.depth_weight"],
+        ),
+        (
+            depth_inputs,
+            format!("{cycles}\ndepth_weight = -1"),
+            None,
+            vec!["`laws.depth_weight` = -1", "positive weight"],
+        ),
+        (
+            "",
+            format!("{storage}\nsoc_tests = \"x.csv\""),
+            None,
+            vec!["unknown field `soc_tests`"],
+        ),
+        (
+            "",
+            "storage_tests = \"missing.csv\"".to_string(),
+            None,
+            vec!["laws.storage_tests: missing.csv", "file not found"],
+        ),
+        (
+            depth_inputs,
+            "cycle_tests = \"TABLE\"\ndepth_weight = 3.6".to_string(),
+            Some(FLAT_CYCLES),
+            vec![
+                "laws.cycle_tests",
+                "γ = 1.000",
+                "does not grow with the depth",
+                "remove depth from model.inputs",
+            ],
+        ),
+        (
+            "",
+            "storage_tests = \"TABLE\"".to_string(),
+            Some(TWO_TEMPERATURES),
+            vec![
+                "laws.storage_tests",
+                "tests at 25, 45 °C",
+                "keep the rows of one temperature",
+            ],
+        ),
+        (
+            "",
+            "storage_tests = \"TABLE\"".to_string(),
+            Some(FALLING_STORAGE),
+            vec![
+                "laws.storage_tests",
+                "≤ 0",
+                "remove laws.storage_tests and soc",
+            ],
+        ),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let laws = match table {
+            Some(text) => {
+                let path = dir.path().join("tests.csv");
+                std::fs::write(&path, text).unwrap();
+                laws.replace("TABLE", path.to_str().unwrap())
+            }
+            None => laws,
+        };
+        // The depth inputs replace the test config's inputs line.
+        let config = if model == depth_inputs {
+            let config = config_with(dir.path(), "", &laws);
+            let text = std::fs::read_to_string(&config).unwrap();
+            let line = text
+                .lines()
+                .find(|l| l.starts_with("inputs = "))
+                .unwrap()
+                .to_string();
+            std::fs::write(&config, text.replace(&line, depth_inputs)).unwrap();
+            config
+        } else {
+            config_with(dir.path(), model, &laws)
+        };
+        common::assert_train_refused(dir.path(), &config, &needles);
+    }
+}
+
+#[test]
+fn the_shipped_training_configurations_are_valid_and_the_cell_tests_one_holds_three_laws() {
+    let configs = common::repo().join("configs");
+    let mut checked = 0;
+    for entry in std::fs::read_dir(&configs).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_str().unwrap().to_string();
+        if !(name.starts_with("picnn") && name.ends_with(".toml")) {
+            continue;
+        }
+        let config = v2g::config::TrainConfig::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        // The tables' paths are relative to the repository root, where cargo runs tests.
+        let (resolved, held) = v2g::training::cell_tests::hold_laws_of_tests(&config)
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        if name == "picnn-cell-tests.toml" {
+            let keys: Vec<&str> = held.iter().map(|l| l.key.as_str()).collect();
+            assert_eq!(
+                keys,
+                [
+                    "calendar_soc_exponent",
+                    "depth_law.exponent",
+                    "efc_exponent"
+                ]
+            );
+            let law = resolved.model.depth_law.unwrap();
+            assert!((law.exponent - 2.454).abs() < 5e-4, "{law:?}");
+            assert_eq!(law.depth_weight, 3.568);
+            assert!(held.iter().all(|l| l.concerns.is_empty()), "{held:?}");
+        } else {
+            assert!(held.is_empty(), "{name}: {held:?}");
+        }
+        checked += 1;
+    }
+    assert!(checked >= 5, "{checked} configurations");
+}
