@@ -38,12 +38,7 @@ fn training_holds_the_laws_the_tests_fit_and_says_where_they_come_from() {
         shipped(CYCLES)
     );
     let config = config_with(dir.path(), "", &laws);
-    let out = common::v2g(
-        dir.path(),
-        &["train", "--config", config.to_str().unwrap(), "--quiet"],
-    );
-    assert!(out.status.success(), "{}", common::stderr(&out));
-    let printed = common::stdout(&out);
+    let printed = common::train_quiet(dir.path(), &config);
     assert!(
         printed.contains(&format!(
             "calendar part ∝ e^(2.335·soc): held (laws.storage_tests: {})",
@@ -95,25 +90,7 @@ fn training_holds_the_laws_the_tests_fit_and_says_where_they_come_from() {
         stored.contains(&format!("efc_exponent = {p_prime}")),
         "{stored}"
     );
-    let out = common::v2g(
-        dir.path(),
-        &[
-            "rates",
-            "--checkpoint",
-            dir.path().join("ckpt").to_str().unwrap(),
-            "--age-days",
-            "200",
-            "--efc",
-            "120",
-            "--celsius",
-            "20",
-            "--json",
-            "--out",
-            dir.path().to_str().unwrap(),
-        ],
-    );
-    assert!(out.status.success(), "{}", common::stderr(&out));
-    let rates: serde_json::Value = serde_json::from_str(&common::stdout(&out)).unwrap();
+    let rates = common::rates_json(dir.path(), &dir.path().join("ckpt"), &[]);
     let laws = &rates["power_laws"];
     assert!((laws["calendar_soc_exponent"].as_f64().unwrap() - k).abs() < 1e-4);
     assert!((laws["cycling_efc_exponent"].as_f64().unwrap() - p_prime).abs() < 1e-4);

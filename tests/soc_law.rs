@@ -15,33 +15,6 @@ fn config_with(dir: &Path, key: &str) -> PathBuf {
     config
 }
 
-/// The stdout of `v2g rates` of `checkpoint` at 200 days, 120 efc and 20 °C, with `extra`.
-fn rates(dir: &Path, checkpoint: &Path, extra: &[&str]) -> String {
-    let mut args = vec![
-        "rates",
-        "--checkpoint",
-        checkpoint.to_str().unwrap(),
-        "--age-days",
-        "200",
-        "--efc",
-        "120",
-        "--celsius",
-        "20",
-        "--out",
-        dir.to_str().unwrap(),
-    ];
-    args.extend_from_slice(extra);
-    let out = common::v2g(dir, &args);
-    assert!(out.status.success(), "{}", common::stderr(&out));
-    common::stdout(&out)
-}
-
-fn rates_json(dir: &Path, checkpoint: &Path, extra: &[&str]) -> serde_json::Value {
-    let mut args = vec!["--json"];
-    args.extend_from_slice(extra);
-    serde_json::from_str(&rates(dir, checkpoint, &args)).unwrap()
-}
-
 fn soc_exponent(rates: &serde_json::Value) -> f64 {
     rates["power_laws"]["calendar_soc_exponent"]
         .as_f64()
@@ -50,7 +23,7 @@ fn soc_exponent(rates: &serde_json::Value) -> f64 {
 
 /// The calendar rate at rest at `soc`, per h.
 fn calendar_at(dir: &Path, checkpoint: &Path, soc: &str) -> f64 {
-    let json = rates_json(dir, checkpoint, &["--soc", soc]);
+    let json = common::rates_json(dir, checkpoint, &["--soc", soc]);
     let rest = json["rows"]
         .as_array()
         .unwrap()
@@ -65,12 +38,7 @@ fn calendar_at(dir: &Path, checkpoint: &Path, soc: &str) -> f64 {
 fn a_held_soc_law_is_what_training_ends_with_and_what_rates_reports() {
     let dir = tempfile::tempdir().unwrap();
     let config = config_with(dir.path(), "calendar_soc_exponent = 0.26");
-    let out = common::v2g(
-        dir.path(),
-        &["train", "--config", config.to_str().unwrap(), "--quiet"],
-    );
-    assert!(out.status.success(), "{}", common::stderr(&out));
-    let trained = common::stdout(&out);
+    let trained = common::train_quiet(dir.path(), &config);
     assert!(
         trained.contains("calendar part ∝ e^(0.260·soc): held (model.calendar_soc_exponent)"),
         "{trained}"
@@ -81,8 +49,8 @@ fn a_held_soc_law_is_what_training_ends_with_and_what_rates_reports() {
         "{trained}"
     );
     let held = dir.path().join("ckpt");
-    let text = rates(dir.path(), &held, &[]);
-    let json = rates_json(dir.path(), &held, &[]);
+    let text = common::rates(dir.path(), &held, &[]);
+    let json = common::rates_json(dir.path(), &held, &[]);
     // Held in an f32 parameter: within its rounding of the configured value.
     let k = soc_exponent(&json);
     assert!((k - 0.26).abs() < 1e-5, "k = {k}");
@@ -91,7 +59,7 @@ fn a_held_soc_law_is_what_training_ends_with_and_what_rates_reports() {
     let ratio = calendar_at(dir.path(), &held, "0.9") / calendar_at(dir.path(), &held, "0.4");
     assert!((ratio.ln() / 0.5 - 0.26).abs() < 1e-5, "ratio {ratio}");
     // Trained free on the same cells, the exponent lands elsewhere.
-    let free = rates_json(dir.path(), common::shared_checkpoint(), &[]);
+    let free = common::rates_json(dir.path(), common::shared_checkpoint(), &[]);
     let free_k = soc_exponent(&free);
     assert!((free_k - 0.26).abs() > 0.1, "free k = {free_k}");
 }

@@ -20,11 +20,7 @@ fn depth_checkpoint() -> &'static Path {
         let with_depth = text.replace("\"soc\", \"c_rate\"", "\"soc\", \"depth\", \"c_rate\"");
         assert_ne!(text, with_depth, "the test config lists its inputs");
         std::fs::write(&config, with_depth).unwrap();
-        let out = common::v2g(
-            &dir,
-            &["train", "--config", config.to_str().unwrap(), "--quiet"],
-        );
-        assert!(out.status.success(), "{}", common::stderr(&out));
+        common::train_quiet(&dir, &config);
         dir.join("ckpt")
     })
 }
@@ -102,33 +98,10 @@ fn degradation_prices_the_window_fade_which_grows_with_cycling() {
     assert!(sum(&v2g["depth_fade"]) > sum(&calm["depth_fade"]));
 }
 
-/// `v2g rates --json` of `checkpoint` at 200 days, 120 efc and 20 °C, run in `dir`.
-fn rates_json(dir: &Path, checkpoint: &Path) -> serde_json::Value {
-    let out = common::v2g(
-        dir,
-        &[
-            "rates",
-            "--checkpoint",
-            checkpoint.to_str().unwrap(),
-            "--age-days",
-            "200",
-            "--efc",
-            "120",
-            "--celsius",
-            "20",
-            "--json",
-            "--out",
-            dir.to_str().unwrap(),
-        ],
-    );
-    assert!(out.status.success(), "{}", common::stderr(&out));
-    serde_json::from_str(&common::stdout(&out)).unwrap()
-}
-
 #[test]
 fn rates_lists_the_window_fade_growing_with_depth_and_only_for_such_a_model() {
     let dir = tempfile::tempdir().unwrap();
-    let args = |checkpoint: &Path| rates_json(dir.path(), checkpoint);
+    let args = |checkpoint: &Path| common::rates_json(dir.path(), checkpoint, &[]);
     let depths = args(depth_checkpoint())["depths"]
         .as_array()
         .unwrap()
@@ -206,12 +179,7 @@ fn a_held_depth_law_is_what_training_ends_with_and_what_export_reports() {
         dir.path(),
         "{ exponent = 2.432, depth_weight = 3.568 }\nefc_exponent = -0.3",
     );
-    let out = common::v2g(
-        dir.path(),
-        &["train", "--config", config.to_str().unwrap(), "--quiet"],
-    );
-    assert!(out.status.success(), "{}", common::stderr(&out));
-    let trained = common::stdout(&out);
+    let trained = common::train_quiet(dir.path(), &config);
     assert!(
         trained.contains("cycling part ∝ (1 + efc)^(-0.300): held (model.efc_exponent)"),
         "{trained}"
@@ -242,7 +210,7 @@ fn a_held_depth_law_is_what_training_ends_with_and_what_export_reports() {
     let beta = held["beta"].as_f64().unwrap();
     assert!((beta - 24.0 * (-4.0f64).exp()).abs() > 1e-3, "β = {beta}");
     // The throughput law as held, in raw units.
-    let rates = rates_json(dir.path(), &dir.path().join("ckpt"));
+    let rates = common::rates_json(dir.path(), &dir.path().join("ckpt"), &[]);
     let law = rates["power_laws"]["cycling_efc_exponent"]
         .as_f64()
         .unwrap();

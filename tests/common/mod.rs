@@ -259,3 +259,40 @@ pub fn session_with(dir: &Path, from: &str, to: &str) -> PathBuf {
     .unwrap();
     path
 }
+
+/// `v2g train --config config --quiet` in `dir`, which must succeed; its stdout.
+pub fn train_quiet(dir: &Path, config: &Path) -> String {
+    let out = v2g(
+        dir,
+        &["train", "--config", config.to_str().unwrap(), "--quiet"],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    stdout(&out)
+}
+
+/// The stdout of `v2g rates` of `checkpoint` at 200 days, 120 efc and 20 °C, with `extra`.
+pub fn rates(dir: &Path, checkpoint: &Path, extra: &[&str]) -> String {
+    let mut args = vec![
+        "rates",
+        "--checkpoint",
+        checkpoint.to_str().unwrap(),
+        "--age-days",
+        "200",
+        "--efc",
+        "120",
+        "--celsius",
+        "20",
+        "--out",
+        dir.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let out = v2g(dir, &args);
+    assert!(out.status.success(), "{}", stderr(&out));
+    stdout(&out)
+}
+
+pub fn rates_json(dir: &Path, checkpoint: &Path, extra: &[&str]) -> serde_json::Value {
+    let mut args = vec!["--json"];
+    args.extend_from_slice(extra);
+    serde_json::from_str(&rates(dir, checkpoint, &args)).unwrap()
+}
