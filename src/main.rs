@@ -159,6 +159,13 @@ enum Command {
         /// check) and optionally celsius (each temperature is fitted apart).
         #[arg(long)]
         tests: PathBuf,
+        /// Also replay the tests through this checkpoint's calendar part and print its loss
+        /// beside the tests' at each state of charge's last check.
+        #[arg(long)]
+        checkpoint: Option<PathBuf>,
+        /// The tests' temperature, °C, for a table without a celsius column (with --checkpoint).
+        #[arg(long, requires = "checkpoint")]
+        celsius: Option<f64>,
         /// Print exactly one JSON object on stdout.
         #[arg(long)]
         json: bool,
@@ -173,6 +180,16 @@ enum Command {
         /// the check's day, taken off each check's loss).
         #[arg(long)]
         tests: PathBuf,
+        /// Also replay the tests through this checkpoint's cycling part and print its loss
+        /// beside the tests' at each depth's last check (needs --c-rate).
+        #[arg(long, requires = "c_rate")]
+        checkpoint: Option<PathBuf>,
+        /// The C-rate the tests charged and discharged at, per h (with --checkpoint).
+        #[arg(long, requires = "checkpoint")]
+        c_rate: Option<f64>,
+        /// The tests' temperature, °C, for a table without a celsius column (with --checkpoint).
+        #[arg(long, requires = "checkpoint")]
+        celsius: Option<f64>,
         /// Print exactly one JSON object on stdout.
         #[arg(long)]
         json: bool,
@@ -281,8 +298,41 @@ fn run(cli: Cli) -> Result<()> {
             algorithm,
             json,
         } => app::fleet::run(&checkpoint, &sessions, &session, algorithm, &out, json),
-        Command::StorageLaw { tests, json } => app::storage_law::run(&tests, json),
-        Command::CycleLaw { tests, json } => app::cycle_law::run(&tests, json),
+        Command::StorageLaw {
+            tests,
+            checkpoint,
+            celsius,
+            json,
+        } => {
+            let replay = checkpoint
+                .as_deref()
+                .map(|checkpoint| app::ageing_table::Replay {
+                    checkpoint,
+                    celsius,
+                });
+            app::storage_law::run(&tests, json, replay)
+        }
+        Command::CycleLaw {
+            tests,
+            checkpoint,
+            c_rate,
+            celsius,
+            json,
+        } => {
+            let replay = checkpoint
+                .as_deref()
+                .zip(c_rate)
+                .map(|(checkpoint, c_rate)| {
+                    (
+                        app::ageing_table::Replay {
+                            checkpoint,
+                            celsius,
+                        },
+                        c_rate,
+                    )
+                });
+            app::cycle_law::run(&tests, json, replay)
+        }
         Command::Eval {
             checkpoint,
             cells,

@@ -177,3 +177,109 @@ fn a_stored_controls_calendar_loss_is_taken_off_before_the_fit() {
     let p = json["laws"][0]["p"].as_f64().unwrap();
     assert!((p - 0.5).abs() > 0.05, "p = {p}");
 }
+
+/// The cycling rate at ±0.5 C (their mean) of the shared checkpoint at `efc`, 25 °C.
+fn cycling_rate(dir: &Path, efc: &str) -> f64 {
+    let checkpoint = common::shared_checkpoint().to_str().unwrap().to_string();
+    let out = common::v2g(
+        dir,
+        &[
+            "rates",
+            "--checkpoint",
+            &checkpoint,
+            "--age-days",
+            "30",
+            "--efc",
+            efc,
+            "--celsius",
+            "25",
+            "--json",
+            "--out",
+            dir.to_str().unwrap(),
+        ],
+    );
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let json: serde_json::Value = serde_json::from_str(&common::stdout(&out)).unwrap();
+    let at = |c: f64| {
+        json["rows"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|row| (row["c_rate"].as_f64().unwrap() - c).abs() < 1e-9)
+            .unwrap_or_else(|| panic!("a row at {c}"))["cycling_per_h"]
+            .as_f64()
+            .unwrap()
+    };
+    0.5 * (at(0.5) + at(-0.5))
+}
+
+#[test]
+fn a_checkpoint_replays_the_tests_through_its_cycling_part() {
+    let dir = tempfile::tempdir().unwrap();
+    let checkpoint = common::shared_checkpoint().to_str().unwrap().to_string();
+    let args = [
+        "cycle-law",
+        "--tests",
+        &shipped(),
+        "--checkpoint",
+        &checkpoint,
+        "--c-rate",
+        "0.5",
+    ];
+    let out = common::v2g(dir.path(), &[&args[..], &["--json"]].concat());
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let json: serde_json::Value = serde_json::from_str(&common::stdout(&out)).unwrap();
+    let model = &json["model"];
+    assert_eq!(model["c_rate"].as_f64(), Some(0.5));
+    let levels = model["laws"][0]["levels"].as_array().unwrap();
+    assert_eq!(levels.len(), 6);
+    // The test model has no window term, and its cycling part is a power law in throughput,
+    // r = r₀·(1 + efc)^p′ at a C-rate: cycling at 0.5 C adds 0.25 EFC an hour, so N EFC
+    // lose (2 / 0.5)·r₀·((1 + N)^(p′ + 1) − 1)/(p′ + 1) (hourly steps: within 0.1 %).
+    let p_prime = model["power_laws"]["cycling_efc_exponent"]
+        .as_f64()
+        .unwrap();
+    let r0 = cycling_rate(dir.path(), "0");
+    for level in levels {
+        let value = |key: &str| level[key].as_f64().unwrap();
+        let n = value("clock");
+        let exact = 4.0 * r0 * ((1.0 + n).powf(p_prime + 1.0) - 1.0) / (p_prime + 1.0);
+        assert!(
+            (value("model_loss") / exact - 1.0).abs() < 1e-3,
+            "depth {}: {} against {exact}",
+            value("level"),
+            value("model_loss")
+        );
+        assert_eq!(value("ratio"), value("model_loss") / value("tests_loss"));
+    }
+    let text = common::stdout(&common::v2g(dir.path(), &args));
+    assert!(
+        text.contains("cycled as these tests from a fresh cell (its cycling part at 0.5 C, 25 °C)"),
+        "{text}"
+    );
+    assert!(text.contains("6.0 EFC a day at 0.5 C"), "{text}");
+    // A C-rate the tests cannot have run at, and a C-rate without a checkpoint.
+    let out = common::v2g(dir.path(), &[&args[..5], &["--c-rate", "0"]].concat());
+    common::assert_input_error(&out, &["--c-rate", "= 0", "e.g. 0.5"]);
+    let out = common::v2g(
+        dir.path(),
+        &["cycle-law", "--tests", &shipped(), "--c-rate", "0.5"],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    let out = common::v2g(
+        dir.path(),
+        &[
+            "cycle-law",
+            "--tests",
+            &shipped(),
+            "--checkpoint",
+            &checkpoint,
+        ],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        common::stderr(&out).contains("--c-rate"),
+        "{}",
+        common::stderr(&out)
+    );
+}

@@ -123,3 +123,161 @@ fn a_bad_storage_table_is_refused_naming_the_row_and_the_fix() {
     let out = common::v2g(dir.path(), &["storage-law", "--tests", "missing.csv"]);
     common::assert_input_error(&out, &["missing.csv", "file not found"]);
 }
+
+/// `v2g rates --json` of the shared checkpoint at `age` days, 25 °C, efc 0 and `soc`: the
+/// calendar rate at rest, per h.
+fn calendar_rate(dir: &Path, age: &str, soc: &str) -> f64 {
+    let args = [
+        "--age-days",
+        age,
+        "--efc",
+        "0",
+        "--celsius",
+        "25",
+        "--soc",
+        soc,
+        "--json",
+    ];
+    let out = common::v2g(
+        dir,
+        &[
+            &[
+                "rates",
+                "--checkpoint",
+                common::shared_checkpoint().to_str().unwrap(),
+                "--out",
+            ],
+            &[dir.to_str().unwrap()][..],
+            &args[..],
+        ]
+        .concat(),
+    );
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let json: serde_json::Value = serde_json::from_str(&common::stdout(&out)).unwrap();
+    json["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|row| row["c_rate"].as_f64() == Some(0.0))
+        .unwrap()["calendar_per_h"]
+        .as_f64()
+        .unwrap()
+}
+
+#[test]
+fn a_checkpoint_replays_the_tests_through_its_calendar_part() {
+    let dir = tempfile::tempdir().unwrap();
+    let checkpoint = common::shared_checkpoint().to_str().unwrap().to_string();
+    let out = common::v2g(
+        dir.path(),
+        &[
+            "storage-law",
+            "--tests",
+            &shipped(),
+            "--checkpoint",
+            &checkpoint,
+            "--json",
+        ],
+    );
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let json: serde_json::Value = serde_json::from_str(&common::stdout(&out)).unwrap();
+    let model = &json["model"];
+    assert_eq!(model["laws"][0]["celsius"].as_f64(), Some(25.0));
+    let levels = model["laws"][0]["levels"].as_array().unwrap();
+    let fitted = json["laws"][0]["levels"].as_array().unwrap();
+    assert_eq!(levels.len(), fitted.len());
+    for (level, fit) in levels.iter().zip(fitted) {
+        let value = |key: &str| level[key].as_f64().unwrap();
+        assert_eq!(level["level"], fit["soc"]);
+        assert_eq!(level["tests_loss"], fit["last_loss"]);
+        assert_eq!(value("ratio"), value("model_loss") / value("tests_loss"));
+        // The calendar part is a power law in age, r = r₀·(1 + age)^a, so a fresh cell
+        // stored t days loses 24·r₀·((1 + t)^(a + 1) − 1)/(a + 1) (hourly steps: within 0.1 %).
+        let a = model["power_laws"]["calendar_age_exponent"]
+            .as_f64()
+            .unwrap();
+        let soc = fit["soc"].to_string();
+        let r0 = calendar_rate(dir.path(), "0", &soc);
+        let t = value("clock");
+        let exact = 24.0 * r0 * ((1.0 + t).powf(a + 1.0) - 1.0) / (a + 1.0);
+        assert!(
+            (value("model_loss") / exact - 1.0).abs() < 1e-3,
+            "soc {soc}: {} against {exact}",
+            value("model_loss")
+        );
+    }
+    assert!(
+        model["power_laws"]["calendar_soc_exponent"]
+            .as_f64()
+            .is_some()
+    );
+    // The text names the replay and the tests' k beside the model's.
+    let out = common::v2g(
+        dir.path(),
+        &[
+            "storage-law",
+            "--tests",
+            &shipped(),
+            "--checkpoint",
+            &checkpoint,
+        ],
+    );
+    let text = common::stdout(&out);
+    assert!(
+        text.contains("stored as these tests from a fresh cell (its calendar part at 25 °C)"),
+        "{text}"
+    );
+    assert!(text.contains("these tests' k = 2.335"), "{text}");
+}
+
+#[test]
+fn a_replay_needs_one_temperature_and_a_checkpoint() {
+    let dir = tempfile::tempdir().unwrap();
+    let checkpoint = common::shared_checkpoint().to_str().unwrap().to_string();
+    let out = common::v2g(
+        dir.path(),
+        &[
+            "storage-law",
+            "--tests",
+            &shipped(),
+            "--checkpoint",
+            &checkpoint,
+            "--celsius",
+            "30",
+        ],
+    );
+    common::assert_input_error(&out, &["--celsius", "= 30", "drop --celsius"]);
+    let path = table(
+        dir.path(),
+        "soc,days,relative_capacity\n0.2,0,1\n0.2,30,0.99\n0.2,90,0.985\n0.8,0,1\n0.8,30,0.98\n0.8,90,0.97\n",
+    );
+    let out = common::v2g(
+        dir.path(),
+        &["storage-law", "--tests", &path, "--checkpoint", &checkpoint],
+    );
+    common::assert_input_error(&out, &["--celsius", "no celsius column", "--celsius 25"]);
+    let out = common::v2g(
+        dir.path(),
+        &[
+            "storage-law",
+            "--tests",
+            &path,
+            "--checkpoint",
+            &checkpoint,
+            "--celsius",
+            "25",
+        ],
+    );
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    // --celsius alone changes nothing: refused.
+    let out = common::v2g(
+        dir.path(),
+        &["storage-law", "--tests", &path, "--celsius", "25"],
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        common::stderr(&out).contains("--checkpoint"),
+        "{}",
+        common::stderr(&out)
+    );
+}

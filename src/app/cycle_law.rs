@@ -5,15 +5,28 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 
-use super::ageing_table::{LevelRow, print_json, print_levels};
+use super::ageing_table::{
+    LevelRow, ModelAtLaw, ModelAtLevel, ModelAtTests, Replay, print_json, print_levels,
+    print_model_levels, replay_celsius,
+};
+use crate::config::ConfigError;
 use crate::data::ageing_tests::{CYCLE_TESTS, read_checks};
+use crate::model::power_laws::PowerLaws;
+use crate::model::test_replay::cycling_loss;
 use crate::training::cycle_law::{CycleFit, CycleLaw, DepthResponse};
 
-pub fn run(tests: &Path, json: bool) -> Result<()> {
+/// The highest C-rate a replay accepts, per h.
+const MAX_C_RATE: f64 = 5.0;
+
+/// `replay` with the C-rate the tests cycled at (`--c-rate`).
+pub fn run(tests: &Path, json: bool, replay: Option<(Replay, f64)>) -> Result<()> {
     let checks = read_checks(&CYCLE_TESTS, tests)?;
     let fit = CycleFit::of(&checks).with_context(|| format!("{}: cannot fit", tests.display()))?;
+    let model = replay
+        .map(|(replay, c_rate)| model_at_tests(tests, &fit, replay, c_rate))
+        .transpose()?;
     if json {
-        return print_json(tests, &fit);
+        return print_json(tests, &fit, model.as_ref());
     }
     println!("cycle tests: {} ({} checks)", tests.display(), fit.checks);
     for law in &fit.laws {
@@ -66,5 +79,76 @@ pub fn run(tests: &Path, json: bool) -> Result<()> {
             println!("{}", CycleLaw::explain(concern));
         }
     }
+    if let Some(model) = &model {
+        let c_rate = model.c_rate.unwrap_or_default();
+        for (law, at) in fit.laws.iter().zip(&model.laws) {
+            println!(
+                "the model {} cycled as these tests from a fresh cell (its cycling part at {c_rate} C, {} °C):",
+                model.checkpoint, at.celsius
+            );
+            print_model_levels(
+                "depth  last efc  tests' loss  model's loss  model / tests",
+                &at.levels,
+            );
+            if let Some(p_prime) = model.power_laws.cycling_efc_exponent {
+                println!(
+                    "the model's cycling part ∝ (1 + efc)^({p_prime:.3}); these tests' p − 1 = {:.3}",
+                    law.efc_exponent
+                );
+            }
+        }
+        println!(
+            "(these tests cycle without rest, {:.1} EFC a day at {c_rate} C, where EV days do less than one: the ratios show how the model prices continuous cycling)",
+            12.0 * c_rate
+        );
+        if checks.iter().any(|c| c.calendar_loss.is_none()) {
+            println!(
+                "the table gives no calendar_loss for some checks: their loss includes calendar ageing, which the model's cycling part leaves out"
+            );
+        }
+    }
     Ok(())
+}
+
+/// The cycling loss the model predicts at each depth's last check.
+fn model_at_tests(
+    tests: &Path,
+    fit: &CycleFit,
+    replay: Replay,
+    c_rate: f64,
+) -> Result<ModelAtTests> {
+    if !(c_rate.is_finite() && c_rate > 0.0 && c_rate <= MAX_C_RATE) {
+        return Err(ConfigError::Invalid {
+            path: "--c-rate".into(),
+            key: "c-rate".into(),
+            value: c_rate.to_string(),
+            fix: format!(
+                "the C-rate the tests charged and discharged at, per h, above 0 and at most {MAX_C_RATE}, e.g. 0.5"
+            ),
+        }
+        .into());
+    }
+    let model = replay.evaluator()?;
+    let laws = fit
+        .laws
+        .iter()
+        .map(|law| {
+            let celsius = replay_celsius(tests, law.celsius, replay.celsius)?;
+            let levels = law
+                .levels
+                .iter()
+                .map(|l| {
+                    let loss = cycling_loss(&model, celsius, l.depth, c_rate, l.last_efc);
+                    ModelAtLevel::new(l.depth, l.last_efc, l.last_loss, loss)
+                })
+                .collect();
+            Ok(ModelAtLaw { celsius, levels })
+        })
+        .collect::<Result<_>>()?;
+    Ok(ModelAtTests {
+        checkpoint: replay.checkpoint.display().to_string(),
+        c_rate: Some(c_rate),
+        laws,
+        power_laws: PowerLaws::of(&model),
+    })
 }

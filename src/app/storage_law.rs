@@ -5,16 +5,24 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 
-use super::ageing_table::{LevelRow, print_json, print_levels};
+use super::ageing_table::{
+    LevelRow, ModelAtLaw, ModelAtLevel, ModelAtTests, Replay, print_json, print_levels,
+    print_model_levels, replay_celsius,
+};
 use crate::data::ageing_tests::{STORAGE_TESTS, read_checks};
+use crate::model::power_laws::PowerLaws;
+use crate::model::test_replay::storage_loss;
 use crate::training::storage_law::{StorageFit, StorageLaw};
 
-pub fn run(tests: &Path, json: bool) -> Result<()> {
+pub fn run(tests: &Path, json: bool, replay: Option<Replay>) -> Result<()> {
     let checks = read_checks(&STORAGE_TESTS, tests)?;
     let fit =
         StorageFit::of(&checks).with_context(|| format!("{}: cannot fit", tests.display()))?;
+    let model = replay
+        .map(|replay| model_at_tests(tests, &fit, replay))
+        .transpose()?;
     if json {
-        return print_json(tests, &fit);
+        return print_json(tests, &fit, model.as_ref());
     }
     println!("storage tests: {} ({} checks)", tests.display(), fit.checks);
     for law in &fit.laws {
@@ -52,5 +60,54 @@ pub fn run(tests: &Path, json: bool) -> Result<()> {
             println!("{}", StorageLaw::explain(concern));
         }
     }
+    if let Some(model) = &model {
+        for (law, at) in fit.laws.iter().zip(&model.laws) {
+            println!(
+                "the model {} stored as these tests from a fresh cell (its calendar part at {} °C):",
+                model.checkpoint, at.celsius
+            );
+            print_model_levels(
+                "soc    last day  tests' loss  model's loss  model / tests",
+                &at.levels,
+            );
+            if let Some(k) = model.power_laws.calendar_soc_exponent {
+                println!(
+                    "the model's calendar part ∝ e^({k:.3}·soc); these tests' k = {:.3}",
+                    law.calendar_soc_exponent
+                );
+                println!(
+                    "(the model's rate reads the age, not the loss so far: it prices storage at one state of charge as e^(k·soc) where these tests' loss grows as e^(k·p·soc) = e^({:.3}·soc), so even the tests' own k gives ratios that grow with the state of charge)",
+                    law.ln_k_slope
+                );
+            }
+        }
+    }
     Ok(())
+}
+
+/// The calendar loss the model predicts at each state of charge's last check.
+fn model_at_tests(tests: &Path, fit: &StorageFit, replay: Replay) -> Result<ModelAtTests> {
+    let model = replay.evaluator()?;
+    let laws = fit
+        .laws
+        .iter()
+        .map(|law| {
+            let celsius = replay_celsius(tests, law.celsius, replay.celsius)?;
+            let levels = law
+                .levels
+                .iter()
+                .map(|l| {
+                    let loss = storage_loss(&model, celsius, l.soc, l.last_days);
+                    ModelAtLevel::new(l.soc, l.last_days, l.last_loss, loss)
+                })
+                .collect();
+            Ok(ModelAtLaw { celsius, levels })
+        })
+        .collect::<Result<_>>()?;
+    Ok(ModelAtTests {
+        checkpoint: replay.checkpoint.display().to_string(),
+        c_rate: None,
+        laws,
+        power_laws: PowerLaws::of(&model),
+    })
 }

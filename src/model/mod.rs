@@ -14,6 +14,7 @@ pub mod power_laws;
 pub mod precision;
 pub mod rate_query;
 pub mod scale;
+pub mod test_replay;
 pub mod weights;
 
 pub use fade::{Conditions, FadeModel, RateNet};
