@@ -28,6 +28,7 @@ pub fn is_input_error(err: &anyhow::Error) -> bool {
             || cause.is::<data::ageing_tests::AgeingTestError>()
             || cause.is::<training::power_fit::LawFitError>()
             || cause.is::<training::cell_tests::CellTestsError>()
+            || cause.is::<training::model_at_tests::ReplayError>()
             || cause.is::<config::ConfigError>()
             || cause.is::<checkpoint::CheckpointError>()
             || cause.is::<schedule::feasible::Infeasible>()

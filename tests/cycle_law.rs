@@ -260,7 +260,7 @@ fn a_checkpoint_replays_the_tests_through_its_cycling_part() {
     assert!(text.contains("6.0 EFC a day at 0.5 C"), "{text}");
     // A C-rate the tests cannot have run at, and a C-rate without a checkpoint.
     let out = common::v2g(dir.path(), &[&args[..5], &["--c-rate", "0"]].concat());
-    common::assert_input_error(&out, &["--c-rate", "= 0", "e.g. 0.5"]);
+    common::assert_input_error(&out, &["c_rate (--c-rate) = 0", "per h", "e.g. 0.5"]);
     let out = common::v2g(
         dir.path(),
         &["cycle-law", "--tests", &shipped(), "--c-rate", "0.5"],

@@ -246,7 +246,10 @@ fn a_replay_needs_one_temperature_and_a_checkpoint() {
             "30",
         ],
     );
-    common::assert_input_error(&out, &["--celsius", "= 30", "drop --celsius"]);
+    common::assert_input_error(
+        &out,
+        &["sim-storage-nca-25c.csv", "celsius (--celsius) = 30", "drop it"],
+    );
     let path = table(
         dir.path(),
         "soc,days,relative_capacity\n0.2,0,1\n0.2,30,0.99\n0.2,90,0.985\n0.8,0,1\n0.8,30,0.98\n0.8,90,0.97\n",
@@ -255,7 +258,7 @@ fn a_replay_needs_one_temperature_and_a_checkpoint() {
         dir.path(),
         &["storage-law", "--tests", &path, "--checkpoint", &checkpoint],
     );
-    common::assert_input_error(&out, &["--celsius", "no celsius column", "--celsius 25"]);
+    common::assert_input_error(&out, &["storage.csv", "no celsius column", "e.g. 25"]);
     let out = common::v2g(
         dir.path(),
         &[

@@ -2,16 +2,13 @@
 
 use std::path::Path;
 
-use std::path::PathBuf;
-
 use anyhow::Result;
 use serde::Serialize;
 
 use crate::checkpoint::Checkpoint;
-use crate::config::ConfigError;
 use crate::device;
 use crate::model::evaluator::RateEvaluator;
-use crate::model::power_laws::PowerLaws;
+use crate::training::model_at_tests::{ModelAtLevel, ModelAtTests};
 
 #[derive(Serialize)]
 struct Output<'a, T: Serialize> {
@@ -57,48 +54,6 @@ pub fn print_levels(header: &str, rows: impl IntoIterator<Item = LevelRow>) {
     }
 }
 
-/// What a checkpoint predicts for the tests, beside what they measured.
-#[derive(Debug, Clone, Serialize)]
-pub struct ModelAtTests {
-    pub checkpoint: String,
-    /// The C-rate the cycle tests ran at (`--c-rate`; none for storage tests).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub c_rate: Option<f64>,
-    /// One per fitted law (test temperature).
-    pub laws: Vec<ModelAtLaw>,
-    /// The model's laws in raw units (`v2g rates`' `power_laws`).
-    pub power_laws: PowerLaws,
-}
-
-#[derive(Debug, Clone, Serialize)]
-pub struct ModelAtLaw {
-    pub celsius: f64,
-    pub levels: Vec<ModelAtLevel>,
-}
-
-/// One level at its last check.
-#[derive(Debug, Clone, Copy, Serialize)]
-pub struct ModelAtLevel {
-    pub level: f64,
-    pub clock: f64,
-    pub tests_loss: f64,
-    pub model_loss: f64,
-    /// model_loss ÷ tests_loss.
-    pub ratio: f64,
-}
-
-impl ModelAtLevel {
-    pub fn new(level: f64, clock: f64, tests_loss: f64, model_loss: f64) -> Self {
-        Self {
-            level,
-            clock,
-            tests_loss,
-            model_loss,
-            ratio: model_loss / tests_loss,
-        }
-    }
-}
-
 /// Prints the `header` line and one line per level of the model's prediction.
 pub fn print_model_levels(header: &str, levels: &[ModelAtLevel]) {
     println!("{header}");
@@ -107,43 +62,6 @@ pub fn print_model_levels(header: &str, levels: &[ModelAtLevel]) {
             "{:<6} {:>8}  {:>11.4e}  {:>12.4e}  {:>13.2}",
             l.level, l.clock, l.tests_loss, l.model_loss, l.ratio
         );
-    }
-}
-
-/// The temperature a model replays a law's tests at: the table's, or the `--celsius` given
-/// for a table without one.
-pub fn replay_celsius(
-    tests: &Path,
-    table: Option<f64>,
-    flag: Option<f64>,
-) -> Result<f64, ConfigError> {
-    let invalid = |value: String, fix: &str| ConfigError::Invalid {
-        path: PathBuf::from("--celsius"),
-        key: "celsius".into(),
-        value,
-        fix: fix.to_string(),
-    };
-    match (table, flag) {
-        (Some(t), None) => Ok(t),
-        (None, Some(t)) if t.is_finite() && (-40.0..=80.0).contains(&t) => Ok(t),
-        (None, Some(t)) => Err(invalid(
-            t.to_string(),
-            "a cell temperature in °C, -40 to 80",
-        )),
-        (Some(_), Some(t)) => Err(invalid(
-            t.to_string(),
-            &format!(
-                "{} gives each check's temperature (celsius): drop --celsius",
-                tests.display()
-            ),
-        )),
-        (None, None) => Err(invalid(
-            "nothing".into(),
-            &format!(
-                "{} has no celsius column: give the tests' temperature, e.g. --celsius 25",
-                tests.display()
-            ),
-        )),
     }
 }
 

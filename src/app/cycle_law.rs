@@ -5,26 +5,26 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 
-use super::ageing_table::{
-    LevelRow, ModelAtLaw, ModelAtLevel, ModelAtTests, Replay, print_json, print_levels,
-    print_model_levels, replay_celsius,
-};
-use crate::config::ConfigError;
+use super::ageing_table::{LevelRow, Replay, print_json, print_levels, print_model_levels};
 use crate::data::ageing_tests::{CYCLE_TESTS, read_checks};
-use crate::model::power_laws::PowerLaws;
-use crate::model::test_replay::cycling_loss;
 use crate::training::cycle_law::{CycleFit, CycleLaw, DepthResponse};
-
-/// The highest C-rate a replay accepts, per h.
-const MAX_C_RATE: f64 = 5.0;
+use crate::training::model_at_tests::ModelAtTests;
 
 /// `replay` with the C-rate the tests cycled at (`--c-rate`).
 pub fn run(tests: &Path, json: bool, replay: Option<(Replay, f64)>) -> Result<()> {
     let checks = read_checks(&CYCLE_TESTS, tests)?;
     let fit = CycleFit::of(&checks).with_context(|| format!("{}: cannot fit", tests.display()))?;
-    let model = replay
-        .map(|(replay, c_rate)| model_at_tests(tests, &fit, replay, c_rate))
-        .transpose()?;
+    let model = match replay {
+        Some((replay, c_rate)) => Some(ModelAtTests::cycling(
+            replay.checkpoint,
+            &replay.evaluator()?,
+            tests,
+            &fit,
+            c_rate,
+            replay.celsius,
+        )?),
+        None => None,
+    };
     if json {
         return print_json(tests, &fit, model.as_ref());
     }
@@ -108,47 +108,4 @@ pub fn run(tests: &Path, json: bool, replay: Option<(Replay, f64)>) -> Result<()
         }
     }
     Ok(())
-}
-
-/// The cycling loss the model predicts at each depth's last check.
-fn model_at_tests(
-    tests: &Path,
-    fit: &CycleFit,
-    replay: Replay,
-    c_rate: f64,
-) -> Result<ModelAtTests> {
-    if !(c_rate.is_finite() && c_rate > 0.0 && c_rate <= MAX_C_RATE) {
-        return Err(ConfigError::Invalid {
-            path: "--c-rate".into(),
-            key: "c-rate".into(),
-            value: c_rate.to_string(),
-            fix: format!(
-                "the C-rate the tests charged and discharged at, per h, above 0 and at most {MAX_C_RATE}, e.g. 0.5"
-            ),
-        }
-        .into());
-    }
-    let model = replay.evaluator()?;
-    let laws = fit
-        .laws
-        .iter()
-        .map(|law| {
-            let celsius = replay_celsius(tests, law.celsius, replay.celsius)?;
-            let levels = law
-                .levels
-                .iter()
-                .map(|l| {
-                    let loss = cycling_loss(&model, celsius, l.depth, c_rate, l.last_efc);
-                    ModelAtLevel::new(l.depth, l.last_efc, l.last_loss, loss)
-                })
-                .collect();
-            Ok(ModelAtLaw { celsius, levels })
-        })
-        .collect::<Result<_>>()?;
-    Ok(ModelAtTests {
-        checkpoint: replay.checkpoint.display().to_string(),
-        c_rate: Some(c_rate),
-        laws,
-        power_laws: PowerLaws::of(&model),
-    })
 }

@@ -5,22 +5,25 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 
-use super::ageing_table::{
-    LevelRow, ModelAtLaw, ModelAtLevel, ModelAtTests, Replay, print_json, print_levels,
-    print_model_levels, replay_celsius,
-};
+use super::ageing_table::{LevelRow, Replay, print_json, print_levels, print_model_levels};
 use crate::data::ageing_tests::{STORAGE_TESTS, read_checks};
-use crate::model::power_laws::PowerLaws;
-use crate::model::test_replay::storage_loss;
+use crate::training::model_at_tests::ModelAtTests;
 use crate::training::storage_law::{StorageFit, StorageLaw};
 
 pub fn run(tests: &Path, json: bool, replay: Option<Replay>) -> Result<()> {
     let checks = read_checks(&STORAGE_TESTS, tests)?;
     let fit =
         StorageFit::of(&checks).with_context(|| format!("{}: cannot fit", tests.display()))?;
-    let model = replay
-        .map(|replay| model_at_tests(tests, &fit, replay))
-        .transpose()?;
+    let model = match replay {
+        Some(replay) => Some(ModelAtTests::storage(
+            replay.checkpoint,
+            &replay.evaluator()?,
+            tests,
+            &fit,
+            replay.celsius,
+        )?),
+        None => None,
+    };
     if json {
         return print_json(tests, &fit, model.as_ref());
     }
@@ -83,31 +86,4 @@ pub fn run(tests: &Path, json: bool, replay: Option<Replay>) -> Result<()> {
         }
     }
     Ok(())
-}
-
-/// The calendar loss the model predicts at each state of charge's last check.
-fn model_at_tests(tests: &Path, fit: &StorageFit, replay: Replay) -> Result<ModelAtTests> {
-    let model = replay.evaluator()?;
-    let laws = fit
-        .laws
-        .iter()
-        .map(|law| {
-            let celsius = replay_celsius(tests, law.celsius, replay.celsius)?;
-            let levels = law
-                .levels
-                .iter()
-                .map(|l| {
-                    let loss = storage_loss(&model, celsius, l.soc, l.last_days);
-                    ModelAtLevel::new(l.soc, l.last_days, l.last_loss, loss)
-                })
-                .collect();
-            Ok(ModelAtLaw { celsius, levels })
-        })
-        .collect::<Result<_>>()?;
-    Ok(ModelAtTests {
-        checkpoint: replay.checkpoint.display().to_string(),
-        c_rate: None,
-        laws,
-        power_laws: PowerLaws::of(&model),
-    })
 }

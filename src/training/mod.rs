@@ -6,6 +6,7 @@ pub mod cycle_law;
 pub mod dataset;
 pub mod evaluate;
 pub mod metrics;
+pub mod model_at_tests;
 pub mod power_fit;
 pub mod reading;
 pub mod report;
