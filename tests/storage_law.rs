@@ -248,7 +248,11 @@ fn a_replay_needs_one_temperature_and_a_checkpoint() {
     );
     common::assert_input_error(
         &out,
-        &["sim-storage-nca-25c.csv", "celsius (--celsius) = 30", "drop it"],
+        &[
+            "sim-storage-nca-25c.csv",
+            "celsius (--celsius) = 30",
+            "drop it",
+        ],
     );
     let path = table(
         dir.path(),

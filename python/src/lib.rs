@@ -29,6 +29,7 @@ use v2g::schedule::session::{Session, SessionFile};
 use v2g::schedule::step_pool::StepPool;
 use v2g::schedule::{Algorithm, Scheduler};
 use v2g::training::cycle_law::CycleFit;
+use v2g::training::model_at_tests::ModelAtTests;
 use v2g::training::storage_law::StorageFit;
 
 create_exception!(
@@ -342,6 +343,48 @@ impl Model {
             .iter()
             .map(|column| Ok((column.name().to_string(), column_values(py, column)?)))
             .collect()
+    }
+
+    /// The storage-test table `tests` (CSV, named `label` in errors) replayed through the
+    /// model's calendar part: the `model` of `v2g storage-law --checkpoint --json`.
+    #[pyo3(signature = (label, tests, celsius=None))]
+    fn storage_tests(
+        &self,
+        py: Python<'_>,
+        label: &str,
+        tests: Vec<u8>,
+        celsius: Option<f64>,
+    ) -> PyResult<String> {
+        detached(py, || {
+            let path = Path::new(label);
+            let checks = parse_checks(&STORAGE_TESTS, path, tests)?;
+            let fit = StorageFit::of(&checks)
+                .with_context(|| format!("{}: cannot fit", path.display()))?;
+            let replay = ModelAtTests::storage(&self.dir, &self.evaluator, path, &fit, celsius)?;
+            Ok(serde_json::to_string(&replay)?)
+        })
+    }
+
+    /// The cycle-test table `tests` (CSV, named `label` in errors), run at `c_rate`, replayed
+    /// through the model's cycling part: the `model` of `v2g cycle-law --checkpoint --json`.
+    #[pyo3(signature = (label, tests, c_rate, celsius=None))]
+    fn cycle_tests(
+        &self,
+        py: Python<'_>,
+        label: &str,
+        tests: Vec<u8>,
+        c_rate: f64,
+        celsius: Option<f64>,
+    ) -> PyResult<String> {
+        detached(py, || {
+            let path = Path::new(label);
+            let checks = parse_checks(&CYCLE_TESTS, path, tests)?;
+            let fit =
+                CycleFit::of(&checks).with_context(|| format!("{}: cannot fit", path.display()))?;
+            let replay =
+                ModelAtTests::cycling(&self.dir, &self.evaluator, path, &fit, c_rate, celsius)?;
+            Ok(serde_json::to_string(&replay)?)
+        })
     }
 
     /// The weights and normalisation as `v2g export` writes them (JSON text).

@@ -31,3 +31,18 @@ def test_a_bad_row_is_a_value_error_with_the_cli_message():
         v2g.cycle_law(tests)
     with pytest.raises(TypeError, match="expected a pandas or polars DataFrame or a CSV path"):
         v2g.cycle_law([1, 2, 3])
+
+
+def test_a_model_replays_the_tests_as_the_cli_does(v2g_bin, model, checkpoint):
+    done = run_cli(
+        v2g_bin, "cycle-law", "--tests", str(SHIPPED), "--checkpoint", str(checkpoint),
+        "--c-rate", "0.5", "--json",
+    )
+    assert done.returncode == 0, done.stderr
+    cli = json.loads(done.stdout)["model"]
+    replay = model.cycle_tests(pl.read_csv(SHIPPED), 0.5)
+    assert replay["laws"] == cli["laws"]
+    assert replay["c_rate"] == 0.5
+    assert len(cli["laws"][0]["levels"]) == 6
+    with pytest.raises(ValueError, match=r"c_rate \(--c-rate\) = 0"):
+        model.cycle_tests(SHIPPED, 0.0)

@@ -31,3 +31,24 @@ def test_a_bad_row_is_a_value_error_with_the_cli_message():
         v2g.storage_law(tests)
     with pytest.raises(TypeError, match="expected a pandas or polars DataFrame or a CSV path"):
         v2g.storage_law([1, 2, 3])
+
+
+def test_a_model_replays_the_tests_as_the_cli_does(v2g_bin, model, checkpoint):
+    done = run_cli(
+        v2g_bin, "storage-law", "--tests", str(SHIPPED), "--checkpoint", str(checkpoint), "--json"
+    )
+    assert done.returncode == 0, done.stderr
+    cli = json.loads(done.stdout)["model"]
+    for tests in (SHIPPED, pd.read_csv(SHIPPED)):
+        replay = model.storage_tests(tests)
+        assert replay["laws"] == cli["laws"]
+        assert replay["power_laws"] == cli["power_laws"]
+    levels = cli["laws"][0]["levels"]
+    assert [level["level"] for level in levels] == [0.2, 0.35, 0.5, 0.65, 0.8, 0.95]
+    assert all(level["ratio"] == level["model_loss"] / level["tests_loss"] for level in levels)
+    with pytest.raises(ValueError, match=r"celsius \(--celsius\) = 30: the table gives each check's temperature"):
+        model.storage_tests(SHIPPED, celsius=30.0)
+    without = pd.read_csv(SHIPPED).drop(columns=["celsius"])
+    with pytest.raises(ValueError, match="tests: no celsius column"):
+        model.storage_tests(without)
+    assert model.storage_tests(without, celsius=25.0)["laws"] == cli["laws"]

@@ -98,15 +98,16 @@ def _sessions_csv(sessions: Any) -> tuple[bytes, str]:
     )
 
 
-def _fitted_law(native: Any, tests: Any) -> dict[str, Any]:
-    """The JSON of `native` (a law fit of the binding) on an ageing-test table."""
+def _fitted_law(native: Any, tests: Any, *args: Any) -> dict[str, Any]:
+    """The JSON of `native` (a law fit or replay of the binding) on an ageing-test table,
+    with `args` after the table."""
     table = _table_csv(tests)
     if table is None:
         raise TypeError(
             f"tests: expected a pandas or polars DataFrame or a CSV path, got {type(tests).__name__}"
         )
     label = os.fspath(tests) if isinstance(tests, (str, os.PathLike)) else "tests"
-    return json.loads(native(label, table[0]))
+    return json.loads(native(label, table[0], *args))
 
 
 def storage_law(tests: Any) -> dict[str, Any]:
@@ -258,6 +259,24 @@ class Model:
         except ImportError as e:
             raise ImportError("fleet: the result is a pandas DataFrame: pip install pandas") from e
         return pandas.DataFrame(dict(columns))
+
+    def storage_tests(self, tests: Any, celsius: Optional[float] = None) -> dict[str, Any]:
+        """The cell's storage tests replayed through the model's calendar part, as the
+        ``model`` of ``v2g storage-law --checkpoint --json``: per test temperature and state of
+        charge, at its last check, ``tests_loss``, ``model_loss`` and their ``ratio``, and the
+        model's ``power_laws``. ``tests`` is what :func:`storage_law` takes; ``celsius`` is the
+        tests' temperature for a table without a ``celsius`` column."""
+        return _fitted_law(self._native.storage_tests, tests, celsius)
+
+    def cycle_tests(
+        self, tests: Any, c_rate: float, celsius: Optional[float] = None
+    ) -> dict[str, Any]:
+        """The cell's cycle-ageing tests, run without rest at ``c_rate`` (per h), replayed
+        through the model's cycling part, as the ``model`` of ``v2g cycle-law --checkpoint
+        --c-rate C --json``: per depth at its last check, ``tests_loss``, ``model_loss`` and
+        their ``ratio``. ``tests`` is what :func:`cycle_law` takes; ``celsius`` is the tests'
+        temperature for a table without a ``celsius`` column."""
+        return _fitted_law(self._native.cycle_tests, tests, c_rate, celsius)
 
     def export(self) -> dict[str, Any]:
         """The weights and normalisation, as ``v2g export`` writes them."""
