@@ -1,0 +1,132 @@
+"""Check the method on another BLAST-Lite chemistry in one command, as the README's table of
+chemistries was measured.
+
+1. Writes four simulated EV-usage cells of the cell model with `make_ev_cell.py`, in
+   sim-ev-a…d's climates and V2G hours (base 15 / 15 / 25 / 25 °C, 0 / 4 / 2 / 6 V2G hours
+   per workday), seeds seed + 1 … seed + 4.
+2. Trains `configs/picnn.toml` on a, b and d (validated on c) with only the paths changed.
+   With `--laws` it first writes the cell model's storage and cycle tests
+   (`storage_fit.py --csv`, `cycle_fit.py --csv`) and names them in `[laws]`, so training
+   holds the laws they fit; `--depth-weight κ` adds `depth` to the inputs, so the cycle tests
+   also set the window term's depth law (800 epochs, as `configs/picnn-cell-tests.toml`).
+3. Replays the tests through the model with `storage-law` / `cycle-law --checkpoint` (with
+   `--laws`), and runs `blast_check.py --model CLASS` on the named cases and on `--random N`.
+
+Usage (outside CI; needs a release build):
+
+    .venv/bin/python validation/chemistry_check.py --model Lfp_Gr_250AhPrismatic \\
+        --capacity-ah 250 --out /tmp/lfp250 [--laws [--depth-weight 3.6]] [--random 30]
+
+Everything it writes goes into `--out`; it prints each step's summary lines. The cells are
+simulated: say so wherever results on them are shown.
+"""
+
+import argparse
+import os
+import subprocess
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+REPO = os.path.dirname(HERE)
+# sim-ev-a…d: (letter, base ambient °C, V2G hours per workday).
+CELLS = [("a", 15, 0), ("b", 15, 4), ("c", 25, 2), ("d", 25, 6)]
+CYCLE_TESTS_C_RATE = 0.5  # cycle_fit.py's protocol
+
+
+def run(args, **kwargs):
+    """Runs a command from the repository root; stops with its output if it fails."""
+    done = subprocess.run(args, cwd=REPO, capture_output=True, text=True, **kwargs)
+    if done.returncode != 0:
+        sys.exit(f"{' '.join(args)} failed:\n{done.stdout}{done.stderr}")
+    return done.stdout
+
+
+def config_text(out, laws, depth_weight):
+    """configs/picnn.toml for the cells in `out`, with `[laws]` when asked."""
+    with open(os.path.join(REPO, "configs/picnn.toml")) as f:
+        text = f.read()
+    for letter, _, _ in CELLS:
+        text = text.replace(f'"data/cells/sim-ev-{letter}.mat"', f'"{out}/cell-{letter}.mat"')
+    text = text.replace('"data/processed"', f'"{out}/processed"')
+    text = text.replace('"checkpoints/picnn"', f'"{out}/checkpoint"')
+    if depth_weight is not None:
+        text = text.replace('"soc", "c_rate"]', '"soc", "depth", "c_rate"]')
+        text = text.replace("epochs = 400", "epochs = 800")
+    if laws:
+        text += f'\n[laws]\nstorage_tests = "{out}/storage.csv"\ncycle_tests = "{out}/cycles.csv"\n'
+        if depth_weight is not None:
+            text += f"depth_weight = {depth_weight}\n"
+    return text
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--model", required=True, help="BLAST-Lite cell model class")
+    parser.add_argument("--capacity-ah", type=float, required=True,
+                        help="the cells' fresh capacity, Ah (scales the reference currents)")
+    parser.add_argument("--out", required=True, help="folder for the cells, config, checkpoint")
+    parser.add_argument("--seed", type=int, default=1000, help="the cells' seeds are seed + 1 … + 4")
+    parser.add_argument("--laws", action="store_true",
+                        help="hold the laws of the cell model's storage and cycle tests ([laws])")
+    parser.add_argument("--depth-weight", type=float, default=None, metavar="KAPPA",
+                        help="with --laws: add the window term, its depth law from the cycle tests and this κ")
+    parser.add_argument("--random", type=int, default=30, metavar="N",
+                        help="random cases of blast_check.py (0: the named cases only)")
+    parser.add_argument("--binary", default="target/release/v2g")
+    args = parser.parse_args()
+    if args.depth_weight is not None and not args.laws:
+        parser.error("--depth-weight needs --laws (it weighs the depth law the cycle tests set)")
+    out = os.path.abspath(args.out)
+    os.makedirs(out, exist_ok=True)
+    python = sys.executable
+
+    for i, (letter, base_c, v2g_hours) in enumerate(CELLS, start=1):
+        print(run([python, f"{HERE}/make_ev_cell.py", "--model", args.model,
+                   "--capacity-ah", str(args.capacity_ah), "--base-c", str(base_c),
+                   "--v2g-hours", str(v2g_hours), "--seed", str(args.seed + i),
+                   "--out", f"{out}/cell-{letter}.mat"]).strip())
+    if args.laws:
+        run([python, f"{HERE}/storage_fit.py", "--model", args.model, "--csv", f"{out}/storage.csv"])
+        run([python, f"{HERE}/cycle_fit.py", "--model", args.model, "--csv", f"{out}/cycles.csv"])
+    config = f"{out}/config.toml"
+    with open(config, "w") as f:
+        f.write(config_text(out, args.laws, args.depth_weight))
+
+    trained = subprocess.run([args.binary, "train", "--config", config, "--quiet"], cwd=REPO,
+                             capture_output=True, text=True)
+    if trained.returncode != 0:
+        sys.exit(f"training failed:\n{trained.stderr}")
+    if trained.stderr.strip():
+        print(trained.stderr.strip())
+    for line in trained.stdout.splitlines():
+        if line.startswith(("trained", "calendar part", "cycling part", "window term", "cell-c",
+                            "structure")):
+            print(line)
+
+    if args.laws:
+        checkpoint = f"{out}/checkpoint"
+        for command, table, extra in (
+            ("storage-law", "storage.csv", []),
+            ("cycle-law", "cycles.csv", ["--c-rate", str(CYCLE_TESTS_C_RATE)]),
+        ):
+            text = run([args.binary, command, "--tests", f"{out}/{table}",
+                        "--checkpoint", checkpoint, *extra])
+            print(text[text.index("the model "):].strip())
+
+    check = [python, f"{HERE}/blast_check.py", "--checkpoint", f"{out}/checkpoint",
+             "--binary", args.binary, "--model", args.model]
+    draws = [("named", [])] + ([(f"--random {args.random}", ["--random", str(args.random), "--parts"])]
+                               if args.random else [])
+    for name, extra in draws:
+        # blast_check exits 1 when a case lies outside the band: its summary is the result.
+        done = subprocess.run(check + extra, cwd=REPO, capture_output=True, text=True)
+        summary = [line for line in done.stdout.splitlines()
+                   if line.startswith(("within", "of the", "margin by part"))]
+        if not summary:
+            sys.exit(f"blast_check.py failed:\n{done.stdout}{done.stderr}")
+        print(f"{name}:")
+        print("\n".join(summary))
+
+
+if __name__ == "__main__":
+    main()
