@@ -8,14 +8,15 @@ chemistries was measured.
    With `--laws` it first writes the cell model's storage and cycle tests
    (`storage_fit.py --csv`, `cycle_fit.py --csv`) and names them in `[laws]`, so training
    holds the laws they fit; `--depth-weight κ` adds `depth` to the inputs, so the cycle tests
-   also set the window term's depth law (800 epochs, as `configs/picnn-cell-tests.toml`).
+   also set the window term's depth law (800 epochs, as `configs/picnn-cell-tests.toml`);
+   `--depth-weight fit` takes κ from `window_fit.py`'s window fit of the class.
 3. Replays the tests through the model with `storage-law` / `cycle-law --checkpoint` (with
    `--laws`), and runs `blast_check.py --model CLASS` on the named cases and on `--random N`.
 
 Usage (outside CI; needs a release build):
 
     .venv/bin/python validation/chemistry_check.py --model Lfp_Gr_250AhPrismatic \\
-        --capacity-ah 250 --out /tmp/lfp250 [--laws [--depth-weight 3.6]] [--random 30]
+        --capacity-ah 250 --out /tmp/lfp250 [--laws [--depth-weight fit|3.6]] [--random 30]
 
 Everything it writes goes into `--out`; it prints each step's summary lines. The cells are
 simulated: say so wherever results on them are shown.
@@ -25,6 +26,9 @@ import argparse
 import os
 import subprocess
 import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from window_fit import depth_law  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(HERE)
@@ -59,6 +63,19 @@ def config_text(out, laws, depth_weight):
     return text
 
 
+def depth_weight(text):
+    """`--depth-weight`: a κ > 0, or `fit`."""
+    if text == "fit":
+        return text
+    try:
+        kappa = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is neither a number nor 'fit'")
+    if not kappa > 0:
+        raise argparse.ArgumentTypeError(f"κ must be > 0, got {text}")
+    return kappa
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--model", required=True, help="BLAST-Lite cell model class")
@@ -68,8 +85,9 @@ def main():
     parser.add_argument("--seed", type=int, default=1000, help="the cells' seeds are seed + 1 … + 4")
     parser.add_argument("--laws", action="store_true",
                         help="hold the laws of the cell model's storage and cycle tests ([laws])")
-    parser.add_argument("--depth-weight", type=float, default=None, metavar="KAPPA",
-                        help="with --laws: add the window term, its depth law from the cycle tests and this κ")
+    parser.add_argument("--depth-weight", type=depth_weight, default=None, metavar="KAPPA|fit",
+                        help="with --laws: add the window term, its depth law from the cycle tests "
+                             "and this κ ('fit': window_fit.py's κ of the class)")
     parser.add_argument("--random", type=int, default=30, metavar="N",
                         help="random cases of blast_check.py (0: the named cases only)")
     parser.add_argument("--binary", default="target/release/v2g")
@@ -79,6 +97,9 @@ def main():
     out = os.path.abspath(args.out)
     os.makedirs(out, exist_ok=True)
     python = sys.executable
+    if args.depth_weight == "fit":
+        args.depth_weight, gamma = depth_law(args.model)
+        print(f"window fit (window_fit.py, simulated): κ {args.depth_weight:.3f}, γ {gamma:.3f}")
 
     for i, (letter, base_c, v2g_hours) in enumerate(CELLS, start=1):
         print(run([python, f"{HERE}/make_ev_cell.py", "--model", args.model,

@@ -75,6 +75,20 @@ def forms():
     }
 
 
+def fit(form, start, efc, depth, moved, fade):
+    """Least-squares parameters of one form on the days' cycling fade."""
+    return least_squares(lambda p: (form(p, efc, depth, moved) - fade) / fade.mean(), start,
+                         max_nfev=20000).x
+
+
+def depth_law(model):
+    """The window fit's (κ, γ) for `model`: the `[model] depth_law` of its cells."""
+    efc, depth, moved, fade = days(model).T
+    form, start = forms()["window"]
+    p = fit(form, start, efc, depth, moved, fade)
+    return abs(p[2]), p[3]
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--model", default=CELL_MODEL, help="BLAST-Lite cell model class")
@@ -83,12 +97,11 @@ def main():
           f"charge moved {moved.min():.2f}-{moved.max():.2f}\n")
     fitted = {}
     for name, (form, start) in forms().items():
-        fit = least_squares(lambda p: (form(p, efc, depth, moved) - fade) / fade.mean(), start,
-                            max_nfev=20000)
-        error = np.abs(form(fit.x, efc, depth, moved) / fade - 1)
-        fitted[name] = (form, fit.x)
+        p = fit(form, start, efc, depth, moved, fade)
+        error = np.abs(form(p, efc, depth, moved) / fade - 1)
+        fitted[name] = (form, p)
         print(f"{name:15} relative error median {np.median(error):6.1%}, 90th percentile "
-              f"{np.quantile(error, 0.9):6.1%}; parameters {np.round(fit.x, 3)}")
+              f"{np.quantile(error, 0.9):6.1%}; parameters {np.round(p, 3)}")
     print("\npriced / product's for one excursion of depth D moving k·D, at 300 EFC")
     at = np.array([300.0])
     for k in (1, 2, 4):
