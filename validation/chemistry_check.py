@@ -100,6 +100,9 @@ def main():
     if args.depth_weight == "fit":
         args.depth_weight, gamma = depth_law(args.model)
         print(f"window fit (window_fit.py, simulated): κ {args.depth_weight:.3f}, γ {gamma:.3f}")
+        if args.depth_weight < 1e-3:
+            sys.exit(f"window_fit.py finds no depth weight for {args.model} (κ {args.depth_weight:.2e}): "
+                     "its cycle wear does not grow with the depth; run without --depth-weight")
 
     for i, (letter, base_c, v2g_hours) in enumerate(CELLS, start=1):
         print(run([python, f"{HERE}/make_ev_cell.py", "--model", args.model,
