@@ -16,7 +16,8 @@ chemistries was measured.
 Usage (outside CI; needs a release build):
 
     .venv/bin/python validation/chemistry_check.py --model Lfp_Gr_250AhPrismatic \\
-        --capacity-ah 250 --out /tmp/lfp250 [--laws [--depth-weight fit|3.6]] [--random 30]
+        --capacity-ah 250 --out /tmp/lfp250 [--laws [--depth-weight fit|3.6]] [--random 30] \\
+        [--train-seed 11]
 
 Everything it writes goes into `--out`; it prints each step's summary lines. The cells are
 simulated: say so wherever results on them are shown.
@@ -45,10 +46,15 @@ def run(args, **kwargs):
     return done.stdout
 
 
-def config_text(out, laws, depth_weight):
+def config_text(out, laws, depth_weight, train_seed):
     """configs/picnn.toml for the cells in `out`, with `[laws]` when asked."""
     with open(os.path.join(REPO, "configs/picnn.toml")) as f:
         text = f.read()
+    if train_seed is not None:
+        if "\nseed = 7\n" not in text:
+            sys.exit("configs/picnn.toml no longer sets `seed = 7`: update chemistry_check.py's --train-seed")
+        text = text.replace("\nseed = 7\n", f"\nseed = {train_seed}\n")
+        text = text.replace("(seeds 7, 8, 9)", f"(seeds {train_seed}, {train_seed + 1}, {train_seed + 2})")
     for letter, _, _ in CELLS:
         text = text.replace(f'"data/cells/sim-ev-{letter}.mat"', f'"{out}/cell-{letter}.mat"')
     text = text.replace('"data/processed"', f'"{out}/processed"')
@@ -88,6 +94,8 @@ def main():
     parser.add_argument("--depth-weight", type=depth_weight, default=None, metavar="KAPPA|fit",
                         help="with --laws: add the window term, its depth law from the cycle tests "
                              "and this κ ('fit': window_fit.py's κ of the class)")
+    parser.add_argument("--train-seed", type=int, default=None, metavar="N",
+                        help="training's [training] seed (default: picnn.toml's 7; its race starts N … N + 2)")
     parser.add_argument("--random", type=int, default=30, metavar="N",
                         help="random cases of blast_check.py (0: the named cases only)")
     parser.add_argument("--binary", default="target/release/v2g")
@@ -114,7 +122,7 @@ def main():
         run([python, f"{HERE}/cycle_fit.py", "--model", args.model, "--csv", f"{out}/cycles.csv"])
     config = f"{out}/config.toml"
     with open(config, "w") as f:
-        f.write(config_text(out, args.laws, args.depth_weight))
+        f.write(config_text(out, args.laws, args.depth_weight, args.train_seed))
 
     trained = subprocess.run([args.binary, "train", "--config", config, "--quiet"], cwd=REPO,
                              capture_output=True, text=True)
