@@ -7,7 +7,8 @@ chemistries was measured.
 2. Trains `configs/picnn.toml` on a, b and d (validated on c) with only the paths changed.
    With `--laws` it first writes the cell model's storage and cycle tests
    (`storage_fit.py --csv`, `cycle_fit.py --csv`) and names them in `[laws]`, so training
-   holds the laws they fit; `--depth-weight κ` adds `depth` to the inputs, so the cycle tests
+   holds the laws they fit (`--laws storage`: the storage tests only, for a class whose cycle
+   tests training refuses); `--depth-weight κ` adds `depth` to the inputs, so the cycle tests
    also set the window term's depth law (800 epochs, as `configs/picnn-cell-tests.toml`);
    `--depth-weight fit` takes κ from `window_fit.py`'s window fit of the class.
 3. Replays the tests through the model with `storage-law` / `cycle-law --checkpoint` (with
@@ -16,7 +17,7 @@ chemistries was measured.
 Usage (outside CI; needs a release build):
 
     .venv/bin/python validation/chemistry_check.py --model Lfp_Gr_250AhPrismatic \\
-        --capacity-ah 250 --out /tmp/lfp250 [--laws [--depth-weight fit|3.6]] [--random 30] \\
+        --capacity-ah 250 --out /tmp/lfp250 [--laws [storage] [--depth-weight fit|3.6]] [--random 30] \\
         [--train-seed 11]
 
 Everything it writes goes into `--out`; it prints each step's summary lines. The cells are
@@ -63,7 +64,9 @@ def config_text(out, laws, depth_weight, train_seed):
         text = text.replace('"soc", "c_rate"]', '"soc", "depth", "c_rate"]')
         text = text.replace("epochs = 400", "epochs = 800")
     if laws:
-        text += f'\n[laws]\nstorage_tests = "{out}/storage.csv"\ncycle_tests = "{out}/cycles.csv"\n'
+        text += f'\n[laws]\nstorage_tests = "{out}/storage.csv"\n'
+    if laws == "both":
+        text += f'cycle_tests = "{out}/cycles.csv"\n'
         if depth_weight is not None:
             text += f"depth_weight = {depth_weight}\n"
     return text
@@ -89,8 +92,9 @@ def main():
                         help="the cells' fresh capacity, Ah (scales the reference currents)")
     parser.add_argument("--out", required=True, help="folder for the cells, config, checkpoint")
     parser.add_argument("--seed", type=int, default=1000, help="the cells' seeds are seed + 1 … + 4")
-    parser.add_argument("--laws", action="store_true",
-                        help="hold the laws of the cell model's storage and cycle tests ([laws])")
+    parser.add_argument("--laws", nargs="?", const="both", choices=["both", "storage"], default=None,
+                        help="hold the laws of the cell model's storage and cycle tests ([laws]); "
+                             "'storage': its storage tests only")
     parser.add_argument("--depth-weight", type=depth_weight, default=None, metavar="KAPPA|fit",
                         help="with --laws: add the window term, its depth law from the cycle tests "
                              "and this κ ('fit': window_fit.py's κ of the class)")
@@ -100,8 +104,8 @@ def main():
                         help="random cases of blast_check.py (0: the named cases only)")
     parser.add_argument("--binary", default="target/release/v2g")
     args = parser.parse_args()
-    if args.depth_weight is not None and not args.laws:
-        parser.error("--depth-weight needs --laws (it weighs the depth law the cycle tests set)")
+    if args.depth_weight is not None and args.laws != "both":
+        parser.error("--depth-weight needs --laws with the cycle tests (it weighs the depth law they set)")
     out = os.path.abspath(args.out)
     os.makedirs(out, exist_ok=True)
     python = sys.executable
@@ -119,6 +123,7 @@ def main():
                    "--out", f"{out}/cell-{letter}.mat"]).strip())
     if args.laws:
         run([python, f"{HERE}/storage_fit.py", "--model", args.model, "--csv", f"{out}/storage.csv"])
+    if args.laws == "both":
         run([python, f"{HERE}/cycle_fit.py", "--model", args.model, "--csv", f"{out}/cycles.csv"])
     config = f"{out}/config.toml"
     with open(config, "w") as f:
@@ -137,10 +142,10 @@ def main():
 
     if args.laws:
         checkpoint = f"{out}/checkpoint"
-        for command, table, extra in (
-            ("storage-law", "storage.csv", []),
-            ("cycle-law", "cycles.csv", ["--c-rate", str(CYCLE_TESTS_C_RATE)]),
-        ):
+        replays = [("storage-law", "storage.csv", [])]
+        if args.laws == "both":
+            replays.append(("cycle-law", "cycles.csv", ["--c-rate", str(CYCLE_TESTS_C_RATE)]))
+        for command, table, extra in replays:
             text = run([args.binary, command, "--tests", f"{out}/{table}",
                         "--checkpoint", checkpoint, *extra])
             print(text[text.index("the model "):].strip())
