@@ -29,11 +29,10 @@ import os
 import subprocess
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from window_fit import depth_law  # noqa: E402
-
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(HERE)
+sys.path.insert(0, HERE)
+from window_fit import depth_law  # noqa: E402
 # sim-ev-a…d: (letter, base ambient °C, V2G hours per workday).
 CELLS = [("a", 15, 0), ("b", 15, 4), ("c", 25, 2), ("d", 25, 6)]
 CYCLE_TESTS_C_RATE = 0.5  # cycle_fit.py's protocol
