@@ -15,9 +15,14 @@ a given loss q is p·K^(1/p)·q^(1 − 1/p), so k = k_K / p. The script prints t
 against the generator's own response: a cell pre-aged at 0.6 for a year, then rested one more
 day at each state of charge.
 
+`--profile` prints that response over a finer grid of states of charge instead, and how
+closely any calendar law convex in the state of charge can follow it over a session's range:
+the best e^(k·soc) and the best convex function, each by its largest relative error there
+(what a model whose schedule problem stays convex can price at best).
+
 Usage (outside CI): .venv/bin/python validation/storage_fit.py [--model CLASS] [--celsius T]
-[--csv PATH] (`--csv` writes the checks in the table `v2g storage-law --tests` fits, the
-capacity each check would read: 1 − the total loss)
+[--csv PATH | --profile] (`--csv` writes the checks in the table `v2g storage-law --tests`
+fits, the capacity each check would read: 1 − the total loss)
 """
 
 import argparse
@@ -26,6 +31,7 @@ import os
 import sys
 
 import numpy as np
+from scipy.optimize import linprog
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from blast_check import CELL_MODEL, DAY, loss_parts, new_cell  # noqa: E402
@@ -34,6 +40,9 @@ STORAGE_SOCS = (0.2, 0.35, 0.5, 0.65, 0.8, 0.95)
 STORAGE_DAYS = 300
 # Capacity checks of the fit (the first month is left out: break-in and the first update).
 CHECK_DAYS = np.arange(30, STORAGE_DAYS + 1, 15)
+# --profile: the grid, and the states of charge a parked car's schedule moves through.
+PROFILE_SOCS = np.round(np.arange(0.1, 1.001, 0.05), 2)
+SESSION_RANGE = (0.3, 0.9)
 
 
 def rest(cell, day, soc, celsius):
@@ -84,18 +93,74 @@ def fit(tests):
     return pooled_fit([list(zip(CHECK_DAYS, losses)) for losses in tests])
 
 
-def one_day_response(model, celsius):
-    """ln of one more day's calendar loss at each storage soc, after a year at 0.6."""
+def one_day_response(model, celsius, socs=STORAGE_SOCS):
+    """ln of one more day's calendar loss at each of `socs`, after a year at 0.6."""
     aged = new_cell(model)
     for day in range(365):
         rest(aged, day, 0.6, celsius)
     before = loss_parts(aged)[1]
     responses = []
-    for soc in STORAGE_SOCS:
+    for soc in socs:
         cell = copy.deepcopy(aged)
         rest(cell, 365, soc, celsius)
         responses.append(np.log(loss_parts(cell)[1] - before))
     return np.array(responses)
+
+
+def best_exponential(socs, rates):
+    """(k, largest relative error) of the best A·e^(k·soc): for a given k the best A leaves
+    (m − n)/(m + n) with m, n the largest and smallest rate / e^(k·soc); k on a 0.001 grid."""
+    best = (0.0, np.inf)
+    for k in np.arange(-5.0, 20.0, 0.001):
+        ratio = rates / np.exp(k * socs)
+        error = (ratio.max() - ratio.min()) / (ratio.max() + ratio.min())
+        if error < best[1]:
+            best = (k, error)
+    return best
+
+
+def best_convex(rates):
+    """The largest relative error of the best convex function on the (even) grid: the linear
+    programme min t s.t. |g_i − r_i| ≤ t·r_i, g_(i−1) − 2·g_i + g_(i+1) ≥ 0."""
+    n = len(rates)
+    cost = np.zeros(n + 1)
+    cost[n] = 1.0
+    rows, bounds = [], []
+    for i, r in enumerate(rates):
+        for sign in (1.0, -1.0):  # ±(g_i − r_i) − t·r_i ≤ 0
+            row = np.zeros(n + 1)
+            row[i], row[n] = sign, -r
+            rows.append(row)
+            bounds.append(sign * r)
+    for i in range(1, n - 1):  # −(g_(i−1) − 2·g_i + g_(i+1)) ≤ 0
+        row = np.zeros(n + 1)
+        row[i - 1], row[i], row[i + 1] = -1.0, 2.0, -1.0
+        rows.append(row)
+        bounds.append(0.0)
+    result = linprog(cost, A_ub=np.array(rows), b_ub=np.array(bounds),
+                     bounds=[(None, None)] * (n + 1))
+    if not result.success:
+        raise RuntimeError(f"the convex fit failed: {result.message}")
+    return result.x[n] if result.x[n] > 0 else 0.0  # a solver tolerance below an exact fit
+
+
+def profile(model, celsius):
+    """Print the one-day response on PROFILE_SOCS and the best convex laws over SESSION_RANGE."""
+    rates = np.exp(one_day_response(model, celsius, PROFILE_SOCS))
+    if not np.all(np.isfinite(rates) & (rates > 0)):
+        bad = ", ".join(f"{s:g}" for s in PROFILE_SOCS[~(np.isfinite(rates) & (rates > 0))])
+        sys.exit(f"{model}: one day's calendar loss (its qLoss…_t states) is not positive at "
+                 f"soc {bad}, so it has no calendar rate to profile")
+    middle = rates[np.argmin(np.abs(PROFILE_SOCS - 0.5))]
+    print(f"{model}, one more day at each soc after a year at 0.6, {celsius:g} °C (simulated)")
+    print("soc   " + " ".join(f"{s:5.2f}" for s in PROFILE_SOCS))
+    print("rate  " + " ".join(f"{r / middle:5.2f}" for r in rates) + "   (relative to 0.5)")
+    low, high = SESSION_RANGE
+    inside = (PROFILE_SOCS >= low - 1e-9) & (PROFILE_SOCS <= high + 1e-9)
+    k, error = best_exponential(PROFILE_SOCS[inside], rates[inside])
+    print(f"over {low:g}–{high:g}: the best e^(k·soc) (k = {k:.3f}) is off by up to "
+          f"{100 * error:.1f} %; the best convex law by up to "
+          f"{100 * best_convex(rates[inside]):.1f} %")
 
 
 def main():
@@ -104,7 +169,15 @@ def main():
     parser.add_argument("--celsius", type=float, default=25.0, help="storage temperature, °C")
     parser.add_argument("--csv", metavar="PATH",
                         help="also write the tests' capacity checks for `v2g storage-law --tests`")
+    parser.add_argument("--profile", action="store_true",
+                        help="print the generator's response over a finer soc grid and the best "
+                             "convex laws instead of running the storage tests")
     args = parser.parse_args()
+    if args.profile:
+        if args.csv:
+            parser.error("--profile runs no storage tests, so it writes no --csv")
+        profile(args.model, args.celsius)
+        return
 
     socs = np.array(STORAGE_SOCS)
     runs = [storage_test(args.model, soc, args.celsius) for soc in socs]
