@@ -32,6 +32,7 @@ or the session of every case (any top-level key of a session file).
 
 import argparse
 import copy
+import inspect
 import json
 import math
 import os
@@ -108,7 +109,16 @@ def reference_day(day, base_c, soc_start):
 
 
 def new_cell(model=None, degradation_scalar=1):
-    return getattr(blast.models, model or CELL_MODEL)(degradation_scalar=degradation_scalar)
+    """A fresh cell of the BLAST-Lite class `model` (default: the shipped cells' generator)."""
+    name = model or CELL_MODEL
+    classes = sorted(n for n, c in inspect.getmembers(blast.models, inspect.isclass)
+                     if issubclass(c, blast.models.BatteryDegradationModel)
+                     and c is not blast.models.BatteryDegradationModel)
+    if name not in classes:
+        print(f"error: --model {name}: BLAST-Lite has no such cell model; its classes are "
+              + ", ".join(classes), file=sys.stderr)
+        sys.exit(2)
+    return getattr(blast.models, name)(degradation_scalar=degradation_scalar)
 
 
 def aged_cell(days, base_c, v2g_hours, seed, reference_tests=False, model=None):

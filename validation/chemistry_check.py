@@ -32,6 +32,7 @@ import sys
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(HERE)
 sys.path.insert(0, HERE)
+from blast_check import new_cell  # noqa: E402
 from window_fit import depth_law  # noqa: E402
 # sim-ev-a…d: (letter, base ambient °C, V2G hours per workday).
 CELLS = [("a", 15, 0), ("b", 15, 4), ("c", 25, 2), ("d", 25, 6)]
@@ -105,6 +106,7 @@ def main():
     args = parser.parse_args()
     if args.depth_weight is not None and args.laws != "both":
         parser.error("--depth-weight needs --laws with the cycle tests (it weighs the depth law they set)")
+    new_cell(args.model)  # an unknown class stops here, before any folder is written
     out = os.path.abspath(args.out)
     os.makedirs(out, exist_ok=True)
     python = sys.executable

@@ -149,8 +149,9 @@ def profile(model, celsius):
     rates = np.exp(one_day_response(model, celsius, PROFILE_SOCS))
     if not np.all(np.isfinite(rates) & (rates > 0)):
         bad = ", ".join(f"{s:g}" for s in PROFILE_SOCS[~(np.isfinite(rates) & (rates > 0))])
-        sys.exit(f"{model}: one day's calendar loss (its qLoss…_t states) is not positive at "
-                 f"soc {bad}, so it has no calendar rate to profile")
+        print(f"error: --model {model}: one day's calendar loss (its qLoss…_t states) is not "
+              f"positive at soc {bad}, so it has no calendar rate to profile", file=sys.stderr)
+        sys.exit(2)
     middle = rates[np.argmin(np.abs(PROFILE_SOCS - 0.5))]
     print(f"{model}, one more day at each soc after a year at 0.6, {celsius:g} °C (simulated)")
     print("soc   " + " ".join(f"{s:5.2f}" for s in PROFILE_SOCS))
