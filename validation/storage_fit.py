@@ -146,7 +146,8 @@ def best_convex(rates):
 
 def profile(model, celsius):
     """Print the one-day response on PROFILE_SOCS and the best convex laws over SESSION_RANGE."""
-    rates = np.exp(one_day_response(model, celsius, PROFILE_SOCS))
+    with np.errstate(divide="ignore", invalid="ignore"):  # a loss ≤ 0 is refused below
+        rates = np.exp(one_day_response(model, celsius, PROFILE_SOCS))
     if not np.all(np.isfinite(rates) & (rates > 0)):
         bad = ", ".join(f"{s:g}" for s in PROFILE_SOCS[~(np.isfinite(rates) & (rates > 0))])
         print(f"error: --model {model}: one day's calendar loss (its qLoss…_t states) is not "
