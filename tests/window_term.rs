@@ -184,6 +184,11 @@ fn a_held_depth_law_is_what_training_ends_with_and_what_export_reports() {
         trained.contains("cycling part ∝ (1 + efc)^(-0.300): held (model.efc_exponent)"),
         "{trained}"
     );
+    // The soc law is still trained, and the line says that capacities hardly set it.
+    assert!(
+        trained.contains("·soc): trained (capacity records barely move it from where training starts; storage tests can hold it: v2g storage-law, model.calendar_soc_exponent)"),
+        "{trained}"
+    );
     let weights = |checkpoint: &Path| -> serde_json::Value {
         let path = dir.path().join("weights.json");
         let out = common::v2g(

@@ -229,18 +229,20 @@ pub fn run(config_path: &Path, quiet: bool) -> Result<()> {
         }
     }
     let laws = metrics.power_laws;
-    let how = |key: &str, in_config: bool, tests: &str| {
+    // `trained` says how far capacities fix the law (README: the state-of-charge law).
+    let how = |key: &str, in_config: bool, trained: &str, tests: &str| {
         let from_tests = metrics.held_from_tests.iter().find(|l| l.key == key);
         match from_tests {
             Some(law) => format!("held ({}: {})", law.source, law.tests.display()),
             None if in_config => format!("held (model.{key})"),
-            None => format!("trained (capacities fix it only weakly; {tests}, model.{key})"),
+            None => format!("trained ({trained}; {tests}, model.{key})"),
         }
     };
     if let Some(k) = laws.and_then(|l| l.calendar_soc_exponent) {
         let how = how(
             "calendar_soc_exponent",
             written.model.calendar_soc_exponent.is_some(),
+            "capacity records barely move it from where training starts",
             "storage tests can hold it: v2g storage-law",
         );
         println!("calendar part ∝ e^({k:.3}·soc): {how}");
@@ -249,6 +251,7 @@ pub fn run(config_path: &Path, quiet: bool) -> Result<()> {
         let how = how(
             "efc_exponent",
             written.model.efc_exponent.is_some(),
+            "capacities fix it only weakly",
             "cycle-ageing tests can hold it: v2g cycle-law",
         );
         println!("cycling part ∝ (1 + efc)^({p:.3}): {how}");
