@@ -111,14 +111,15 @@ def reference_day(day, base_c, soc_start):
 def new_cell(model=None, degradation_scalar=1):
     """A fresh cell of the BLAST-Lite class `model` (default: the shipped cells' generator)."""
     name = model or CELL_MODEL
-    classes = sorted(n for n, c in inspect.getmembers(blast.models, inspect.isclass)
-                     if issubclass(c, blast.models.BatteryDegradationModel)
-                     and c is not blast.models.BatteryDegradationModel)
-    if name not in classes:
+    base = blast.models.BatteryDegradationModel
+    cls = getattr(blast.models, name, None)
+    if not (inspect.isclass(cls) and issubclass(cls, base) and cls is not base):
+        classes = sorted(n for n, c in inspect.getmembers(blast.models, inspect.isclass)
+                         if issubclass(c, base) and c is not base)
         print(f"error: --model {name}: BLAST-Lite has no such cell model; its classes are "
               + ", ".join(classes), file=sys.stderr)
         sys.exit(2)
-    return getattr(blast.models, name)(degradation_scalar=degradation_scalar)
+    return cls(degradation_scalar=degradation_scalar)
 
 
 def aged_cell(days, base_c, v2g_hours, seed, reference_tests=False, model=None):

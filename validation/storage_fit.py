@@ -148,8 +148,9 @@ def profile(model, celsius):
     """Print the one-day response on PROFILE_SOCS and the best convex laws over SESSION_RANGE."""
     with np.errstate(divide="ignore", invalid="ignore"):  # a loss ≤ 0 is refused below
         rates = np.exp(one_day_response(model, celsius, PROFILE_SOCS))
-    if not np.all(np.isfinite(rates) & (rates > 0)):
-        bad = ", ".join(f"{s:g}" for s in PROFILE_SOCS[~(np.isfinite(rates) & (rates > 0))])
+    positive = np.isfinite(rates) & (rates > 0)
+    if not positive.all():
+        bad = ", ".join(f"{s:g}" for s in PROFILE_SOCS[~positive])
         print(f"error: --model {model}: one day's calendar loss (its qLoss…_t states) is not "
               f"positive at soc {bad}, so it has no calendar rate to profile", file=sys.stderr)
         sys.exit(2)
