@@ -24,10 +24,10 @@ Usage (outside CI; needs a release build and a trained checkpoint):
     .venv/bin/python validation/blast_check.py --checkpoint checkpoints/picnn
 
 Prints one row per case and a summary, and exits 1 if any ratio lies outside 1 +- tolerance.
-`--random N` checks N cases drawn from wide ranges (see `random_cases`) instead of the five
-named ones, `--beyond` four cars older than the training cells (3-8 years); `--parts` adds
-where the fade comes from on both sides; `--session p_max_kw=7.4` (repeatable) changes the car
-or the session of every case (any top-level key of a session file).
+`--random N` checks N cases drawn from wide ranges (see `random_cases`; `--ages MIN MAX` sets
+their ages) instead of the five named ones, `--beyond` four cars older than the training cells
+(3-8 years); `--parts` adds where the fade comes from on both sides; `--session p_max_kw=7.4`
+(repeatable) changes the car or the session of every case (any top-level key of a session file).
 """
 
 import argparse
@@ -192,16 +192,16 @@ BEYOND_CASES = [
 ]
 
 
-def random_cases(n, seed):
-    """n cases drawn from wide ranges: age 30-720 d, climate 6-26 °C, 0-6 V2G hours per
-    workday, session 2 K below to 10 K above the climate, arrival 06-10 UTC on any day of
-    2023-2024, e0 0.35-0.65 and e_des 0.6-0.85."""
+def random_cases(n, seed, ages=(30, 720)):
+    """n cases drawn from wide ranges: age `ages` (default 30-720 d), climate 6-26 °C, 0-6
+    V2G hours per workday, session 2 K below to 10 K above the climate, arrival 06-10 UTC on
+    any day of 2023-2024, e0 0.35-0.65 and e_des 0.6-0.85."""
     rng = np.random.default_rng(seed)
     cases = []
     for k in range(n):
         base = float(rng.uniform(6, 26))
         day = np.datetime64("2023-01-01") + int(rng.integers(0, 730))
-        cases.append((f"random-{k + 1:02d}", int(rng.integers(30, 721)), round(base, 1),
+        cases.append((f"random-{k + 1:02d}", int(rng.integers(ages[0], ages[1] + 1)), round(base, 1),
                       float(rng.integers(0, 7)), round(base + float(rng.uniform(-2, 10)), 1),
                       f"{day}T{int(rng.integers(6, 11)):02d}:00:00Z",
                       round(float(rng.uniform(0.35, 0.65)), 3), round(float(rng.uniform(0.6, 0.85)), 3)))
@@ -221,6 +221,9 @@ def main():
     parser.add_argument("--random", type=int, metavar="N", default=0,
                         help="check N cases drawn at random (see random_cases) instead of the five named ones")
     parser.add_argument("--seed", type=int, default=2026, help="seed of --random")
+    parser.add_argument("--ages", type=int, nargs=2, default=[30, 720], metavar=("MIN", "MAX"),
+                        help="the ages (days) --random draws from, e.g. 365 2920 for cars of 1-8 years "
+                             "(default 30 720, the training cells' two years)")
     parser.add_argument("--beyond", action="store_true",
                         help="check four cars of 3-8 years (BEYOND_CASES), older than the training cells")
     parser.add_argument("--model", default=CELL_MODEL,
@@ -240,7 +243,12 @@ def main():
     rows, ok = [], True
     if args.random > 0 and args.beyond:
         parser.error("--random and --beyond choose different cases: give one of them")
-    cases = random_cases(args.random, args.seed) if args.random > 0 else BEYOND_CASES if args.beyond else CASES
+    ages_given = args.ages != parser.get_default("ages")
+    if ages_given and args.random == 0:
+        parser.error("--ages sets the ages --random draws from: give --random N too")
+    if not 1 <= args.ages[0] <= args.ages[1]:
+        parser.error(f"--ages takes MIN MAX with 1 <= MIN <= MAX, got {args.ages[0]} {args.ages[1]}")
+    cases = random_cases(args.random, args.seed, args.ages) if args.random > 0 else BEYOND_CASES if args.beyond else CASES
     for i, (label, days, base_c, v2g_h, session_c, start, e0, e_des) in enumerate(cases):
         cell, efc = aged_cell(days, base_c, v2g_h, seed=100 + i, reference_tests=args.reference_tests,
                               model=args.model)
