@@ -87,7 +87,9 @@ pub struct LawsConfig {
     /// `depth` among the inputs, `model.depth_law`'s exponent.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cycle_tests: Option<PathBuf>,
-    /// κ of `model.depth_law` beside the cycle tests' exponent: full cycles do not show it.
+    /// κ of `model.depth_law` beside the cycle tests' exponent (full cycles do not show it);
+    /// without it, training fits κ so that the window term follows the tests' law over the
+    /// training cells' windows.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub depth_weight: Option<f64>,
 }
@@ -588,11 +590,6 @@ impl TrainConfig {
                 "laws.depth_weight",
                 kappa.to_string(),
                 "a positive weight of the depth beside the charge moved, e.g. 3.6",
-            )),
-            None if depth_law_from_tests => Err(invalid(
-                "laws.depth_weight",
-                "(missing)".into(),
-                "add laws.depth_weight = κ > 0: the cycle tests set the depth law's exponent, not the weight of the depth beside the charge moved (full cycles do not show it; validation/window_fit.py gives 3.57 for the shipped cells' generator)",
             )),
             _ => Ok(()),
         }

@@ -134,12 +134,6 @@ fn laws_a_model_cannot_hold_or_keys_that_change_nothing_are_refused_before_train
         ),
         (
             depth_inputs,
-            cycles.clone(),
-            None,
-            vec!["`laws.depth_weight` = (missing)", "add laws.depth_weight"],
-        ),
-        (
-            depth_inputs,
             format!("{cycles}\ndepth_weight = -1"),
             None,
             vec!["`laws.depth_weight` = -1", "positive weight"],
@@ -215,8 +209,22 @@ fn laws_a_model_cannot_hold_or_keys_that_change_nothing_are_refused_before_train
     }
 }
 
+/// Windows of a cycle down by D and back, and of charging by D alone, at depths 0.1–0.6.
+fn one_cycle_a_day_and_a_charge_only_day() -> v2g::data::windows::WindowTable {
+    let depths = [0.1, 0.2, 0.4, 0.6];
+    let n = 2 * depths.len();
+    v2g::data::windows::WindowTable {
+        interval: vec![0; n],
+        age_days: vec![0.0; n],
+        temperature_c: vec![25.0; n],
+        efc: vec![0.0; n],
+        depth: depths.iter().flat_map(|&d| [d, d]).collect(),
+        moved: depths.iter().flat_map(|&d| [2.0 * d, d]).collect(),
+    }
+}
+
 #[test]
-fn the_shipped_training_configurations_are_valid_and_the_cell_tests_one_holds_three_laws() {
+fn the_shipped_training_configurations_are_valid_and_the_cell_tests_one_holds_its_tests_laws() {
     let configs = common::repo().join("configs");
     let mut checked = 0;
     for entry in std::fs::read_dir(&configs).unwrap() {
@@ -227,8 +235,19 @@ fn the_shipped_training_configurations_are_valid_and_the_cell_tests_one_holds_th
         }
         let config = v2g::config::TrainConfig::load(&path).unwrap_or_else(|e| panic!("{e}"));
         // The tables' paths are relative to the repository root, where cargo runs tests.
-        let (resolved, held) = v2g::training::cell_tests::hold_laws_of_tests(&config)
+        // The cell-tests configuration fits κ to its training windows: a stand-in for them.
+        let days = one_cycle_a_day_and_a_charge_only_day();
+        let v2g::training::cell_tests::LawsOfTests {
+            config: resolved,
+            held,
+            depth_weight_fit,
+        } = v2g::training::cell_tests::hold_laws_of_tests(&config, &[&days])
             .unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(
+            depth_weight_fit.is_some(),
+            name == "picnn-cell-tests.toml",
+            "{name}"
+        );
         if name == "picnn-cell-tests.toml" {
             let keys: Vec<&str> = held.iter().map(|l| l.key.as_str()).collect();
             assert_eq!(
@@ -236,12 +255,13 @@ fn the_shipped_training_configurations_are_valid_and_the_cell_tests_one_holds_th
                 [
                     "calendar_soc_exponent",
                     "depth_law.exponent",
+                    "depth_law.depth_weight",
                     "efc_exponent"
                 ]
             );
             let law = resolved.model.depth_law.unwrap();
             assert!((law.exponent - 2.454).abs() < 5e-4, "{law:?}");
-            assert_eq!(law.depth_weight, 3.568);
+            assert_eq!(law.depth_weight, depth_weight_fit.unwrap().depth_weight);
             assert!(held.iter().all(|l| l.concerns.is_empty()), "{held:?}");
         } else {
             assert!(held.is_empty(), "{name}: {held:?}");
@@ -249,4 +269,66 @@ fn the_shipped_training_configurations_are_valid_and_the_cell_tests_one_holds_th
         checked += 1;
     }
     assert!(checked >= 5, "{checked} configurations");
+}
+
+#[test]
+fn without_a_depth_weight_training_fits_it_to_the_tests_law_over_the_training_windows() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = config_with(
+        dir.path(),
+        "",
+        &format!("cycle_tests = {:?}", shipped(CYCLES)),
+    );
+    let text = std::fs::read_to_string(&config).unwrap();
+    let inputs = text
+        .lines()
+        .find(|l| l.starts_with("inputs = "))
+        .unwrap()
+        .to_string();
+    let depth_inputs =
+        "inputs = [\"age_days\", \"temperature_c\", \"efc\", \"soc\", \"depth\", \"c_rate\"]";
+    std::fs::write(&config, text.replace(&inputs, depth_inputs)).unwrap();
+    let printed = common::train_quiet(dir.path(), &config);
+    assert!(
+        printed.contains("window term's depth weight: κ ")
+            && printed.contains("fitted so that the term follows that law"),
+        "{printed}"
+    );
+
+    let metrics: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("ckpt/metrics.json")).unwrap(),
+    )
+    .unwrap();
+    let kappa = metrics["depth_weight_fit"]["depth_weight"]
+        .as_f64()
+        .unwrap();
+    let held = metrics["held_from_tests"].as_array().unwrap();
+    let value = |key: &str| {
+        held.iter().find(|l| l["key"] == key).unwrap()["value"]
+            .as_f64()
+            .unwrap()
+    };
+    assert_eq!(value("depth_law.depth_weight"), kappa);
+    // The checkpoint holds it, so it loads and schedules without the tables.
+    let stored = v2g::config::TrainConfig::load(&dir.path().join("ckpt/config.toml")).unwrap();
+    assert_eq!(stored.model.depth_law.unwrap().depth_weight, kappa);
+
+    // It is the fit of the tests' exponent over these training cells' windows.
+    let written = v2g::config::TrainConfig::load(&config).unwrap();
+    let cells = v2g::data::prepare::load_all(
+        &written.data.processed,
+        &written.data.train,
+        written.data.binning(),
+    )
+    .unwrap();
+    let windows: Vec<_> = cells.iter().map(|c| &c.windows).collect();
+    let again =
+        v2g::training::depth_weight::fit_depth_weight(value("depth_law.exponent"), &windows)
+            .unwrap();
+    assert_eq!(again.depth_weight, kappa);
+    let (low, high) = v2g::training::depth_weight::DEPTH_WEIGHT_RANGE;
+    assert!(
+        low < kappa && kappa < high,
+        "κ {kappa} at the end of its range"
+    );
 }

@@ -61,7 +61,7 @@ pub fn run(tests: &Path, json: bool, replay: Option<(Replay, f64)>) -> Result<()
             DepthResponse::Grows { exponent } => {
                 println!("[model] depth_law = {{ exponent = {exponent:.2}, depth_weight = κ }}");
                 println!(
-                    "κ > 0 weighs a window's depth beside its charge moved; full cycles do not show it (it scales their wear by (2 + κ)^γ, which training's β takes): the shipped cells' generator's EV days give 3.57 (validation/window_fit.py)"
+                    "κ > 0 weighs a window's depth beside its charge moved; full cycles do not show it (it scales their wear by (2 + κ)^γ, which training's β takes): with these tests as [laws] cycle_tests and no laws.depth_weight, training fits κ so that the window term follows charge moved × depth^(γ − 1) over the training cells' windows"
                 );
             }
             DepthResponse::Falls { .. } => println!(

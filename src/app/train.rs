@@ -14,8 +14,9 @@ use crate::model::FadeModel;
 use crate::model::evaluator::RateEvaluator;
 use crate::model::mlp::mlp;
 use crate::model::power_laws::PowerLaws;
-use crate::training::cell_tests::{HeldLaw, hold_laws_of_tests};
+use crate::training::cell_tests::{HeldLaw, LawsOfTests, hold_laws_of_tests};
 use crate::training::convergence::{STILL_FALLING, late_epochs, late_fall};
+use crate::training::depth_weight::DepthWeightFit;
 use crate::training::evaluate::constant_rate;
 use crate::training::reading::{MIN_READING_SPAN_K, reference_span_k};
 use crate::training::report::{Evaluation, evaluate};
@@ -55,6 +56,10 @@ pub struct TrainMetrics {
     /// config.toml has their values in `[model]`).
     #[serde(default)]
     pub held_from_tests: Vec<HeldLaw>,
+    /// The depth law's κ where it was fitted to the training cells' windows (no
+    /// `laws.depth_weight`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub depth_weight_fit: Option<DepthWeightFit>,
 }
 
 fn loss_table(history: &[EpochLoss]) -> PolarsResult<DataFrame> {
@@ -69,8 +74,6 @@ fn loss_table(history: &[EpochLoss]) -> PolarsResult<DataFrame> {
 /// Trains from a configuration file and writes its checkpoint; returns the metrics. The laws
 /// of its `[laws]` tables are fitted first and held.
 pub fn train_from_config(config: &TrainConfig, progress: bool) -> Result<TrainMetrics> {
-    let (config, held_from_tests) = hold_laws_of_tests(config)?;
-    let config = &config;
     let binning = config.data.binning();
     let processed = &config.data.processed;
     let load = |paths: &[std::path::PathBuf]| prepare::load_all(processed, paths, binning);
@@ -79,6 +82,13 @@ pub fn train_from_config(config: &TrainConfig, progress: bool) -> Result<TrainMe
         load(&config.data.validate)?,
         load(&config.data.real)?,
     );
+    let windows: Vec<_> = train_cells.iter().map(|c| &c.windows).collect();
+    let LawsOfTests {
+        config,
+        held: held_from_tests,
+        depth_weight_fit,
+    } = hold_laws_of_tests(config, &windows)?;
+    let config = &config;
     let train_set: Vec<&PreparedCell> = train_cells.iter().collect();
     let validate_set: Vec<&PreparedCell> = validate_cells.iter().collect();
 
@@ -162,6 +172,7 @@ pub fn train_from_config(config: &TrainConfig, progress: bool) -> Result<TrainMe
         reference_span_k: reference_span_k(&train_set),
         evaluation,
         held_from_tests,
+        depth_weight_fit,
     };
     let history = picnn.history.clone();
     let extra = |dir: &Path| -> Result<()> {
@@ -267,6 +278,12 @@ pub fn run(config_path: &Path, quiet: bool) -> Result<()> {
             law.source,
             law.tests.display()
         );
+        if let Some(fit) = metrics.depth_weight_fit {
+            println!(
+                "window term's depth weight: κ {:.3}: fitted so that the term follows that law, charge moved × depth^(exponent − 1), over the training cells' {} windows (wear-weighted RMS of ln(term / law) {:.3}; laws.depth_weight holds another)",
+                fit.depth_weight, fit.windows, fit.rms_log_error
+            );
+        }
     }
     println!("{}", super::evaluate::score_table(&metrics.evaluation));
     println!(

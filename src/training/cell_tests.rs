@@ -1,8 +1,10 @@
 //! Laws from the cell's own ageing tests (`[laws]` of the configuration), for training to
 //! hold: the storage tests' k ([`super::storage_law`]) as `model.calendar_soc_exponent`, the
 //! cycle tests' p − 1 and γ ([`super::cycle_law`]) as `model.efc_exponent` and, with `depth`
-//! among the inputs, `model.depth_law` (beside `laws.depth_weight`, which full cycles do not
-//! show). Each is fitted as `v2g storage-law` and `v2g cycle-law` fit it, at full precision.
+//! among the inputs, `model.depth_law`. Each is fitted as `v2g storage-law` and
+//! `v2g cycle-law` fit it, at full precision. The depth law's κ, which full cycles do not
+//! show, is `laws.depth_weight` where given, else fitted so that the window term follows the
+//! tests' law over the training cells' windows ([`super::depth_weight`]).
 //!
 //! A table fixes one law per temperature while the model holds one: tables at several
 //! temperatures are refused, as are laws the model's structure cannot hold (k ≤ 0, γ < 1 or
@@ -13,10 +15,12 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::cycle_law::{CycleFit, CycleLaw, DepthResponse};
+use super::depth_weight::{DepthWeightError, DepthWeightFit, fit_depth_weight};
 use super::power_fit::LawFitError;
 use super::storage_law::{StorageFit, StorageLaw};
 use crate::config::{LawsConfig, TrainConfig};
 use crate::data::ageing_tests::{AgeingTestError, CYCLE_TESTS, STORAGE_TESTS, read_checks};
+use crate::data::windows::WindowTable;
 use crate::model::DepthLaw;
 
 #[derive(Debug, thiserror::Error)]
@@ -62,6 +66,12 @@ pub enum CellTestsError {
         path.display()
     )]
     Accelerating { path: PathBuf, p: f64 },
+    #[error("{} (laws.cycle_tests): the depth law's weight", path.display())]
+    DepthWeight {
+        path: PathBuf,
+        #[source]
+        source: DepthWeightError,
+    },
 }
 
 /// A law fitted from a `[laws]` table and held in training (`metrics.json`'s
@@ -79,11 +89,24 @@ pub struct HeldLaw {
     pub concerns: Vec<String>,
 }
 
-/// `config` with its `[laws]` fitted into `[model]` (and `[laws]` emptied: the checkpoint
-/// stores the values), and the laws held. A configuration without `[laws]` comes back as it is.
+/// A configuration with the laws of its `[laws]` tables in `[model]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LawsOfTests {
+    /// `[laws]` emptied: the checkpoint stores the values.
+    pub config: TrainConfig,
+    pub held: Vec<HeldLaw>,
+    /// The depth law's κ where it was fitted to the training cells' windows.
+    pub depth_weight_fit: Option<DepthWeightFit>,
+}
+
+/// `config` with its `[laws]` fitted into `[model]`; `windows` are the training cells'
+/// (used only to fit κ when `laws.depth_weight` is not given). A configuration without
+/// `[laws]` comes back as it is.
 pub fn hold_laws_of_tests(
     config: &TrainConfig,
-) -> Result<(TrainConfig, Vec<HeldLaw>), CellTestsError> {
+    windows: &[&WindowTable],
+) -> Result<LawsOfTests, CellTestsError> {
+    let mut depth_weight_fit = None;
     let mut resolved = config.clone();
     resolved.laws = LawsConfig::default();
     let mut held = vec![];
@@ -120,7 +143,7 @@ pub fn hold_laws_of_tests(
                     p: law.p,
                 })?;
         resolved.model.efc_exponent = Some(efc_exponent);
-        if let Some(depth_weight) = laws.depth_weight {
+        if resolved.model.depth_wear() {
             let no_depth_law = |exponent, how| CellTestsError::NoDepthLaw {
                 path: path.clone(),
                 exponent,
@@ -133,6 +156,19 @@ pub fn hold_laws_of_tests(
                 }
                 DepthResponse::Falls { exponent } => return Err(no_depth_law(exponent, "falls")),
             };
+            let depth_weight = match laws.depth_weight {
+                Some(kappa) => kappa,
+                None => {
+                    let fit = fit_depth_weight(exponent, windows).map_err(|source| {
+                        CellTestsError::DepthWeight {
+                            path: path.clone(),
+                            source,
+                        }
+                    })?;
+                    depth_weight_fit = Some(fit);
+                    fit.depth_weight
+                }
+            };
             resolved.model.depth_law = Some(DepthLaw {
                 exponent,
                 depth_weight,
@@ -144,6 +180,15 @@ pub fn hold_laws_of_tests(
                 path,
                 concerns.clone(),
             ));
+            if depth_weight_fit.is_some() {
+                held.push(held_law(
+                    "depth_law.depth_weight",
+                    depth_weight,
+                    CYCLE,
+                    path,
+                    vec![],
+                ));
+            }
         }
         held.push(held_law(
             "efc_exponent",
@@ -153,7 +198,11 @@ pub fn hold_laws_of_tests(
             concerns,
         ));
     }
-    Ok((resolved, held))
+    Ok(LawsOfTests {
+        config: resolved,
+        held,
+        depth_weight_fit,
+    })
 }
 
 const STORAGE: &str = "storage_tests";

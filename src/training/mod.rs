@@ -4,6 +4,7 @@ pub mod cell_tests;
 pub mod convergence;
 pub mod cycle_law;
 pub mod dataset;
+pub mod depth_weight;
 pub mod evaluate;
 pub mod metrics;
 pub mod model_at_tests;
