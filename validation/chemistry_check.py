@@ -10,15 +10,17 @@ chemistries was measured.
    holds the laws they fit (`--laws storage`: the storage tests only, for a class whose cycle
    tests training refuses); `--depth-weight κ` adds `depth` to the inputs, so the cycle tests
    also set the window term's depth law (800 epochs, as `configs/picnn-cell-tests.toml`);
-   `--depth-weight fit` takes κ from `window_fit.py`'s window fit of the class.
+   `--depth-weight windows` leaves κ to training, which fits it to the cycle tests' law over
+   the training cells' windows (as `configs/picnn-cell-tests.toml` does); `--depth-weight fit`
+   takes κ from `window_fit.py`'s window fit of the class (from the generator itself).
 3. Replays the tests through the model with `storage-law` / `cycle-law --checkpoint` (with
    `--laws`), and runs `blast_check.py --model CLASS` on the named cases and on `--random N`.
 
 Usage (outside CI; needs a release build):
 
     .venv/bin/python validation/chemistry_check.py --model Lfp_Gr_250AhPrismatic \\
-        --capacity-ah 250 --out /tmp/lfp250 [--laws [storage] [--depth-weight fit|3.6]] [--random 30] \\
-        [--train-seed 11]
+        --capacity-ah 250 --out /tmp/lfp250 [--laws [storage] [--depth-weight windows|fit|3.6]] \\
+        [--random 30] [--train-seed 11]
 
 Everything it writes goes into `--out`; it prints each step's summary lines. The cells are
 simulated: say so wherever results on them are shown.
@@ -67,19 +69,19 @@ def config_text(out, laws, depth_weight, train_seed):
         text += f'\n[laws]\nstorage_tests = "{out}/storage.csv"\n'
     if laws == "both":
         text += f'cycle_tests = "{out}/cycles.csv"\n'
-        if depth_weight is not None:
+        if depth_weight not in (None, "windows"):
             text += f"depth_weight = {depth_weight}\n"
     return text
 
 
 def depth_weight(text):
-    """`--depth-weight`: a κ > 0, or `fit`."""
-    if text == "fit":
+    """`--depth-weight`: a κ > 0, `windows` or `fit`."""
+    if text in ("windows", "fit"):
         return text
     try:
         kappa = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is neither a number nor 'fit'")
+        raise argparse.ArgumentTypeError(f"'{text}' is neither a number nor 'windows' or 'fit'")
     if not kappa > 0:
         raise argparse.ArgumentTypeError(f"κ must be > 0, got {text}")
     return kappa
@@ -95,9 +97,10 @@ def main():
     parser.add_argument("--laws", nargs="?", const="both", choices=["both", "storage"], default=None,
                         help="hold the laws of the cell model's storage and cycle tests ([laws]); "
                              "'storage': its storage tests only")
-    parser.add_argument("--depth-weight", type=depth_weight, default=None, metavar="KAPPA|fit",
+    parser.add_argument("--depth-weight", type=depth_weight, default=None, metavar="KAPPA|windows|fit",
                         help="with --laws: add the window term, its depth law from the cycle tests "
-                             "and this κ ('fit': window_fit.py's κ of the class)")
+                             "and this κ ('windows': fitted by training to the tests' law over the "
+                             "training cells' windows; 'fit': window_fit.py's κ of the class)")
     parser.add_argument("--train-seed", type=int, default=None, metavar="N",
                         help="training's [training] seed (default: picnn.toml's 7; its race starts N … N + 2)")
     parser.add_argument("--random", type=int, default=30, metavar="N",
