@@ -241,7 +241,8 @@ fn the_shipped_training_configurations_are_valid_and_the_cell_tests_one_holds_it
             config: resolved,
             held,
             depth_weight_fit,
-        } = v2g::training::cell_tests::hold_laws_of_tests(&config, &[&days])
+        } = v2g::training::cell_tests::fit_tables(&config)
+            .and_then(|tables| tables.hold(&[&days]))
             .unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_eq!(
             depth_weight_fit.is_some(),
@@ -331,4 +332,32 @@ fn without_a_depth_weight_training_fits_it_to_the_tests_law_over_the_training_wi
         low < kappa && kappa < high,
         "κ {kappa} at the end of its range"
     );
+}
+
+#[test]
+fn a_tables_error_comes_before_any_cell_is_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let table = dir.path().join("tests.csv");
+    std::fs::write(&table, FALLING_STORAGE).unwrap();
+    let config = config_with(
+        dir.path(),
+        "",
+        &format!("storage_tests = {:?}", table.display().to_string()),
+    );
+    let text = std::fs::read_to_string(&config).unwrap();
+    let train = text
+        .lines()
+        .find(|l| l.starts_with("train = "))
+        .unwrap()
+        .to_string();
+    let absent = dir.path().join("absent.mat");
+    std::fs::write(
+        &config,
+        text.replace(
+            &train,
+            &format!("train = [{:?}]", absent.display().to_string()),
+        ),
+    )
+    .unwrap();
+    common::assert_train_refused(dir.path(), &config, &["laws.storage_tests", "≤ 0"]);
 }

@@ -14,7 +14,7 @@ use crate::model::FadeModel;
 use crate::model::evaluator::RateEvaluator;
 use crate::model::mlp::mlp;
 use crate::model::power_laws::PowerLaws;
-use crate::training::cell_tests::{HeldLaw, LawsOfTests, hold_laws_of_tests};
+use crate::training::cell_tests::{HeldLaw, LawsOfTests, fit_tables};
 use crate::training::convergence::{STILL_FALLING, late_epochs, late_fall};
 use crate::training::depth_weight::DepthWeightFit;
 use crate::training::evaluate::constant_rate;
@@ -74,6 +74,8 @@ fn loss_table(history: &[EpochLoss]) -> PolarsResult<DataFrame> {
 /// Trains from a configuration file and writes its checkpoint; returns the metrics. The laws
 /// of its `[laws]` tables are fitted first and held.
 pub fn train_from_config(config: &TrainConfig, progress: bool) -> Result<TrainMetrics> {
+    // The tables' errors come before any cell is read; only a κ left to the windows waits.
+    let tables = fit_tables(config)?;
     let binning = config.data.binning();
     let processed = &config.data.processed;
     let load = |paths: &[std::path::PathBuf]| prepare::load_all(processed, paths, binning);
@@ -87,7 +89,7 @@ pub fn train_from_config(config: &TrainConfig, progress: bool) -> Result<TrainMe
         config,
         held: held_from_tests,
         depth_weight_fit,
-    } = hold_laws_of_tests(config, &windows)?;
+    } = tables.hold(&windows)?;
     let config = &config;
     let train_set: Vec<&PreparedCell> = train_cells.iter().collect();
     let validate_set: Vec<&PreparedCell> = validate_cells.iter().collect();

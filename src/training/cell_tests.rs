@@ -99,17 +99,22 @@ pub struct LawsOfTests {
     pub depth_weight_fit: Option<DepthWeightFit>,
 }
 
-/// `config` with its `[laws]` fitted into `[model]`; `windows` are the training cells'
-/// (used only to fit κ when `laws.depth_weight` is not given). A configuration without
+/// The `[laws]` tables read, fitted and checked, before any cell is read: every law to hold
+/// but a κ left to the training cells' windows ([`FittedTables::hold`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FittedTables {
+    laws: LawsOfTests,
+    /// The depth law's exponent and its table where `laws.depth_weight` is not given.
+    depth_weight_to_fit: Option<(f64, PathBuf)>,
+}
+
+/// Reads and fits `config`'s `[laws]` tables into its `[model]`. A configuration without
 /// `[laws]` comes back as it is.
-pub fn hold_laws_of_tests(
-    config: &TrainConfig,
-    windows: &[&WindowTable],
-) -> Result<LawsOfTests, CellTestsError> {
-    let mut depth_weight_fit = None;
+pub fn fit_tables(config: &TrainConfig) -> Result<FittedTables, CellTestsError> {
     let mut resolved = config.clone();
     resolved.laws = LawsConfig::default();
     let mut held = vec![];
+    let mut depth_weight_to_fit = None;
     let laws = &config.laws;
     if let Some(path) = &laws.storage_tests {
         let law = storage_law(path)?;
@@ -156,23 +161,15 @@ pub fn hold_laws_of_tests(
                 }
                 DepthResponse::Falls { exponent } => return Err(no_depth_law(exponent, "falls")),
             };
-            let depth_weight = match laws.depth_weight {
-                Some(kappa) => kappa,
-                None => {
-                    let fit = fit_depth_weight(exponent, windows).map_err(|source| {
-                        CellTestsError::DepthWeight {
-                            path: path.clone(),
-                            source,
-                        }
-                    })?;
-                    depth_weight_fit = Some(fit);
-                    fit.depth_weight
+            match laws.depth_weight {
+                Some(depth_weight) => {
+                    resolved.model.depth_law = Some(DepthLaw {
+                        exponent,
+                        depth_weight,
+                    });
                 }
-            };
-            resolved.model.depth_law = Some(DepthLaw {
-                exponent,
-                depth_weight,
-            });
+                None => depth_weight_to_fit = Some((exponent, path.clone())),
+            }
             held.push(held_law(
                 "depth_law.exponent",
                 exponent,
@@ -180,15 +177,6 @@ pub fn hold_laws_of_tests(
                 path,
                 concerns.clone(),
             ));
-            if depth_weight_fit.is_some() {
-                held.push(held_law(
-                    "depth_law.depth_weight",
-                    depth_weight,
-                    CYCLE,
-                    path,
-                    vec![],
-                ));
-            }
         }
         held.push(held_law(
             "efc_exponent",
@@ -198,11 +186,51 @@ pub fn hold_laws_of_tests(
             concerns,
         ));
     }
-    Ok(LawsOfTests {
-        config: resolved,
-        held,
-        depth_weight_fit,
+    Ok(FittedTables {
+        laws: LawsOfTests {
+            config: resolved,
+            held,
+            depth_weight_fit: None,
+        },
+        depth_weight_to_fit,
     })
+}
+
+impl FittedTables {
+    /// The laws to hold, with κ fitted to the training cells' `windows` where it is left to
+    /// them (the windows are not read otherwise).
+    pub fn hold(self, windows: &[&WindowTable]) -> Result<LawsOfTests, CellTestsError> {
+        let mut laws = self.laws;
+        if let Some((exponent, path)) = self.depth_weight_to_fit {
+            let fit = fit_depth_weight(exponent, windows).map_err(|source| {
+                CellTestsError::DepthWeight {
+                    path: path.clone(),
+                    source,
+                }
+            })?;
+            laws.config.model.depth_law = Some(DepthLaw {
+                exponent,
+                depth_weight: fit.depth_weight,
+            });
+            let after_exponent = laws
+                .held
+                .iter()
+                .position(|l| l.key == "depth_law.exponent")
+                .map_or(laws.held.len(), |i| i + 1);
+            laws.held.insert(
+                after_exponent,
+                held_law(
+                    "depth_law.depth_weight",
+                    fit.depth_weight,
+                    CYCLE,
+                    &path,
+                    vec![],
+                ),
+            );
+            laws.depth_weight_fit = Some(fit);
+        }
+        Ok(laws)
+    }
 }
 
 const STORAGE: &str = "storage_tests";
