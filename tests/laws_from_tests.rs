@@ -23,6 +23,21 @@ fn config_with(dir: &Path, model: &str, laws: &str) -> PathBuf {
     config
 }
 
+/// The inputs line of a window-term model.
+const DEPTH_INPUTS: &str =
+    "inputs = [\"age_days\", \"temperature_c\", \"efc\", \"soc\", \"depth\", \"c_rate\"]";
+
+/// Replaces the line of `config` that starts with `start` by `line`.
+fn set_line(config: &Path, start: &str, line: &str) {
+    let text = std::fs::read_to_string(config).unwrap();
+    let old = text
+        .lines()
+        .find(|l| l.starts_with(start))
+        .unwrap_or_else(|| panic!("no line starts with {start:?}"))
+        .to_string();
+    std::fs::write(config, text.replace(&old, line)).unwrap();
+}
+
 fn law_json(dir: &Path, command: &str, table: &str) -> serde_json::Value {
     let out = common::v2g(dir, &[command, "--tests", table, "--json"]);
     assert!(out.status.success(), "{}", common::stderr(&out));
@@ -107,8 +122,6 @@ const FALLING_STORAGE: &str = "soc,days,relative_capacity\n0.2,0,1\n0.2,30,0.98\
 fn laws_a_model_cannot_hold_or_keys_that_change_nothing_are_refused_before_training() {
     let storage = format!("storage_tests = {:?}", shipped(STORAGE));
     let cycles = format!("cycle_tests = {:?}", shipped(CYCLES));
-    let depth_inputs =
-        "inputs = [\"age_days\", \"temperature_c\", \"efc\", \"soc\", \"depth\", \"c_rate\"]";
     for (model, laws, table, needles) in [
         (
             "calendar_soc_exponent = 2.3",
@@ -133,7 +146,7 @@ fn laws_a_model_cannot_hold_or_keys_that_change_nothing_are_refused_before_train
             vec!["`laws.depth_weight` = 3.6", "remove the key"],
         ),
         (
-            depth_inputs,
+            DEPTH_INPUTS,
             format!("{cycles}\ndepth_weight = -1"),
             None,
             vec!["`laws.depth_weight` = -1", "positive weight"],
@@ -151,7 +164,7 @@ fn laws_a_model_cannot_hold_or_keys_that_change_nothing_are_refused_before_train
             vec!["laws.storage_tests: missing.csv", "file not found"],
         ),
         (
-            depth_inputs,
+            DEPTH_INPUTS,
             "cycle_tests = \"TABLE\"\ndepth_weight = 3.6".to_string(),
             Some(FLAT_CYCLES),
             vec![
@@ -192,15 +205,9 @@ fn laws_a_model_cannot_hold_or_keys_that_change_nothing_are_refused_before_train
             None => laws,
         };
         // The depth inputs replace the test config's inputs line.
-        let config = if model == depth_inputs {
+        let config = if model == DEPTH_INPUTS {
             let config = config_with(dir.path(), "", &laws);
-            let text = std::fs::read_to_string(&config).unwrap();
-            let line = text
-                .lines()
-                .find(|l| l.starts_with("inputs = "))
-                .unwrap()
-                .to_string();
-            std::fs::write(&config, text.replace(&line, depth_inputs)).unwrap();
+            set_line(&config, "inputs = ", DEPTH_INPUTS);
             config
         } else {
             config_with(dir.path(), model, &laws)
@@ -280,15 +287,7 @@ fn without_a_depth_weight_training_fits_it_to_the_tests_law_over_the_training_wi
         "",
         &format!("cycle_tests = {:?}", shipped(CYCLES)),
     );
-    let text = std::fs::read_to_string(&config).unwrap();
-    let inputs = text
-        .lines()
-        .find(|l| l.starts_with("inputs = "))
-        .unwrap()
-        .to_string();
-    let depth_inputs =
-        "inputs = [\"age_days\", \"temperature_c\", \"efc\", \"soc\", \"depth\", \"c_rate\"]";
-    std::fs::write(&config, text.replace(&inputs, depth_inputs)).unwrap();
+    set_line(&config, "inputs = ", DEPTH_INPUTS);
     let printed = common::train_quiet(dir.path(), &config);
     assert!(
         printed.contains("window term's depth weight: κ ")
@@ -344,20 +343,11 @@ fn a_tables_error_comes_before_any_cell_is_read() {
         "",
         &format!("storage_tests = {:?}", table.display().to_string()),
     );
-    let text = std::fs::read_to_string(&config).unwrap();
-    let train = text
-        .lines()
-        .find(|l| l.starts_with("train = "))
-        .unwrap()
-        .to_string();
     let absent = dir.path().join("absent.mat");
-    std::fs::write(
+    set_line(
         &config,
-        text.replace(
-            &train,
-            &format!("train = [{:?}]", absent.display().to_string()),
-        ),
-    )
-    .unwrap();
+        "train = ",
+        &format!("train = [{:?}]", absent.display().to_string()),
+    );
     common::assert_train_refused(dir.path(), &config, &["laws.storage_tests", "≤ 0"]);
 }
