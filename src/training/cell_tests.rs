@@ -104,8 +104,18 @@ pub struct LawsOfTests {
 #[derive(Debug, Clone, PartialEq)]
 pub struct FittedTables {
     laws: LawsOfTests,
-    /// The depth law's exponent and its table where `laws.depth_weight` is not given.
-    depth_weight_to_fit: Option<(f64, PathBuf)>,
+    /// The depth law κ is to be fitted for, where `laws.depth_weight` is not given.
+    depth_weight_to_fit: Option<PendingDepthWeight>,
+}
+
+/// A depth law whose κ waits for the training windows.
+#[derive(Debug, Clone, PartialEq)]
+struct PendingDepthWeight {
+    exponent: f64,
+    /// The cycle tests that gave the exponent.
+    tests: PathBuf,
+    /// Where κ joins `held`: after the exponent.
+    held_at: usize,
 }
 
 /// Reads and fits `config`'s `[laws]` tables into its `[model]`. A configuration without
@@ -168,7 +178,13 @@ pub fn fit_tables(config: &TrainConfig) -> Result<FittedTables, CellTestsError> 
                         depth_weight,
                     });
                 }
-                None => depth_weight_to_fit = Some((exponent, path.clone())),
+                None => {
+                    depth_weight_to_fit = Some(PendingDepthWeight {
+                        exponent,
+                        tests: path.clone(),
+                        held_at: held.len() + 1,
+                    });
+                }
             }
             held.push(held_law(
                 "depth_law.exponent",
@@ -201,29 +217,24 @@ impl FittedTables {
     /// them (the windows are not read otherwise).
     pub fn hold(self, windows: &[&WindowTable]) -> Result<LawsOfTests, CellTestsError> {
         let mut laws = self.laws;
-        if let Some((exponent, path)) = self.depth_weight_to_fit {
-            let fit = fit_depth_weight(exponent, windows).map_err(|source| {
+        if let Some(pending) = self.depth_weight_to_fit {
+            let fit = fit_depth_weight(pending.exponent, windows).map_err(|source| {
                 CellTestsError::DepthWeight {
-                    path: path.clone(),
+                    path: pending.tests.clone(),
                     source,
                 }
             })?;
             laws.config.model.depth_law = Some(DepthLaw {
-                exponent,
+                exponent: pending.exponent,
                 depth_weight: fit.depth_weight,
             });
-            let after_exponent = laws
-                .held
-                .iter()
-                .position(|l| l.key == "depth_law.exponent")
-                .map_or(laws.held.len(), |i| i + 1);
             laws.held.insert(
-                after_exponent,
+                pending.held_at,
                 held_law(
                     "depth_law.depth_weight",
                     fit.depth_weight,
                     CYCLE,
-                    &path,
+                    &pending.tests,
                     vec![],
                 ),
             );

@@ -24,7 +24,7 @@ use argmin::solver::brent::BrentOpt;
 use serde::{Deserialize, Serialize};
 
 use crate::data::windows::WindowTable;
-use crate::model::fade_net::DEPTH_SMOOTHING;
+use crate::model::weights::DepthWeights;
 
 /// The range κ is sought in: below it the depth hardly counts beside the charge moved,
 /// above it the charge moved hardly counts beside the depth.
@@ -109,14 +109,18 @@ impl Misfit {
     }
 
     fn variance(&self, kappa: f64) -> f64 {
-        let eps = DEPTH_SMOOTHING;
+        // The window term at β = 1: its scale is the one the residuals' mean takes off.
+        let term = DepthWeights {
+            beta: 1.0,
+            gamma: self.exponent,
+            kappa,
+        };
         let residuals: Vec<(f64, f64)> = self
             .swings
             .iter()
             .map(|&(moved, depth, ln_law, weight)| {
-                let term =
-                    (moved + kappa * depth + eps).powf(self.exponent) - eps.powf(self.exponent);
-                (term.ln() - ln_law, weight)
+                let wear = term.swing(moved + kappa * depth).0;
+                (wear.ln() - ln_law, weight)
             })
             .collect();
         let mean: f64 = residuals.iter().map(|(r, w)| r * w).sum();
