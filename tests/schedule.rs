@@ -210,6 +210,16 @@ fn round_trip(prices: [f64; 2], edit: impl FnOnce(&mut SessionFile)) -> v2g::sch
     schedule
 }
 
+/// maxₜ min(P⁺ₜ, P⁻ₜ): power bought and sold in the same interval, kW.
+fn bought_and_sold_at_once(schedule: &v2g::schedule::Schedule) -> f64 {
+    schedule
+        .charge_kw
+        .iter()
+        .zip(&schedule.discharge_kw)
+        .map(|(p, m)| p.min(*m))
+        .fold(0.0, f64::max)
+}
+
 fn assert_close(actual: &[f64], expected: &[f64], what: &str) {
     for (t, (a, e)) in actual.iter().zip(expected).enumerate() {
         assert!((a - e).abs() < 1e-4, "{what} {t}: {a} vs {e} ({actual:?})");
@@ -228,7 +238,7 @@ fn at_rho_zero_the_schedule_buys_and_sells_in_no_interval_at_once() {
             .unwrap()
             .with_algorithm(algorithm);
         let schedule = scheduler.schedule(&s, "test-session").unwrap();
-        assert_eq!(schedule.max_simultaneous_kw, 0.0, "{algorithm:?}");
+        assert_eq!(bought_and_sold_at_once(&schedule), 0.0, "{algorithm:?}");
         let moved: f64 = schedule
             .energy_pu
             .windows(2)
@@ -256,7 +266,7 @@ fn split_losses_make_a_round_trip_return_less_than_it_bought() {
         split.objective_eur
     );
     assert!((split.energy_pu[2] - 0.5).abs() < 1e-7);
-    assert!(split.max_simultaneous_kw < 1e-6);
+    assert_eq!(bought_and_sold_at_once(&split), 0.0);
     // The paper's average η moves η·P both ways, so the same trip returns everything:
     // P⁻ = P⁺ = 22 kW, J = 0.25·22·(0.10 − 0.15) = −0.275 €.
     let average = round_trip([0.10, 0.15], |f| {
@@ -269,6 +279,44 @@ fn split_losses_make_a_round_trip_return_less_than_it_bought() {
     let idle = round_trip([0.10, 0.12], |_| {});
     assert_close(&idle.power_kw, &[0.0, 0.0], "power");
     assert!(idle.objective_eur.abs() < 1e-6);
+}
+
+#[test]
+fn no_interval_buys_and_sells_at_once_even_where_that_would_pay() {
+    // Paid 0.10 €/kWh to consume and 0.10 €/kWh to export: buying P⁺ and selling the 0.81·P⁺
+    // that leaves the energy unchanged would earn 0.019 €/kWh bought, a charger with one set
+    // point cannot do it, and the cell would cycle unseen by the energy path. From e₀ = e_des
+    // with eps = 0 the only schedule left is idle.
+    let paid = round_trip([-0.10, -0.10], |_| {});
+    assert_close(&paid.charge_kw, &[0.0, 0.0], "charge");
+    assert_close(&paid.discharge_kw, &[0.0, 0.0], "discharge");
+    assert!(
+        paid.objective_eur.abs() < 1e-6,
+        "J = {}",
+        paid.objective_eur
+    );
+    // Across intervals a round trip stays: buy while paid to, sell at 0.30 €/kWh.
+    // J = 0.25·(22·(−0.10) − 17.82·0.30) = −1.8865 €.
+    let across = round_trip([-0.10, 0.30], |_| {});
+    assert_close(&across.charge_kw, &[22.0, 0.0], "charge");
+    assert_close(&across.discharge_kw, &[0.0, 17.82], "discharge");
+    assert!(
+        (across.objective_eur + 1.8865).abs() < 1e-6,
+        "J = {}",
+        across.objective_eur
+    );
+    // With the paper's average losses the trip returns what it bought, so it never pays
+    // within an interval and Ω keeps selling: at 0.10 €/kWh paid both ways J is 0.
+    let average = round_trip([-0.10, -0.10], |f| {
+        f.efficiency = Efficiency::Average;
+        f.eta = Some(0.9);
+    });
+    assert_eq!(bought_and_sold_at_once(&average), 0.0);
+    assert!(
+        average.objective_eur.abs() < 1e-6,
+        "J = {}",
+        average.objective_eur
+    );
 }
 
 #[test]

@@ -146,7 +146,7 @@ fn eight_intervals() -> v2g::schedule::feasible::Bounds {
     v2g::schedule::feasible::Bounds {
         steps: 8,
         p_max_kw: 22.0,
-        discharge_max_kw: 22.0,
+        discharge_max_kw: vec![22.0; 8],
         charge_gain: 0.9 * 0.25 / 50.0,
         discharge_gain: 0.25 / (0.9 * 50.0),
         e0: 0.5,
@@ -171,7 +171,7 @@ fn a_rebound_qp_solves_the_new_sessions_problem() {
     // A small battery on a slow charger: data of another scale than the first session's.
     let second = Bounds {
         p_max_kw: 3.7,
-        discharge_max_kw: 3.7,
+        discharge_max_kw: vec![3.7; 8],
         charge_gain: 0.95 * 0.25 / 6.0,
         discharge_gain: 0.25 / (0.95 * 6.0),
         e0: 0.6,
@@ -227,7 +227,7 @@ fn a_rebound_qp_solves_the_new_sessions_problem() {
     };
     assert!(!reused.rebind(&longer, &[]), "another T is another layout");
     let restricted = Bounds {
-        discharge_max_kw: 2.0,
+        discharge_max_kw: vec![2.0; 8],
         ..second
     };
     assert!(

@@ -65,7 +65,6 @@ pub fn run(
             schedule_wear_eur: Option<f64>,
             cycling_degradation_eur: Option<f64>,
             wear_eur_per_kwh: Option<f64>,
-            max_simultaneous_kw: Option<f64>,
             objective_eur: Option<f64>,
             warnings: Vec<String>,
         }
@@ -79,7 +78,6 @@ pub fn run(
                 schedule_wear_eur: r.schedule.as_ref().map(|s| s.schedule_wear_eur),
                 cycling_degradation_eur: r.schedule.as_ref().map(|s| s.cycling_degradation_eur),
                 wear_eur_per_kwh: r.schedule.as_ref().map(|s| s.wear_eur_per_kwh),
-                max_simultaneous_kw: r.schedule.as_ref().map(|s| s.max_simultaneous_kw),
                 objective_eur: r.schedule.as_ref().map(|s| s.objective_eur),
                 warnings: r
                     .schedule

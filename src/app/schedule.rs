@@ -104,14 +104,13 @@ pub fn warn(warnings: &[String], strict: bool) -> Result<()> {
 /// The costs, the wear split and the final energy of a schedule, however it was found.
 fn outcome(s: &Schedule) -> String {
     format!(
-        "ρ = {:.3}: V2G cost {:.4} €, degradation cost {:.4} €, objective {:.4} €\n{}\nfinal energy {:.4} pu, bought and sold at once at most {:.2} kW",
+        "ρ = {:.3}: V2G cost {:.4} €, degradation cost {:.4} €, objective {:.4} €\n{}\nfinal energy {:.4} pu",
         s.rho,
         s.v2g_cost_eur,
         s.degradation_cost_eur,
         s.objective_eur,
         wear_line(s),
         s.energy_pu.last().copied().unwrap_or(f64::NAN),
-        s.max_simultaneous_kw,
     )
 }
 

@@ -22,7 +22,6 @@ fn table(rows: &[&TradeoffRow]) -> PolarsResult<DataFrame> {
         "schedule_wear_eur" => rows.iter().map(|r| r.schedule_wear_eur).collect::<Vec<_>>(),
         "cycling_degradation_eur" => rows.iter().map(|r| r.cycling_degradation_eur).collect::<Vec<_>>(),
         "wear_eur_per_kwh" => rows.iter().map(|r| r.wear_eur_per_kwh).collect::<Vec<_>>(),
-        "max_simultaneous_kw" => rows.iter().map(|r| r.max_simultaneous_kw).collect::<Vec<_>>(),
         "objective_eur" => rows.iter().map(|r| r.objective_eur).collect::<Vec<_>>(),
         "iterations" => rows.iter().map(|r| r.iterations as u32).collect::<Vec<_>>(),
         "converged" => rows.iter().map(|r| r.converged).collect::<Vec<_>>(),

@@ -5,14 +5,26 @@
 //! the paper's average efficiency), eₜ = e₀ + Σ_{j≤t} (k⁺·P⁺ⱼ − k⁻·P⁻ⱼ) (per unit) and
 //!
 //! ```text
-//! P⁺ₜ ≥ 0,  0 ≤ P⁻ₜ ≤ d_max,  P⁺ₜ + P⁻ₜ ≤ p_max,  e_min ≤ eₜ ≤ e_max (t = 1…T),
+//! P⁺ₜ ≥ 0,  0 ≤ P⁻ₜ ≤ d_maxₜ,  P⁺ₜ + P⁻ₜ ≤ p_max,  e_min ≤ eₜ ≤ e_max (t = 1…T),
 //! e_T ∈ [max(e_min, e_des − ε), min(e_max, e_des + ε)].
 //! ```
 //!
-//! with d_max = p_max, or 0 for a car that may not feed the grid (`allow_discharge = false`).
-//! All constraints are linear, so Ω is a polytope and J stays convex over it. The net power
-//! is P⁺ − P⁻; both are non-zero in one interval only where that earns money (see
-//! [`Bounds::max_simultaneous_kw`]).
+//! with d_maxₜ = p_max, or 0 for a car that may not feed the grid (`allow_discharge = false`)
+//! and in the intervals where buying and selling at once would earn money. All constraints
+//! are linear, so Ω is a polytope and J stays convex over it.
+//!
+//! Why no selling where a round trip pays: a charger follows one set point per interval, the
+//! net power P⁺ − P⁻, and buying and selling in the same interval is the polytope's
+//! time-sharing of the two directions, executable only by cycling the cell within the
+//! interval, which the energy path eₜ does not show. A round trip of δ kW bought and
+//! δ·k⁺/k⁻ sold changes no energy and costs dt·δ·(α⁺ₜ − α⁻ₜ·k⁺/k⁻), so it pays only where
+//! α⁺ₜ·k⁻ < α⁻ₜ·k⁺: the export price is negative, and the grid pays more for consumption
+//! than the losses' share of it costs to export. There a schedule that only weighs money
+//! would buy and sell at full power to burn energy in the losses while the cell cycles; with
+//! d_maxₜ = 0 it buys what the cell can store, and selling at a negative export price, which
+//! costs money, is never wanted there. Everywhere else a round trip costs money and wear, so
+//! an optimum has none (ties, e.g. at ρ = 0, are replaced by the one flow,
+//! [`Bounds::without_round_trips`]): every schedule is executable with its net power.
 
 use super::session::Session;
 
@@ -21,8 +33,9 @@ use super::session::Session;
 pub struct Bounds {
     pub steps: usize,
     pub p_max_kw: f64,
-    /// Largest power sold: p_max, or 0 without V2G.
-    pub discharge_max_kw: f64,
+    /// Largest power sold in each interval: p_max, or 0 without V2G and where a round trip
+    /// pays ([`round_trip_pays`]).
+    pub discharge_max_kw: Vec<f64>,
     /// Energy stored per kW bought over one interval (per unit): k⁺.
     pub charge_gain: f64,
     /// Energy taken per kW sold over one interval (per unit): k⁻.
@@ -44,15 +57,32 @@ pub struct Infeasible {
     pub reachable: Option<(f64, f64)>,
 }
 
+/// Whether buying δ kW and selling the δ·k⁺/k⁻ kW that leave the energy unchanged earns
+/// money at the import and export prices (€/kWh): α⁺·k⁻ < α⁻·k⁺.
+pub fn round_trip_pays(import: f64, export: f64, charge_gain: f64, discharge_gain: f64) -> bool {
+    import * discharge_gain < export * charge_gain
+}
+
 impl Bounds {
     pub fn of(session: &Session) -> Self {
         let s = &session.file;
+        let (charge_gain, discharge_gain) = (session.charge_gain(), session.discharge_gain());
+        let discharge_max_kw = session
+            .import_eur_per_kwh
+            .iter()
+            .zip(&session.export_eur_per_kwh)
+            .map(|(&import, &export)| {
+                let sells = s.allow_discharge
+                    && !round_trip_pays(import, export, charge_gain, discharge_gain);
+                if sells { s.p_max_kw } else { 0.0 }
+            })
+            .collect();
         Self {
             steps: session.steps,
             p_max_kw: s.p_max_kw,
-            discharge_max_kw: if s.allow_discharge { s.p_max_kw } else { 0.0 },
-            charge_gain: session.charge_gain(),
-            discharge_gain: session.discharge_gain(),
+            discharge_max_kw,
+            charge_gain,
+            discharge_gain,
             e0: s.e0,
             e_min: s.e_min,
             e_max: s.e_max,
@@ -86,35 +116,21 @@ impl Bounds {
             .collect()
     }
 
-    /// max over t of min(P⁺ₜ, P⁻ₜ): power bought and sold in the same interval, kW. Under
-    /// split losses that burns energy, which only pays when the grid pays for consumption
-    /// (negative import prices) or when average losses make it free.
-    pub fn max_simultaneous_kw(&self, x: &[f64]) -> f64 {
-        let (plus, minus) = self.split(x);
-        plus.iter()
-            .zip(minus)
-            .map(|(p, m)| p.min(*m).max(0.0))
-            .fold(0.0, f64::max)
-    }
-
-    /// x with each interval's simultaneous buying and selling replaced by the one flow of
-    /// the same energy change, wherever that does not raise the interval's cost
-    /// dt·(α⁺ₜ·P⁺ₜ − α⁻ₜ·P⁻ₜ) at the import and export prices `import`, `export` (€/kWh).
-    /// The energies, hence the C-rates, states of charge and θ2, stay the same, so J does
-    /// not rise: at ρ = 0 buying and selling at once is free and the solvers' choice among
-    /// such optima is arbitrary; with negative import prices it can pay and is kept.
-    pub fn without_round_trips(&self, x: &[f64], import: &[f64], export: &[f64]) -> Vec<f64> {
+    /// x with each interval's buying and selling at once replaced by the one flow of the
+    /// same energy change. The energies, hence the C-rates and states of charge, stay the
+    /// same; the window term's charge moved falls, and so does the money wherever Ω lets the
+    /// interval sell (a round trip there costs dt·δ·(α⁺ₜ − α⁻ₜ·k⁺/k⁻) ≥ 0,
+    /// [`round_trip_pays`]), so J does not rise. The solvers may end on such a face of optima
+    /// (at ρ = 0 a round trip costs a model without a window term nothing), and the schedule
+    /// reported buys or sells in each interval, never both.
+    pub fn without_round_trips(&self, x: &[f64]) -> Vec<f64> {
         let (plus, minus) = self.split(x);
         let (mut plus, mut minus) = (plus.to_vec(), minus.to_vec());
         for t in 0..self.steps {
-            if plus[t] <= 0.0 || minus[t] <= 0.0 {
-                continue;
-            }
-            let net =
-                self.net_power_for(self.charge_gain * plus[t] - self.discharge_gain * minus[t]);
-            let (p, m) = (net.max(0.0), (-net).max(0.0));
-            if import[t] * (p - plus[t]) - export[t] * (m - minus[t]) <= 0.0 {
-                (plus[t], minus[t]) = (p, m);
+            if plus[t] > 0.0 && minus[t] > 0.0 {
+                let net =
+                    self.net_power_for(self.charge_gain * plus[t] - self.discharge_gain * minus[t]);
+                (plus[t], minus[t]) = (net.max(0.0), (-net).max(0.0));
             }
         }
         plus.extend(minus);
@@ -151,7 +167,7 @@ impl Bounds {
             worst = worst
                 .max(-plus[t])
                 .max(-minus[t])
-                .max(minus[t] - self.discharge_max_kw)
+                .max(minus[t] - self.discharge_max_kw[t])
                 .max(plus[t] + minus[t] - self.p_max_kw);
             let (lo, hi) = self.energy_bounds(t + 1);
             worst = worst.max(lo - energy[t + 1]).max(energy[t + 1] - hi);
@@ -161,12 +177,10 @@ impl Bounds {
 
     /// Decides whether Ω is empty by propagating the reachable energy interval.
     pub fn check(&self) -> Result<(), Infeasible> {
-        let (up, down) = (
-            self.charge_gain * self.p_max_kw,
-            self.discharge_gain * self.discharge_max_kw,
-        );
+        let up = self.charge_gain * self.p_max_kw;
         let (mut lo, mut hi) = (self.e0, self.e0);
         for t in 1..=self.steps {
+            let down = self.discharge_gain * self.discharge_max_kw[t - 1];
             let (bound_lo, bound_hi) = self.energy_bounds(t);
             let (reach_lo, reach_hi) = (lo - down, hi + up);
             lo = reach_lo.max(bound_lo);
@@ -231,11 +245,11 @@ impl Bounds {
     pub fn uncontrolled(&self, e_des: f64) -> Vec<f64> {
         let mut e = self.e0;
         let net: Vec<f64> = (0..self.steps)
-            .map(|_| {
+            .map(|t| {
                 let p = if e_des >= e {
                     ((e_des - e) / self.charge_gain).min(self.p_max_kw)
                 } else {
-                    -((e - e_des) / self.discharge_gain).min(self.discharge_max_kw)
+                    -((e - e_des) / self.discharge_gain).min(self.discharge_max_kw[t])
                 };
                 e += if p >= 0.0 {
                     self.charge_gain * p
@@ -257,7 +271,7 @@ mod tests {
         Bounds {
             steps: 3,
             p_max_kw: 22.0,
-            discharge_max_kw: 22.0,
+            discharge_max_kw: vec![22.0; 3],
             charge_gain: 0.9 * 0.25 / 50.0,
             discharge_gain: 0.25 / (0.9 * 50.0),
             e0: 0.5,
@@ -269,13 +283,11 @@ mod tests {
     }
 
     #[test]
-    fn round_trips_become_one_flow_of_the_same_energy_unless_they_pay() {
+    fn round_trips_become_one_flow_of_the_same_energy() {
         let b = bounds();
-        // Interval 0 nets a charge, 1 a discharge, 2 pays to consume (import −0.05 €/kWh).
-        let x = vec![10.0, 3.0, 8.0, 4.0, 9.0, 5.0];
-        let import = [0.10, 0.10, -0.05];
-        let export = [0.08, 0.08, 0.02];
-        let y = b.without_round_trips(&x, &import, &export);
+        // Interval 0 nets a charge, 1 a discharge, 2 sells alone.
+        let x = vec![10.0, 3.0, 0.0, 4.0, 9.0, 5.0];
+        let y = b.without_round_trips(&x);
         let (before, after) = (b.energy_steps(&x), b.energy_steps(&y));
         for t in 0..3 {
             assert!(
@@ -291,13 +303,36 @@ mod tests {
             y[1] == 0.0 && y[4] > 0.0,
             "net discharging keeps only P⁻: {y:?}"
         );
-        assert_eq!((y[2], y[5]), (8.0, 5.0), "a paying round trip stays");
+        assert_eq!((y[2], y[5]), (0.0, 5.0), "a single flow stays");
+        // At prices where Ω lets every interval sell, no replacement costs more.
+        let (import, export) = ([0.10, 0.10, 0.05], [0.08, 0.08, -0.01]);
         let cost = |x: &[f64], t: usize| import[t] * x[t] - export[t] * x[3 + t];
         for t in 0..3 {
+            assert!(!round_trip_pays(
+                import[t],
+                export[t],
+                b.charge_gain,
+                b.discharge_gain
+            ));
             assert!(
                 cost(&y, t) <= cost(&x, t) + 1e-15,
                 "interval {t} costs more"
             );
         }
+    }
+
+    #[test]
+    fn a_round_trip_pays_only_where_consumption_is_paid_beyond_the_losses() {
+        let b = bounds();
+        let pays =
+            |import, export| round_trip_pays(import, export, b.charge_gain, b.discharge_gain);
+        // k⁺/k⁻ = 0.81: a kWh bought returns 0.81 kWh sold.
+        assert!(!pays(0.10, 0.08), "positive prices");
+        assert!(!pays(0.05, -0.01), "exporting costs, but so does buying");
+        assert!(pays(-0.05, -0.02), "0.05 earned, 0.81·0.02 paid");
+        assert!(pays(-0.041, -0.05), "0.041 earned, 0.0405 paid");
+        assert!(!pays(-0.04, -0.05), "0.04 earned, 0.0405 paid");
+        // Without losses a round trip never pays (import ≥ export).
+        assert!(!round_trip_pays(-0.05, -0.05, 0.01, 0.01));
     }
 }

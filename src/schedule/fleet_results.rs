@@ -58,7 +58,6 @@ pub fn results_frame(results: &[FleetResult], totals: Option<&Totals>) -> Polars
     let mut wear = pick(&|s| s.schedule_wear_eur);
     let mut cycling = pick(&|s| s.cycling_degradation_eur);
     let mut wear_per_kwh = pick(&|s| s.wear_eur_per_kwh);
-    let mut simultaneous = pick(&|s| s.max_simultaneous_kw);
     let mut warnings: Vec<String> = results
         .iter()
         .map(|r| {
@@ -87,7 +86,6 @@ pub fn results_frame(results: &[FleetResult], totals: Option<&Totals>) -> Polars
         objective.push(Some(totals.objective_eur));
         for column in [
             &mut wear_per_kwh,
-            &mut simultaneous,
             &mut final_energy,
             &mut iterations,
             &mut solve_ms,
@@ -106,7 +104,6 @@ pub fn results_frame(results: &[FleetResult], totals: Option<&Totals>) -> Polars
         "schedule_wear_eur" => wear,
         "cycling_degradation_eur" => cycling,
         "wear_eur_per_kwh" => wear_per_kwh,
-        "max_simultaneous_kw" => simultaneous,
         "objective_eur" => objective,
         "final_energy_pu" => final_energy,
         "iterations" => iterations,

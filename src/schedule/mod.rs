@@ -75,10 +75,6 @@ pub struct Schedule {
     pub charge_kw: Vec<f64>,
     /// Power sold, P⁻ₜ ≥ 0 (kW).
     pub discharge_kw: Vec<f64>,
-    /// maxₜ min(P⁺ₜ, P⁻ₜ): buying and selling in one interval (kW); non-zero only where
-    /// that earns money, i.e. at negative import prices (or under average losses, where it
-    /// costs nothing).
-    pub max_simultaneous_kw: f64,
     /// e₀ … e_T, per unit.
     pub energy_pu: Vec<f64>,
     /// Relative capacity fade of each interval by the rate terms (fraction of Q₀).
@@ -192,11 +188,9 @@ impl Prepared<'_> {
         }
     }
 
-    /// [`Bounds::without_round_trips`] at the session's prices.
+    /// [`Bounds::without_round_trips`].
     pub fn without_round_trips(&self, x: &[f64]) -> Vec<f64> {
-        let session = &self.session;
-        self.bounds
-            .without_round_trips(x, &session.import_eur_per_kwh, &session.export_eur_per_kwh)
+        self.bounds.without_round_trips(x)
     }
 }
 
@@ -374,7 +368,6 @@ pub fn describe(prepared: &Prepared, x: Vec<f64>) -> Schedule {
         power_kw: bounds.net_power(&x),
         charge_kw: charge.to_vec(),
         discharge_kw: discharge.to_vec(),
-        max_simultaneous_kw: bounds.max_simultaneous_kw(&x),
         import_eur_per_kwh: session.import_eur_per_kwh.clone(),
         export_eur_per_kwh: session.export_eur_per_kwh.clone(),
         fade,

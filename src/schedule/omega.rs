@@ -3,14 +3,15 @@
 
 use super::feasible::Bounds;
 
-/// Bound rows of Ω per interval (NonnegativeCone): five, plus P⁻ ≤ d_max when discharging
-/// is restricted below p_max.
+/// Bound rows of Ω per interval (NonnegativeCone): five, plus P⁻ₜ ≤ d_maxₜ when discharging
+/// is restricted below p_max in any interval.
 pub fn bound_rows(bounds: &Bounds) -> usize {
-    if bounds.discharge_max_kw < bounds.p_max_kw {
-        6
-    } else {
-        5
-    }
+    if restricted(bounds) { 6 } else { 5 }
+}
+
+/// Whether some interval sells less than p_max.
+fn restricted(bounds: &Bounds) -> bool {
+    bounds.discharge_max_kw.iter().any(|&d| d < bounds.p_max_kw)
 }
 
 /// Where P⁺ₜ, P⁻ₜ and eₜ (0-based t) sit among the variables: x = (P⁺, P⁻, e, …).
@@ -89,18 +90,19 @@ impl Rows {
         }
     }
 
-    /// −P⁺ₜ ≤ 0, −P⁻ₜ ≤ 0, (P⁻ₜ ≤ d_max,) P⁺ₜ + P⁻ₜ ≤ p_max, eₜ ≤ hiₜ, −eₜ ≤ −loₜ:
+    /// −P⁺ₜ ≤ 0, −P⁻ₜ ≤ 0, (P⁻ₜ ≤ d_maxₜ,) P⁺ₜ + P⁻ₜ ≤ p_max, eₜ ≤ hiₜ, −eₜ ≤ −loₜ:
     /// [`bound_rows`]·T rows for a NonnegativeCone.
     pub fn bounds(&mut self, bounds: &Bounds, columns: &Columns) {
-        // P⁻ ≤ d_max follows from P⁺ ≥ 0 and P⁺ + P⁻ ≤ p_max unless d_max < p_max.
-        let restricted = bounds.discharge_max_kw < bounds.p_max_kw;
+        // P⁻ ≤ d_max follows from P⁺ ≥ 0 and P⁺ + P⁻ ≤ p_max unless d_max < p_max; the row
+        // is on every interval or none, so that sessions of one length share one layout.
+        let restricted = restricted(bounds);
         for t in 0..bounds.steps {
             let (lo, hi) = bounds.energy_bounds(t + 1);
             let (plus, minus, e) = (columns.plus(t), columns.minus(t), columns.energy(t));
             self.push(&[(plus, -1.0)], 0.0);
             self.push(&[(minus, -1.0)], 0.0);
             if restricted {
-                self.push(&[(minus, 1.0)], bounds.discharge_max_kw);
+                self.push(&[(minus, 1.0)], bounds.discharge_max_kw[t]);
             }
             self.push(&[(plus, 1.0), (minus, 1.0)], bounds.p_max_kw);
             self.push(&[(e, 1.0)], hi);

@@ -21,7 +21,6 @@ pub struct TradeoffRow {
     /// θ2's cycling part ([`Schedule::cycling_degradation_eur`]).
     pub cycling_degradation_eur: f64,
     pub wear_eur_per_kwh: f64,
-    pub max_simultaneous_kw: f64,
     /// J at the row's ρ (curve) or at the session's ρ (references).
     pub objective_eur: f64,
     pub iterations: usize,
@@ -40,7 +39,6 @@ impl TradeoffRow {
             schedule_wear_eur: s.schedule_wear_eur,
             cycling_degradation_eur: s.cycling_degradation_eur,
             wear_eur_per_kwh: s.wear_eur_per_kwh,
-            max_simultaneous_kw: s.max_simultaneous_kw,
             objective_eur: s.objective_eur,
             iterations: s.iterations,
             converged: s.converged,
