@@ -93,8 +93,9 @@ impl Rows {
     /// −P⁺ₜ ≤ 0, −P⁻ₜ ≤ 0, (P⁻ₜ ≤ d_maxₜ,) P⁺ₜ + P⁻ₜ ≤ p_max, eₜ ≤ hiₜ, −eₜ ≤ −loₜ:
     /// [`bound_rows`]·T rows for a NonnegativeCone.
     pub fn bounds(&mut self, bounds: &Bounds, columns: &Columns) {
-        // P⁻ ≤ d_max follows from P⁺ ≥ 0 and P⁺ + P⁻ ≤ p_max unless d_max < p_max; the row
-        // is on every interval or none, so that sessions of one length share one layout.
+        // P⁻ ≤ d_max follows from P⁺ ≥ 0 and P⁺ + P⁻ ≤ p_max unless d_max < p_max. The row
+        // is on every interval or on none, so that every restricted session of one length
+        // has one layout, which a reused QP can rebind to whichever intervals it restricts.
         let restricted = restricted(bounds);
         for t in 0..bounds.steps {
             let (lo, hi) = bounds.energy_bounds(t + 1);
