@@ -305,6 +305,17 @@ fn no_interval_buys_and_sells_at_once_even_where_that_would_pay() {
         "J = {}",
         across.objective_eur
     );
+    // A car above its target must sell where a round trip pays: from 0.7 to 0.5 pu both
+    // intervals sell (at most 0.122 pu each), 0.2 pu = 36 kW·intervals at 0.10 €/kWh of
+    // export cost, J = 0.25·36·0.10 = 0.9 €, and still no interval buys as well.
+    let must_sell = round_trip([-0.10, -0.10], |f| f.e0 = 0.7);
+    assert_close(&must_sell.charge_kw, &[0.0, 0.0], "charge");
+    assert!((must_sell.energy_pu[2] - 0.5).abs() < 1e-7);
+    assert!(
+        (must_sell.objective_eur - 0.9).abs() < 1e-6,
+        "J = {}",
+        must_sell.objective_eur
+    );
     // With the paper's average losses the trip returns what it bought, so it never pays
     // within an interval and Ω keeps selling: at 0.10 €/kWh paid both ways J is 0.
     let average = round_trip([-0.10, -0.10], |f| {

@@ -24,7 +24,9 @@
 //! d_maxₜ = 0 it buys what the cell can store, and selling at a negative export price, which
 //! costs money, is never wanted there. Everywhere else a round trip costs money and wear, so
 //! an optimum has none (ties, e.g. at ρ = 0, are replaced by the one flow,
-//! [`Bounds::without_round_trips`]): every schedule is executable with its net power.
+//! [`Bounds::without_round_trips`]): every schedule is executable with its net power. Only
+//! a car that must sell where a round trip pays to reach its target (above it through a
+//! stretch of such prices) keeps selling there; a round trip left is then replaced too.
 
 use super::session::Session;
 
@@ -64,23 +66,17 @@ pub fn round_trip_pays(import: f64, export: f64, charge_gain: f64, discharge_gai
 }
 
 impl Bounds {
+    /// Ω of a session: no selling where a round trip pays, unless the target can then not be
+    /// reached (a car above its target through a stretch of such prices); then every
+    /// interval may sell, as the car must.
     pub fn of(session: &Session) -> Self {
         let s = &session.file;
         let (charge_gain, discharge_gain) = (session.charge_gain(), session.discharge_gain());
-        let discharge_max_kw = session
-            .import_eur_per_kwh
-            .iter()
-            .zip(&session.export_eur_per_kwh)
-            .map(|(&import, &export)| {
-                let sells = s.allow_discharge
-                    && !round_trip_pays(import, export, charge_gain, discharge_gain);
-                if sells { s.p_max_kw } else { 0.0 }
-            })
-            .collect();
-        Self {
+        let d_max = if s.allow_discharge { s.p_max_kw } else { 0.0 };
+        let open = Self {
             steps: session.steps,
             p_max_kw: s.p_max_kw,
-            discharge_max_kw,
+            discharge_max_kw: vec![d_max; session.steps],
             charge_gain,
             discharge_gain,
             e0: s.e0,
@@ -88,6 +84,27 @@ impl Bounds {
             e_max: s.e_max,
             final_lo: s.e_min.max(s.e_des - s.eps),
             final_hi: s.e_max.min(s.e_des + s.eps),
+        };
+        let restricted = Self {
+            discharge_max_kw: session
+                .import_eur_per_kwh
+                .iter()
+                .zip(&session.export_eur_per_kwh)
+                .map(|(&import, &export)| {
+                    if round_trip_pays(import, export, charge_gain, discharge_gain) {
+                        0.0
+                    } else {
+                        d_max
+                    }
+                })
+                .collect(),
+            ..open.clone()
+        };
+        // The open Ω's emptiness, if it is empty, is the one to report.
+        if restricted.check().is_ok() {
+            restricted
+        } else {
+            open
         }
     }
 
@@ -118,10 +135,11 @@ impl Bounds {
 
     /// x with each interval's buying and selling at once replaced by the one flow of the
     /// same energy change. The energies, hence the C-rates and states of charge, stay the
-    /// same; the window term's charge moved falls, and so does the money wherever Ω lets the
-    /// interval sell (a round trip there costs dt·δ·(α⁺ₜ − α⁻ₜ·k⁺/k⁻) ≥ 0,
-    /// [`round_trip_pays`]), so J does not rise. The solvers may end on such a face of optima
-    /// (at ρ = 0 a round trip costs a model without a window term nothing), and the schedule
+    /// same; the window term's charge moved falls, and so does the money wherever a round
+    /// trip does not pay (it costs dt·δ·(α⁺ₜ − α⁻ₜ·k⁺/k⁻) ≥ 0 there, [`round_trip_pays`]), so
+    /// J does not rise. The solvers may end on such a face of optima (at ρ = 0 a round trip
+    /// costs a model without a window term nothing). Where it pays, which only the open Ω of
+    /// [`Bounds::of`] allows, the one flow gives up what the round trip earned. The schedule
     /// reported buys or sells in each interval, never both.
     pub fn without_round_trips(&self, x: &[f64]) -> Vec<f64> {
         let (plus, minus) = self.split(x);
