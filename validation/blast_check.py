@@ -171,6 +171,12 @@ def v2g_fade(binary, checkpoint, session_text, rho):
         if out.returncode != 0:
             sys.exit(f"v2g schedule failed on this session:\n{session_text}\n{out.stderr.strip()}")
         report = json.loads(out.stdout)
+    # The replay sees energy_pu only: a round trip within an interval would cycle the cell
+    # unseen (v2g schedules none; this guards the check against a binary that does).
+    both = max(min(p, m) for p, m in zip(report["charge_kw"], report["discharge_kw"]))
+    if both > 1e-9:
+        sys.exit(f"v2g bought and sold {both:.3g} kW at once in an interval of this session, "
+                 f"cycling the cell where energy_pu shows nothing:\n{session_text}")
     return report
 
 
