@@ -234,6 +234,35 @@ fn a_rebound_qp_solves_the_new_sessions_problem() {
         !reused.rebind(&restricted, &[]),
         "a discharge limit below p_max adds a row per interval"
     );
+    // Sessions restricted in other intervals (no selling where a round trip pays) share
+    // one layout: a QP built for one solves the other exactly as one built for it.
+    let mut built_restricted =
+        OmegaQp::new(&restricted, identity(), &q_second, &[], 1e-12).unwrap();
+    let elsewhere = Bounds {
+        discharge_max_kw: [0.0, 0.0, 3.7, 3.7, 3.7, 3.7, 0.0, 3.7].to_vec(),
+        ..restricted.clone()
+    };
+    assert!(built_restricted.rebind(&elsewhere, &[]));
+    let rebound = built_restricted.solve(None, &q_second).unwrap().point;
+    let fresh = OmegaQp::new(&elsewhere, identity(), &q_second, &[], 1e-12)
+        .unwrap()
+        .solve(None, &q_second)
+        .unwrap()
+        .point;
+    assert_eq!(
+        rebound, fresh,
+        "rebound vs built for the other restrictions"
+    );
+    let sells = |x: &[f64], t: usize| x[elsewhere.steps + t];
+    assert!(
+        [0, 1, 6].iter().any(|&t| sells(&after, t) > 0.1),
+        "unrestricted, the objective sells in those intervals: {after:?}"
+    );
+    assert!(
+        elsewhere.violation(&rebound) <= 1e-8
+            && [0, 1, 6].iter().all(|&t| sells(&rebound, t) <= 1e-8),
+        "no selling where the session forbids it: {rebound:?}"
+    );
 }
 
 /// A QP that tries the previous solution's active set (`OmegaQp::trying_active_sets`, the
