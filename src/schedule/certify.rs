@@ -65,7 +65,10 @@ pub fn solve(
         return Ok(report);
     }
     let certified = conic::solve(scheduler.model, session)?;
-    let mut exact = describe(&prepared, prepared.without_round_trips(&certified.schedule));
+    let mut exact = describe(
+        &prepared,
+        prepared.bounds.without_round_trips(&certified.schedule),
+    );
     scheduler.recycle(prepared);
     exact.iterations = certified.iterations as usize;
     exact.converged = certified.status == SolverStatus::Solved;

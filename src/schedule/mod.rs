@@ -187,11 +187,6 @@ impl Prepared<'_> {
             Method::Fista { .. } => None,
         }
     }
-
-    /// [`Bounds::without_round_trips`].
-    pub fn without_round_trips(&self, x: &[f64]) -> Vec<f64> {
-        self.bounds.without_round_trips(x)
-    }
 }
 
 impl<'a> Scheduler<'a> {
@@ -320,7 +315,7 @@ impl<'a> Scheduler<'a> {
             .iter()
             .map(|p| if p.abs() < 1e-9 { 0.0 } else { *p })
             .collect();
-        let mut schedule = describe(prepared, prepared.without_round_trips(&x));
+        let mut schedule = describe(prepared, prepared.bounds.without_round_trips(&x));
         schedule.algorithm = self.algorithm;
         schedule.iterations = result.iterations;
         schedule.converged = result.converged;
