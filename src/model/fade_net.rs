@@ -96,6 +96,7 @@ use super::floor::{FLOOR_SOFTNESS, hinge as hinge_at};
 use super::normalization::FloorRate;
 use super::picnn::{Picnn, PicnnConfig};
 use super::precision::in_f64;
+use super::rows::over_rows;
 use super::scale::{AdditiveScale, TermSpec, Trend, additive_scale};
 use super::weights::{DepthWeights, FadeWeights};
 
@@ -304,7 +305,8 @@ impl FadeNet {
                 theta.val()
             };
             let kappa = softplus(theta, 1.0).reshape([1, 1]);
-            log_calendar = log_calendar + input.soc.clone() * kappa;
+            let rows = input.soc.dims()[0];
+            log_calendar = log_calendar + input.soc.clone() * over_rows(kappa, rows);
         }
         let calendar = log_calendar.exp();
         // Both directions of every distinct C-rate in one pass: [c; mirror of c] ([2n, 1]).
@@ -321,14 +323,15 @@ impl FadeNet {
         let a = softplus(self.throughput.val(), 1.0).reshape([1, 1]);
         let delta = THROUGHPUT_SMOOTHING;
         let hinge = (rates.c_raw.clone().powi_scalar(2) + delta * delta).sqrt() - delta;
-        let mut shape = even - f0.clone() + hinge.clone() * a.clone();
+        let mut shape =
+            even - over_rows(f0.clone(), n) + hinge.clone() * over_rows(a.clone(), n);
         if let Some(floor) = input.floor {
             // u(c₀) from the same network, then smax_τ(u, k·h) ([`super::floor`]).
             let at = |y: f64| self.cycling.forward(one.clone(), one.clone() * y);
             let h0 = hinge_at(floor.c_rate);
             let u0 = (at(floor.y) + at(2.0 * input.c_zero - floor.y)) * 0.5 - f0 + a * h0;
-            let chord = hinge * (u0.clone() / h0);
-            let tau = u0 * FLOOR_SOFTNESS;
+            let chord = hinge * over_rows(u0.clone() / h0, n);
+            let tau = over_rows(u0 * FLOOR_SOFTNESS, n);
             let gap = (shape.clone() - chord.clone()).abs();
             let soft = (gap.clone().neg() / tau.clone()).exp().log1p() - std::f64::consts::LN_2;
             shape = (shape + chord + gap) * 0.5 + soft * tau;
@@ -352,6 +355,7 @@ impl FadeNet {
         moved: Tensor<2>,
     ) -> Option<Tensor<2>> {
         let theta = self.depth.as_ref()?.val();
+        let windows = depth.dims()[0];
         let beta = (theta.clone().narrow(0, 0, 1).exp() * DEPTH_HOURS).reshape([1, 1]);
         let mut law = theta.narrow(0, 1, 2);
         if self.depth_law_held {
@@ -360,10 +364,11 @@ impl FadeNet {
         let gamma = (softplus(law.clone().narrow(0, 0, 1), 1.0) + 1.0).reshape([1, 1]);
         let kappa = law.narrow(0, 1, 1).exp().reshape([1, 1]);
         let eps = DEPTH_SMOOTHING;
-        let u = moved + depth * kappa + eps;
+        let u = moved + depth * over_rows(kappa, windows) + eps;
         // (u + ε)^γ − ε^γ as exp(γ·ln(u + ε)) − exp(γ·ln ε): differentiable in γ.
-        let swing = (u.log() * gamma.clone()).exp() - (gamma * eps.ln()).exp();
-        Some(self.cycling_scale.log_scale(x).exp() * swing * beta)
+        let swing = (u.log() * over_rows(gamma.clone(), windows)).exp()
+            - over_rows((gamma * eps.ln()).exp(), windows);
+        Some(self.cycling_scale.log_scale(x).exp() * swing * over_rows(beta, windows))
     }
 
     /// Projects every W⁽ᶻ⁾ of the cycling PICNN onto the non-negative orthant.

@@ -5,6 +5,8 @@ use burn::nn::{Linear, LinearConfig};
 use burn::tensor::activation::{softplus, tanh};
 use burn::tensor::{Device, Tensor};
 
+use super::rows::over_rows;
+
 /// tanh hidden layers over (x, y) and a softplus output (a fade rate is never negative).
 #[derive(Module, Debug)]
 pub struct Mlp {
@@ -30,10 +32,17 @@ impl Mlp {
     /// - input: `[batch, n_in]` (every input, normalised as for the PICNN)
     /// - output: `[batch, width of the last layer]`, ≥ 0
     pub fn forward(&self, input: Tensor<2>) -> Tensor<2> {
+        let batch = input.dims()[0];
         let mut h = input;
         let last = self.layers.len() - 1;
         for (i, layer) in self.layers.iter().enumerate() {
-            h = layer.forward(h);
+            // W·h + b with the bias repeated as an outer product ([`over_rows`]), whose
+            // gradient is one matrix product, where `Linear::forward`'s broadcast is not.
+            h = h.matmul(layer.weight.val());
+            if let Some(bias) = &layer.bias {
+                let width = bias.dims()[0];
+                h = h + over_rows(bias.val().reshape([1, width]), batch);
+            }
             h = if i == last { softplus(h, 1.0) } else { tanh(h) };
         }
         h

@@ -12,6 +12,7 @@ pub mod normalization;
 pub mod picnn;
 pub mod power_laws;
 pub mod precision;
+pub mod rows;
 pub mod rate_query;
 pub mod scale;
 pub mod test_replay;

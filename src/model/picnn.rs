@@ -20,6 +20,7 @@ use burn::tensor::activation::{relu, softplus, tanh};
 use burn::tensor::{Device, Tensor};
 
 use super::fade::{TensorReadError, values};
+use super::rows::over_rows;
 use super::weights::{Dense, LayerWeights, PicnnWeights};
 
 /// Number of convex inputs y of one PICNN.
@@ -111,13 +112,16 @@ impl Picnn {
     /// - y: `[batch, 1]` normalised convex input
     /// - output: `[batch, width of the last layer]`, ≥ 0 and convex in y
     pub fn forward(&self, x: Tensor<2>, y: Tensor<2>) -> Tensor<2> {
+        let batch = y.dims()[0];
         let mut u = x;
         let mut z: Option<Tensor<2>> = None;
         for (i, layer) in self.layers.iter().enumerate() {
-            let y_gate = layer.y_gate.forward(u.clone());
-            let mut pre = layer.y.forward(y.clone() * y_gate) + layer.u.forward(u.clone());
+            let y_gate = over_rows(layer.y_gate.forward(u.clone()), batch);
+            let mut pre = layer.y.forward(y.clone() * y_gate)
+                + over_rows(layer.u.forward(u.clone()), batch);
             if let (Some(z_prev), Some(gate), Some(wz)) = (z, &layer.gate, &layer.z) {
-                pre = pre + wz.forward(z_prev * relu(gate.forward(u.clone())));
+                let gate = over_rows(relu(gate.forward(u.clone())), batch);
+                pre = pre + wz.forward(z_prev * gate);
             }
             z = Some(softplus(pre, 1.0));
             if let Some(step) = self.x_path.get(i) {

@@ -19,6 +19,7 @@ use burn::tensor::{Device, Int, Tensor, TensorData};
 use serde::{Deserialize, Serialize};
 
 use super::fade::{TensorReadError, scalar, values};
+use super::rows::over_rows;
 
 /// How a term reads its input.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -141,7 +142,7 @@ impl AdditiveScale {
     /// - output: `[batch, 1]`, log A(x)
     pub fn log_scale(&self, x: Tensor<2>) -> Tensor<2> {
         let [batch, _] = x.dims();
-        let mut log = self.out_bias.val().reshape([1, 1]).expand([batch, 1]);
+        let mut log = over_rows(self.out_bias.val().reshape([1, 1]), batch);
         if let Some(tanh) = &self.tanh {
             log = log + tanh.forward(x.clone());
         }

@@ -100,9 +100,9 @@ pub fn train<N: RateNet>(
         settings.inputs,
     );
     let device = crate::device::cpu_autodiff(settings.seed);
-    let train_targets = FadeTargets::new(train, &norm, &device);
+    let train_targets = FadeTargets::new(train, &norm, &device)?;
     let inference = device.clone().without_autodiff();
-    let validation_targets = FadeTargets::new(validation, &norm, &inference);
+    let validation_targets = FadeTargets::new(validation, &norm, &inference)?;
     let gamma = if settings.epochs > 1 {
         settings.lr_decay.powf(1.0 / (settings.epochs - 1) as f64)
     } else {
