@@ -231,7 +231,7 @@ fn one_cycle_a_day_and_a_charge_only_day() -> v2g::data::windows::WindowTable {
 }
 
 #[test]
-fn the_shipped_training_configurations_are_valid_and_the_cell_tests_one_holds_its_tests_laws() {
+fn the_shipped_training_configurations_are_valid_and_the_default_holds_its_tests_laws() {
     let configs = common::repo().join("configs");
     let mut checked = 0;
     for entry in std::fs::read_dir(&configs).unwrap() {
@@ -242,7 +242,7 @@ fn the_shipped_training_configurations_are_valid_and_the_cell_tests_one_holds_it
         }
         let config = v2g::config::TrainConfig::load(&path).unwrap_or_else(|e| panic!("{e}"));
         // The tables' paths are relative to the repository root, where cargo runs tests.
-        // The cell-tests configuration fits κ to its training windows: a stand-in for them.
+        // The default configuration fits κ to its training windows: a stand-in for them.
         let days = one_cycle_a_day_and_a_charge_only_day();
         let v2g::training::cell_tests::LawsOfTests {
             config: resolved,
@@ -251,12 +251,8 @@ fn the_shipped_training_configurations_are_valid_and_the_cell_tests_one_holds_it
         } = v2g::training::cell_tests::fit_tables(&config)
             .and_then(|tables| tables.hold(&[&days]))
             .unwrap_or_else(|e| panic!("{name}: {e}"));
-        assert_eq!(
-            depth_weight_fit.is_some(),
-            name == "picnn-cell-tests.toml",
-            "{name}"
-        );
-        if name == "picnn-cell-tests.toml" {
+        assert_eq!(depth_weight_fit.is_some(), name == "picnn.toml", "{name}");
+        if name == "picnn.toml" {
             let keys: Vec<&str> = held.iter().map(|l| l.key.as_str()).collect();
             assert_eq!(
                 keys,

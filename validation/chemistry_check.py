@@ -4,14 +4,14 @@ chemistries was measured.
 1. Writes four simulated EV-usage cells of the cell model with `make_ev_cell.py`, in
    sim-ev-a…d's climates and V2G hours (base 15 / 15 / 25 / 25 °C, 0 / 4 / 2 / 6 V2G hours
    per workday), seeds seed + 1 … seed + 4.
-2. Trains `configs/picnn.toml` on a, b and d (validated on c) with only the paths changed.
+2. Trains `configs/picnn-capacities.toml` on a, b and d (validated on c) with only the paths changed.
    With `--laws` it first writes the cell model's storage and cycle tests
    (`storage_fit.py --csv`, `cycle_fit.py --csv`) and names them in `[laws]`, so training
    holds the laws they fit (`--laws storage`: the storage tests only, for a class whose cycle
    tests training refuses); `--depth-weight κ` adds `depth` to the inputs, so the cycle tests
-   also set the window term's depth law (800 epochs, as `configs/picnn-cell-tests.toml`);
+   also set the window term's depth law (800 epochs, as `configs/picnn.toml`);
    `--depth-weight windows` leaves κ to training, which fits it to the cycle tests' law over
-   the training cells' windows (as `configs/picnn-cell-tests.toml` does); `--depth-weight fit`
+   the training cells' windows (as `configs/picnn.toml` does); `--depth-weight fit`
    takes κ from `window_fit.py`'s window fit of the class (from the generator itself).
 3. Replays the tests through the model with `storage-law` / `cycle-law --checkpoint` (with
    `--laws`), and runs `blast_check.py --model CLASS` on the named cases and on `--random N`.
@@ -50,18 +50,18 @@ def run(args, **kwargs):
 
 
 def config_text(out, laws, depth_weight, train_seed):
-    """configs/picnn.toml for the cells in `out`, with `[laws]` when asked."""
-    with open(os.path.join(REPO, "configs/picnn.toml")) as f:
+    """configs/picnn-capacities.toml for the cells in `out`, with `[laws]` when asked."""
+    with open(os.path.join(REPO, "configs/picnn-capacities.toml")) as f:
         text = f.read()
     if train_seed is not None:
         if "\nseed = 7\n" not in text:
-            sys.exit("configs/picnn.toml no longer sets `seed = 7`: update chemistry_check.py's --train-seed")
+            sys.exit("configs/picnn-capacities.toml no longer sets `seed = 7`: update chemistry_check.py's --train-seed")
         text = text.replace("\nseed = 7\n", f"\nseed = {train_seed}\n")
         text = text.replace("(seeds 7, 8, 9)", f"(seeds {train_seed}, {train_seed + 1}, {train_seed + 2})")
     for letter, _, _ in CELLS:
         text = text.replace(f'"data/cells/sim-ev-{letter}.mat"', f'"{out}/cell-{letter}.mat"')
     text = text.replace('"data/processed"', f'"{out}/processed"')
-    text = text.replace('"checkpoints/picnn"', f'"{out}/checkpoint"')
+    text = text.replace('"checkpoints/picnn-capacities"', f'"{out}/checkpoint"')
     if depth_weight is not None:
         text = text.replace('"soc", "c_rate"]', '"soc", "depth", "c_rate"]')
         text = text.replace("epochs = 400", "epochs = 800")
@@ -102,7 +102,7 @@ def main():
                              "and this κ ('windows': fitted by training to the tests' law over the "
                              "training cells' windows; 'fit': window_fit.py's κ of the class)")
     parser.add_argument("--train-seed", type=int, default=None, metavar="N",
-                        help="training's [training] seed (default: picnn.toml's 7; its race starts N … N + 2)")
+                        help="training's [training] seed (default: picnn-capacities.toml's 7; its race starts N … N + 2)")
     parser.add_argument("--random", type=int, default=30, metavar="N",
                         help="random cases of blast_check.py (0: the named cases only)")
     parser.add_argument("--binary", default="target/release/v2g")

@@ -323,8 +323,7 @@ impl FadeNet {
         let a = softplus(self.throughput.val(), 1.0).reshape([1, 1]);
         let delta = THROUGHPUT_SMOOTHING;
         let hinge = (rates.c_raw.clone().powi_scalar(2) + delta * delta).sqrt() - delta;
-        let mut shape =
-            even - over_rows(f0.clone(), n) + hinge.clone() * over_rows(a.clone(), n);
+        let mut shape = even - over_rows(f0.clone(), n) + hinge.clone() * over_rows(a.clone(), n);
         if let Some(floor) = input.floor {
             // u(c₀) from the same network, then smax_τ(u, k·h) ([`super::floor`]).
             let at = |y: f64| self.cycling.forward(one.clone(), one.clone() * y);

@@ -117,8 +117,8 @@ impl Picnn {
         let mut z: Option<Tensor<2>> = None;
         for (i, layer) in self.layers.iter().enumerate() {
             let y_gate = over_rows(layer.y_gate.forward(u.clone()), batch);
-            let mut pre = layer.y.forward(y.clone() * y_gate)
-                + over_rows(layer.u.forward(u.clone()), batch);
+            let mut pre =
+                layer.y.forward(y.clone() * y_gate) + over_rows(layer.u.forward(u.clone()), batch);
             if let (Some(z_prev), Some(gate), Some(wz)) = (z, &layer.gate, &layer.z) {
                 let gate = over_rows(relu(gate.forward(u.clone())), batch);
                 pre = pre + wz.forward(z_prev * gate);

@@ -68,7 +68,12 @@ impl FadeTargets {
             let n_intervals = cell.curve.references.len() - 1;
             let name = &cell.summary.name;
             row_blocks.push(Block::of(&cell.usage.interval, n_intervals, name, "usage")?);
-            window_blocks.push(Block::of(&cell.windows.interval, n_intervals, name, "windows")?);
+            window_blocks.push(Block::of(
+                &cell.windows.interval,
+                n_intervals,
+                name,
+                "windows",
+            )?);
             conditions.extend(&row_conditions(cell));
             windows.extend(&window_conditions(cell));
             depth.extend_from_slice(&cell.windows.depth);
