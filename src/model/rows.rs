@@ -19,15 +19,16 @@ pub fn over_rows(p: Tensor<2>, n: usize) -> Tensor<2> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::fade::values;
     use burn::tensor::TensorData;
 
     #[test]
     fn a_row_is_repeated_over_the_batch_and_a_batch_is_kept() {
         let device = crate::device::cpu();
         let p = Tensor::<2>::from_data(TensorData::new(vec![1.5f32, -2.0], [1, 2]), &device);
-        let repeated = over_rows(p.clone(), 3).into_data().to_vec::<f32>().unwrap();
+        let repeated = values(over_rows(p.clone(), 3)).unwrap();
         assert_eq!(repeated, vec![1.5, -2.0, 1.5, -2.0, 1.5, -2.0]);
-        let batch = over_rows(p, 1).into_data().to_vec::<f32>().unwrap();
+        let batch = values(over_rows(p, 1)).unwrap();
         assert_eq!(batch, vec![1.5, -2.0]);
     }
 
@@ -41,7 +42,7 @@ mod tests {
             &device,
         );
         let grads = (over_rows(p.clone(), 3) * g).sum().backward();
-        let grad = p.grad(&grads).unwrap().into_data().to_vec::<f32>().unwrap();
+        let grad = values(p.grad(&grads).unwrap()).unwrap();
         assert_eq!(grad, vec![9.0, 12.0]);
     }
 }
