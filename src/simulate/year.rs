@@ -10,6 +10,11 @@
 //!    model predicts for the session, the driving and the unplugged hours. The next day's
 //!    capacity is state of health × nominal capacity.
 //!
+//! A model with a window term prices each day as one 24-h window, as its training cells'
+//! days were: the drive down and the session's path together set the day's depth and charge
+//! moved. The session's schedule is priced (and optimised) on its own window; what the day's
+//! window adds to it, the depth the drive takes, is the driving's.
+//!
 //! A session whose target cannot be reached is scheduled to the closest reachable target
 //! (and, when the car arrives below e_min, with e_min lowered to its arrival energy),
 //! flagged and counted; it never stops the year.
@@ -318,6 +323,37 @@ pub fn simulate(
         .collect()
 }
 
+/// The span of the state of charge over one day: from the last departure down to the
+/// arrival, then along the session's path (pu of today's capacity).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct DayWindow {
+    high: f64,
+    low: f64,
+}
+
+impl DayWindow {
+    /// The day's drive from `departure` down to `arrival`.
+    fn driven(departure: f64, arrival: f64) -> Self {
+        Self {
+            high: departure.max(arrival),
+            low: departure.min(arrival),
+        }
+    }
+
+    /// Widens the span to a session's energy path.
+    fn follow(&mut self, energy: &[f64]) {
+        for &e in energy {
+            self.high = self.high.max(e);
+            self.low = self.low.min(e);
+        }
+    }
+
+    /// The depth of the day's cycle, max − min.
+    fn depth(&self) -> f64 {
+        self.high - self.low
+    }
+}
+
 /// Simulates `date` for `policy`, advancing `battery`.
 #[allow(clippy::too_many_arguments)]
 fn run_day(
@@ -364,6 +400,10 @@ fn run_day(
     };
     let mut session_fade = 0.0;
     let mut moved_kwh = driven;
+    let mut day_span = DayWindow::driven(departure_level.min(1.0), e0);
+    let mut session_span = DayWindow::driven(e0, e0);
+    let mut session_hours = 0.0;
+    let mut session_temperature_h = 0.0;
     if let Some(mut file) = day_session(profile, climate, policy, date, battery) {
         if e0 < f.e_min {
             day.flagged = Some(format!(
@@ -419,6 +459,10 @@ fn run_day(
             .windows(2)
             .map(|w| (w[1] - w[0]).abs() * capacity)
             .sum::<f64>();
+        day_span.follow(&schedule.energy_pu);
+        session_span.follow(&schedule.energy_pu);
+        session_hours = dt * schedule.temperature_c.len() as f64;
+        session_temperature_h = dt * schedule.temperature_c.iter().sum::<f64>();
     }
     // Driving and parking outside the session, at the mean of the departure and arrival
     // energy and the mean temperature of those hours.
@@ -445,12 +489,28 @@ fn run_day(
     let soc = 0.5 * (departure_level.min(1.0) + e0);
     let drive_rate = -driven / (capacity * driving_h.max(1e-9));
     let driving = evaluator.parts(&state, soc, drive_rate);
-    let unplugged_fade = driving_h * driving.total_per_h()
+    let day_state = CellState {
+        temperature_c: (session_temperature_h + unplugged_h * mean_temperature)
+            / (session_hours + unplugged_h).max(1e-9),
+        ..state
+    };
+    // The day's window less the session's alone, both at the day's state: the depth and
+    // charge the drive adds (0 without a window term).
+    let window_fade = |span: DayWindow, moved_kwh: f64| {
+        evaluator
+            .window_fade(&day_state, span.depth(), moved_kwh / capacity)
+            .unwrap_or(0.0)
+    };
+    let drive_window_fade =
+        window_fade(day_span, moved_kwh) - window_fade(session_span, moved_kwh - driven);
+    let driving_cycling_fade = driving_h * driving.cycling_per_h + drive_window_fade;
+    let unplugged_fade = driving_h * driving.calendar_per_h
+        + driving_cycling_fade
         + (unplugged_h - driving_h) * evaluator.parts(&state, soc, 0.0).total_per_h();
     // Priced as the session's θ2: γ × the day's capacity × the fade.
     let price = f.gamma_eur_per_kwh * capacity;
     day.unplugged_wear_eur = price * unplugged_fade;
-    day.cycling_wear_eur += price * driving_h * driving.cycling_per_h;
+    day.cycling_wear_eur += price * driving_cycling_fade;
 
     battery.age_days += 1.0;
     battery.efc += moved_kwh / (2.0 * f.capacity_kwh);
@@ -463,4 +523,24 @@ fn run_day(
     day.efc = battery.efc;
     day.age_days = battery.age_days;
     Ok(day)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::DayWindow;
+
+    #[test]
+    fn a_day_spans_the_drive_down_and_the_session_path() {
+        // Left at 0.8, driven down to 0.7, then sold to 0.5 and charged to 0.75.
+        let mut day = DayWindow::driven(0.8, 0.7);
+        assert!((day.depth() - 0.1).abs() < 1e-12);
+        day.follow(&[0.7, 0.5, 0.75]);
+        assert!((day.depth() - 0.3).abs() < 1e-12);
+        // The session alone spans 0.5 … 0.75; above the departure level the path sets the top.
+        let mut session = DayWindow::driven(0.7, 0.7);
+        session.follow(&[0.7, 0.5, 0.75]);
+        assert!((session.depth() - 0.25).abs() < 1e-12);
+        day.follow(&[0.9]);
+        assert!((day.depth() - 0.4).abs() < 1e-12);
+    }
 }
