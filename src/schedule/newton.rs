@@ -31,11 +31,13 @@ pub struct NewtonSettings {
     pub tolerance: f64,
     /// Also stop right after a full step whose predicted decrease was ≤ this·max(1e-3, |J|),
     /// matched the actual decrease to 10 % and was at most a tenth of the step before's
-    /// (default 1e-5): the model is then accurate, convergence is in its quadratic phase and
-    /// what is left is far below this decrease, so the confirming QP is skipped. Without
-    /// the tenth, ev-532 of the 1000-session fleet bench stopped 1.95e-6 (of J's scale)
-    /// above the certified optimum: its decreases 1.3e-4, 6.7e-5, 1.2e-5 €, … shrank
-    /// linearly. A tolerance of 1e-6 instead costs one more step in the default session.
+    /// (default 1e-6): the model is then accurate, convergence is in its quadratic phase and
+    /// what is left is below this decrease, so the confirming QP is skipped. Without the
+    /// tenth, ev-532 of the 1000-session fleet bench stopped 1.95e-6 (of J's scale) above
+    /// the certified optimum: its decreases 1.3e-4, 6.7e-5, 1.2e-5 €, … shrank linearly.
+    /// At 1e-5, with the window term, ev-721 stopped 7.75e-6 above it after a step that
+    /// predicted 1.88e-5 € where as much was left: what remains is of the order of the last
+    /// decrease, so this tolerance bounds the error of J's scale.
     pub final_step_tolerance: f64,
 }
 
@@ -44,7 +46,7 @@ impl Default for NewtonSettings {
         Self {
             max_iterations: 50,
             tolerance: 1e-10,
-            final_step_tolerance: 1e-5,
+            final_step_tolerance: 1e-6,
         }
     }
 }
