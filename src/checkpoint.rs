@@ -191,6 +191,13 @@ pub fn fade_net_config(model: &ModelConfig, norm: &Normalization) -> FadeNetConf
             .efc_exponent
             .zip(norm.efc.as_ref())
             .map(|(exponent, efc)| exponent * efc.std),
+        // Temperature is normalised linearly: the slope per K times its standard deviation.
+        cycling_temperature_slope: model
+            .cycling_per_kelvin
+            .map(|per_kelvin| per_kelvin * norm.temperature_c.std),
+        calendar_temperature_slope: model
+            .calendar_per_kelvin
+            .map(|per_kelvin| per_kelvin * norm.temperature_c.std),
         // κ in the normalised state of charge is k times its standard deviation.
         soc_slope: model
             .calendar_soc_exponent

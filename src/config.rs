@@ -218,6 +218,16 @@ pub struct ModelConfig {
     /// cell's cycle-ageing tests, whose fade grows as EFCᵖ (p′ = p − 1).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub efc_exponent: Option<f64>,
+    /// c of the cycling rate ∝ e^(c·T), per K, held (needs `efc_exponent`, which it stands
+    /// beside in the cycling scale): from cycle-ageing tests at several temperatures. Without
+    /// it the cycling scale has no temperature term (a free one is not identified by EV
+    /// capacity records, README "The fade model").
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cycling_per_kelvin: Option<f64>,
+    /// q of the calendar rate ∝ e^(q·T), per K, held instead of trained: from storage tests at
+    /// several temperatures.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub calendar_per_kelvin: Option<f64>,
     /// k of the calendar rate ∝ e^(k·soc), per unit of state of charge, held instead of
     /// trained (needs `soc`): from storage tests at several states of charge, whose fade
     /// grows as K(soc)·tᵖ (k = d ln K / d soc ÷ p).
@@ -243,6 +253,8 @@ impl Default for ModelConfig {
                 .collect(),
             depth_law: None,
             efc_exponent: None,
+            cycling_per_kelvin: None,
+            calendar_per_kelvin: None,
             calendar_soc_exponent: None,
         }
     }
@@ -451,6 +463,32 @@ impl TrainConfig {
                 ));
             }
         }
+        if let Some(per_kelvin) = self.model.calendar_per_kelvin
+            && !(per_kelvin.is_finite() && (0.0..=0.5).contains(&per_kelvin))
+        {
+            return Err(invalid(
+                "model.calendar_per_kelvin",
+                per_kelvin.to_string(),
+                "a growth of the calendar rate per K in [0, 0.5], e.g. 0.04",
+            ));
+        }
+        if let Some(per_kelvin) = self.model.cycling_per_kelvin {
+            if !self.model.optional_inputs().efc {
+                return Err(needs_input(
+                    "model.cycling_per_kelvin",
+                    per_kelvin.to_string(),
+                    "efc",
+                    "the cycling scale's temperature term stands beside its throughput law",
+                ));
+            }
+            if !(per_kelvin.is_finite() && per_kelvin.abs() <= 0.5) {
+                return Err(invalid(
+                    "model.cycling_per_kelvin",
+                    per_kelvin.to_string(),
+                    "a growth of the cycling rate per K within ±0.5, e.g. -0.04 (faster when colder)",
+                ));
+            }
+        }
         if let Some(exponent) = self.model.calendar_soc_exponent {
             if !self.model.optional_inputs().soc {
                 return Err(needs_input(
@@ -546,6 +584,16 @@ impl TrainConfig {
                     ),
                 ));
             }
+            if let Some(q) = model.calendar_per_kelvin {
+                return Err(invalid(
+                    "model.calendar_per_kelvin",
+                    q.to_string(),
+                    &format!(
+                        "laws.storage_tests = {} sets it where its tests span several temperatures: remove one of the two",
+                        shown(tests)
+                    ),
+                ));
+            }
             if !model.optional_inputs().soc {
                 return Err(invalid(
                     "laws.storage_tests",
@@ -567,6 +615,9 @@ impl TrainConfig {
             };
             if let Some(p) = model.efc_exponent {
                 return Err(conflict("model.efc_exponent", p.to_string()));
+            }
+            if let Some(c) = model.cycling_per_kelvin {
+                return Err(conflict("model.cycling_per_kelvin", c.to_string()));
             }
             if let Some(law) = model.depth_law {
                 return Err(conflict("model.depth_law", format!("{law:?}")));

@@ -113,8 +113,6 @@ fn training_holds_the_laws_the_tests_fit_and_says_where_they_come_from() {
 
 /// A cycle-test table whose wear per EFC does not depend on the depth (γ = 1).
 const FLAT_CYCLES: &str = "depth,efc,relative_capacity\n0.2,0,1\n0.2,100,0.99\n0.2,400,0.98\n0.8,0,1\n0.8,100,0.99\n0.8,400,0.98\n";
-/// Storage tests at two temperatures.
-const TWO_TEMPERATURES: &str = "soc,days,relative_capacity,celsius\n0.2,0,1,25\n0.2,30,0.99,25\n0.2,90,0.985,25\n0.8,0,1,25\n0.8,30,0.98,25\n0.8,90,0.97,25\n0.2,0,1,45\n0.2,30,0.98,45\n0.2,90,0.97,45\n0.8,0,1,45\n0.8,30,0.96,45\n0.8,90,0.94,45\n";
 /// Storage tests whose loss falls with the state of charge (k < 0).
 const FALLING_STORAGE: &str = "soc,days,relative_capacity\n0.2,0,1\n0.2,30,0.98\n0.2,90,0.97\n0.8,0,1\n0.8,30,0.99\n0.8,90,0.985\n";
 
@@ -146,6 +144,27 @@ fn laws_a_model_cannot_hold_or_keys_that_change_nothing_are_refused_before_train
             vec!["`laws.depth_weight` = 3.6", "remove the key"],
         ),
         (
+            "cycling_per_kelvin = 0.9",
+            String::new(),
+            None,
+            vec!["`model.cycling_per_kelvin` = 0.9", "within ±0.5"],
+        ),
+        (
+            "calendar_per_kelvin = -0.1",
+            String::new(),
+            None,
+            vec!["`model.calendar_per_kelvin` = -0.1", "in [0, 0.5]"],
+        ),
+        (
+            "calendar_per_kelvin = 0.04",
+            storage.clone(),
+            None,
+            vec![
+                "`model.calendar_per_kelvin` = 0.04",
+                "sets it where its tests span several temperatures",
+            ],
+        ),
+        (
             DEPTH_INPUTS,
             format!("{cycles}\ndepth_weight = -1"),
             None,
@@ -172,16 +191,6 @@ fn laws_a_model_cannot_hold_or_keys_that_change_nothing_are_refused_before_train
                 "γ = 1.000",
                 "does not grow with the depth",
                 "remove depth from model.inputs",
-            ],
-        ),
-        (
-            "",
-            "storage_tests = \"TABLE\"".to_string(),
-            Some(TWO_TEMPERATURES),
-            vec![
-                "laws.storage_tests",
-                "tests at 25, 45 °C",
-                "keep the rows of one temperature",
             ],
         ),
         (
@@ -327,6 +336,119 @@ fn without_a_depth_weight_training_fits_it_to_the_tests_law_over_the_training_wi
         low < kappa && kappa < high,
         "κ {kappa} at the end of its range"
     );
+}
+
+/// A shipped table at 25 °C and copies at 15 and 35 °C whose loss (less the control's
+/// calendar loss, in a cycle table) is e^(a·(T − 25)) times as large.
+fn at_three_temperatures(table: &str, a: f64) -> String {
+    let text = std::fs::read_to_string(shipped(table)).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    let columns: Vec<&str> = header.split(',').collect();
+    let at = |name: &str| columns.iter().position(|c| *c == name);
+    let (capacity, calendar, celsius) = (
+        at("relative_capacity").unwrap(),
+        at("calendar_loss"),
+        at("celsius").unwrap(),
+    );
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect();
+    let mut out = format!("{header}\n");
+    for t in [15.0, 25.0, 35.0] {
+        let factor = f64::exp(a * (t - 25.0));
+        for row in &rows {
+            let loss = 1.0 - row[capacity].parse::<f64>().unwrap();
+            let control = calendar.map_or(0.0, |c| row[c].parse().unwrap());
+            let mut row = row.clone();
+            row[capacity] = (1.0 - control - (loss - control) * factor).to_string();
+            row[celsius] = t.to_string();
+            out.push_str(&format!("{}\n", row.join(",")));
+        }
+    }
+    out
+}
+
+#[test]
+fn tests_at_several_temperatures_hold_each_rates_growth_with_temperature() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, text: String| {
+        let path = dir.path().join(name);
+        std::fs::write(&path, text).unwrap();
+        path.to_str().unwrap().to_string()
+    };
+    let storage = write("storage.csv", at_three_temperatures(STORAGE, 0.03));
+    let cycles = write("cycles.csv", at_three_temperatures(CYCLES, -0.02));
+    // ln K and ln F shift by 0.03 and −0.02 per K; the rates at a given state by that ÷ p.
+    let across = |command: &str, table: &str, key: &str, shift: f64| {
+        let fit = law_json(dir.path(), command, table);
+        let across = &fit["across_temperatures"];
+        let per_kelvin = across[key].as_f64().unwrap();
+        let p = across["p"].as_f64().unwrap();
+        assert!((per_kelvin * p - shift).abs() < 1e-3, "{across}");
+        let text = common::stdout(&common::v2g(dir.path(), &[command, "--tests", table]));
+        assert!(text.contains(&format!("{key} = ")), "{text}");
+        per_kelvin
+    };
+    let q = across("storage-law", &storage, "calendar_per_kelvin", 0.03);
+    let c = across("cycle-law", &cycles, "cycling_per_kelvin", -0.02);
+
+    let laws = format!("storage_tests = {storage:?}\ncycle_tests = {cycles:?}");
+    let config = config_with(dir.path(), "", &laws);
+    let printed = common::train_quiet(dir.path(), &config);
+    for (part, value, key, table) in [
+        ("calendar", q, "storage_tests", &storage),
+        ("cycling", c, "cycle_tests", &cycles),
+    ] {
+        let line = format!(
+            "{part} part ∝ e^({value:.4}·T), ×{:.2} per 10 K: held (laws.{key}: {table})",
+            (10.0 * value).exp()
+        );
+        assert!(printed.contains(&line), "{line}\n{printed}");
+    }
+    let stored = v2g::config::TrainConfig::load(&dir.path().join("ckpt/config.toml")).unwrap();
+    assert_eq!(stored.model.calendar_per_kelvin, Some(q));
+    assert_eq!(stored.model.cycling_per_kelvin, Some(c));
+    // Each part at a given C-rate and state grows by e^(slope·ΔT) from 15 to 25 °C.
+    let checkpoint = dir.path().join("ckpt");
+    let parts_at = |celsius: &str| {
+        let args = [
+            "rates",
+            "--checkpoint",
+            checkpoint.to_str().unwrap(),
+            "--age-days",
+            "200",
+            "--efc",
+            "120",
+            "--celsius",
+            celsius,
+            "--out",
+            dir.path().to_str().unwrap(),
+            "--json",
+        ];
+        let out = common::v2g(dir.path(), &args);
+        assert!(out.status.success(), "{}", common::stderr(&out));
+        let rates: serde_json::Value = serde_json::from_str(&common::stdout(&out)).unwrap();
+        let laws = &rates["power_laws"];
+        assert!((laws["calendar_per_kelvin"].as_f64().unwrap() - q).abs() < 1e-9);
+        assert!((laws["cycling_per_kelvin"].as_f64().unwrap() - c).abs() < 1e-9);
+        let row = rates["rows"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| (r["c_rate"].as_f64().unwrap() - 0.5).abs() < 1e-9)
+            .unwrap()
+            .clone();
+        let value = |key: &str| row[key].as_f64().unwrap();
+        (value("calendar_per_h"), value("cycling_per_h"))
+    };
+    let ((calendar_15, cycling_15), (calendar_25, cycling_25)) = (parts_at("15"), parts_at("25"));
+    for (ratio, slope) in [(calendar_25 / calendar_15, q), (cycling_25 / cycling_15, c)] {
+        assert!(
+            (ratio / (10.0 * slope).exp() - 1.0).abs() < 1e-6,
+            "ratio {ratio} for {slope}"
+        );
+    }
 }
 
 #[test]

@@ -13,6 +13,8 @@ chemistries was measured.
    `--depth-weight windows` leaves κ to training, which fits it to the cycle tests' law over
    the training cells' windows (as `configs/picnn.toml` does); `--depth-weight fit`
    takes κ from `window_fit.py`'s window fit of the class (from the generator itself).
+   `--cycle-celsius 10 25 35` writes the cycle tests at those temperatures into one table,
+   from which training also holds the cycling rate's growth with temperature.
 3. Replays the tests through the model with `storage-law` / `cycle-law --checkpoint` (with
    `--laws`), and runs `blast_check.py --model CLASS` on the named cases and on `--random N`.
 
@@ -101,12 +103,17 @@ def main():
                         help="with --laws: add the window term, its depth law from the cycle tests "
                              "and this κ ('windows': fitted by training to the tests' law over the "
                              "training cells' windows; 'fit': window_fit.py's κ of the class)")
+    parser.add_argument("--cycle-celsius", type=float, nargs="+", default=[25.0], metavar="T",
+                        help="with --laws: the cycle tests' temperatures, °C (default 25; several "
+                             "give the cycling rate's growth with temperature, model.cycling_per_kelvin)")
     parser.add_argument("--train-seed", type=int, default=None, metavar="N",
                         help="training's [training] seed (default: picnn-capacities.toml's 7; its race starts N … N + 2)")
     parser.add_argument("--random", type=int, default=30, metavar="N",
                         help="random cases of blast_check.py (0: the named cases only)")
     parser.add_argument("--binary", default="target/release/v2g")
     args = parser.parse_args()
+    if args.cycle_celsius != [25.0] and args.laws != "both":
+        parser.error("--cycle-celsius needs --laws with the cycle tests")
     if args.depth_weight is not None and args.laws != "both":
         parser.error("--depth-weight needs --laws with the cycle tests (it weighs the depth law they set)")
     new_cell(args.model)  # an unknown class stops here, before any folder is written
@@ -128,7 +135,16 @@ def main():
     if args.laws:
         run([python, f"{HERE}/storage_fit.py", "--model", args.model, "--csv", f"{out}/storage.csv"])
     if args.laws == "both":
-        run([python, f"{HERE}/cycle_fit.py", "--model", args.model, "--csv", f"{out}/cycles.csv"])
+        # One table of the tests at every temperature asked for (the header once).
+        tables = []
+        for celsius in args.cycle_celsius:
+            part = f"{out}/cycles-{celsius:g}.csv"
+            run([python, f"{HERE}/cycle_fit.py", "--model", args.model, "--celsius", str(celsius),
+                 "--csv", part])
+            with open(part) as f:
+                tables.append(f.read().splitlines())
+        with open(f"{out}/cycles.csv", "w") as f:
+            f.write("\n".join(tables[0] + [row for table in tables[1:] for row in table[1:]]) + "\n")
     config = f"{out}/config.toml"
     with open(config, "w") as f:
         f.write(config_text(out, args.laws, args.depth_weight, args.train_seed))

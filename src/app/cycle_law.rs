@@ -79,6 +79,28 @@ pub fn run(tests: &Path, json: bool, replay: Option<(Replay, f64)>) -> Result<()
             println!("{}", CycleLaw::explain(concern));
         }
     }
+    if let Some(across) = &fit.across_temperatures {
+        let at: Vec<String> = across
+            .celsius
+            .iter()
+            .zip(&across.ln_f)
+            .map(|(t, f)| format!("{f:.3} at {t} °C"))
+            .collect();
+        println!(
+            "across the temperatures: ln F at depth {:.3} {}; the cycling rate at a given state ∝ e^(c·T), c = d ln F / dT ÷ p = {:.4} per K (×{:.2} per 10 K)",
+            across.reference_depth,
+            at.join(", "),
+            across.cycling_per_kelvin,
+            (10.0 * across.cycling_per_kelvin).exp()
+        );
+        println!(
+            "one law for all of them (as [laws] cycle_tests holds it): [model] efc_exponent = {:.2}, depth_law exponent {:.2} (the means), cycling_per_kelvin = {:.4}",
+            across.efc_exponent, across.depth_exponent, across.cycling_per_kelvin
+        );
+        for concern in across.concerns() {
+            println!("{concern}");
+        }
+    }
     if let Some(model) = &model {
         let c_rate = model.c_rate.unwrap_or_default();
         for (law, at) in fit.laws.iter().zip(&model.laws) {

@@ -201,7 +201,10 @@ pub fn run(checkpoint: &Path, query: &RateQuery, out: &Path, json: bool) -> Resu
             );
         }
         if let Some(p) = laws.cycling_efc_exponent {
-            println!("cycling part ∝ (1 + efc)^{p:.3} at a given C-rate");
+            let temperature = laws.cycling_per_kelvin.map_or_else(String::new, |c| {
+                format!(" · e^({c:.4}·T), ×{:.2} per 10 K", (10.0 * c).exp())
+            });
+            println!("cycling part ∝ (1 + efc)^{p:.3}{temperature} at a given C-rate");
         }
         if !depths.is_empty() {
             let body: Vec<Vec<String>> = depths

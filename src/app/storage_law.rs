@@ -63,6 +63,28 @@ pub fn run(tests: &Path, json: bool, replay: Option<Replay>) -> Result<()> {
             println!("{}", StorageLaw::explain(concern));
         }
     }
+    if let Some(across) = &fit.across_temperatures {
+        let at: Vec<String> = across
+            .celsius
+            .iter()
+            .zip(&across.ln_k)
+            .map(|(t, k)| format!("{k:.3} at {t} °C"))
+            .collect();
+        println!(
+            "across the temperatures: ln K at soc {:.3} {}; the calendar rate at a given state ∝ e^(q·T), q = d ln K / dT ÷ p = {:.4} per K (×{:.2} per 10 K)",
+            across.reference_soc,
+            at.join(", "),
+            across.calendar_per_kelvin,
+            (10.0 * across.calendar_per_kelvin).exp()
+        );
+        println!(
+            "one law for all of them (as [laws] storage_tests holds it): [model] calendar_soc_exponent = {:.2} (the mean), calendar_per_kelvin = {:.4}",
+            across.calendar_soc_exponent, across.calendar_per_kelvin
+        );
+        for concern in across.concerns() {
+            println!("{concern}");
+        }
+    }
     if let Some(model) = &model {
         for (law, at) in fit.laws.iter().zip(&model.laws) {
             println!(

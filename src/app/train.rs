@@ -269,6 +269,34 @@ pub fn run(config_path: &Path, quiet: bool) -> Result<()> {
         );
         println!("cycling part ∝ (1 + efc)^({p:.3}): {how}");
     }
+    // A trained q is part of the calendar line of `v2g rates`; a held one is named here.
+    let calendar_per_kelvin_held = written.model.calendar_per_kelvin.is_some()
+        || metrics
+            .held_from_tests
+            .iter()
+            .any(|l| l.key == "calendar_per_kelvin");
+    if let Some(q) = laws
+        .and_then(|l| l.calendar_per_kelvin)
+        .filter(|_| calendar_per_kelvin_held)
+    {
+        let how = how("calendar_per_kelvin", true, "", "");
+        println!(
+            "calendar part ∝ e^({q:.4}·T), ×{:.2} per 10 K: {how}",
+            (10.0 * q).exp()
+        );
+    }
+    if let Some(c) = laws.and_then(|l| l.cycling_per_kelvin) {
+        let how = how(
+            "cycling_per_kelvin",
+            written.model.cycling_per_kelvin.is_some(),
+            "not identified by capacity records",
+            "cycle tests at several temperatures hold it",
+        );
+        println!(
+            "cycling part ∝ e^({c:.4}·T), ×{:.2} per 10 K: {how}",
+            (10.0 * c).exp()
+        );
+    }
     if let Some(law) = metrics
         .held_from_tests
         .iter()

@@ -117,6 +117,11 @@ pub struct FadeNetConfig {
     pub depth_law: Option<DepthLaw>,
     /// The cycling scale's slope in normalised ln(1 + efc), held instead of trained.
     pub cycling_slope: Option<f64>,
+    /// The cycling scale's slope in normalised temperature, held (only with a throughput
+    /// input); None: the cycling scale has no temperature term.
+    pub cycling_temperature_slope: Option<f64>,
+    /// The calendar scale's slope in normalised temperature, held instead of trained.
+    pub calendar_temperature_slope: Option<f64>,
     /// κ > 0 of the calendar rate's exp(κ·s) in the normalised state of charge, held
     /// instead of trained (only with `soc`).
     pub soc_slope: Option<f64>,
@@ -149,18 +154,24 @@ pub struct DepthLaw {
 /// beyond the training range instead of saturating.
 ///
 /// With a throughput input these are the only terms: A = exp(b + p·ln(1 + age) + q·T),
-/// B = exp(b′ + p′·ln(1 + efc)). Within an EV cell age and throughput grow together, so
+/// B = exp(b′ + p′·ln(1 + efc)), and B·e^(c·T) with `cycling_temperature` (c held, from cycle
+/// tests at several temperatures: a trained c is not identified, below). Within an EV cell age and throughput grow together, so
 /// free shapes in them (a tanh term on temperature in A, one on temperature beside the
 /// throughput power law in B) are only weakly identified: they landed on fits of R² 0.96 to
 /// 0.98 on the held-out cell depending on the initial weights, and gave cycling wear a
 /// seven-fold decline from 5 to 35 °C that the generating cell model does not have. Without
 /// a throughput input (the paper's setup) B keeps free terms in age and temperature, its
 /// only view of use.
-pub fn scale_terms(n_x: usize) -> (Vec<TermSpec>, Vec<TermSpec>) {
+pub fn scale_terms(n_x: usize, cycling_temperature: bool) -> (Vec<TermSpec>, Vec<TermSpec>) {
     let term = |column, trend| TermSpec { column, trend };
     let calendar = vec![term(0, Trend::PowerLaw), term(1, Trend::LinearIncreasing)];
     let cycling = if n_x > 2 {
-        vec![term(2, Trend::PowerLaw)]
+        let mut terms = vec![term(2, Trend::PowerLaw)];
+        if cycling_temperature {
+            // Held, so its sign is the tests' (the trend only sets a trained slope's sign).
+            terms.push(term(1, Trend::LinearIncreasing));
+        }
+        terms
     } else {
         vec![term(0, Trend::Free), term(1, Trend::Free)]
     };
@@ -255,13 +266,23 @@ impl FadeNetConfig {
             n_x: 1,
             hidden: self.hidden.clone(),
         };
-        let (calendar_terms, cycling_terms) = scale_terms(self.n_x);
+        let (calendar_terms, cycling_terms) =
+            scale_terms(self.n_x, self.cycling_temperature_slope.is_some());
+        // The held slopes in the order of each scale's linear terms: calendar age, then
+        // temperature; cycling throughput (with a throughput input), then temperature.
+        let calendar_slopes = vec![None, self.calendar_temperature_slope];
+        let cycling_slopes = if self.n_x > 2 {
+            vec![self.cycling_slope, self.cycling_temperature_slope]
+        } else {
+            vec![]
+        };
         FadeNet {
-            calendar_scale: additive_scale(&calendar_terms, self.scale_width, device),
+            calendar_scale: additive_scale(&calendar_terms, self.scale_width, device)
+                .with_held_slopes(calendar_slopes),
             soc_exponent: self.soc.then(|| soc_start(self.soc_slope, device)),
             soc_exponent_held: self.soc_slope.is_some(),
             cycling_scale: additive_scale(&cycling_terms, self.scale_width, device)
-                .with_held_slope(self.cycling_slope),
+                .with_held_slopes(cycling_slopes),
             throughput: Initializer::Zeros.init_with([1], Some(1), Some(1), device),
             cycling: convex.init(device),
             depth: self.depth.then(|| depth_start(self.depth_law, device)),

@@ -2,7 +2,7 @@
 //! and throughput and the growth of its calendar rate with temperature and state of charge.
 //!
 //! ```text
-//! r_cal ∝ (1 + age)^p · e^{q·T} · e^{k·soc},     r_cyc ∝ (1 + efc)^p′
+//! r_cal ∝ (1 + age)^p · e^{q·T} · e^{k·soc},     r_cyc ∝ (1 + efc)^p′ · e^{c·T}
 //! ```
 //!
 //! Each is a linear term's slope in the normalised input divided by that input's standard
@@ -32,6 +32,10 @@ pub struct PowerLaws {
     /// p′: the cycling rate at a fixed C-rate ∝ (1 + efc)^p′ (None for a model without
     /// throughput, whose cycling scale has free terms in age and temperature instead).
     pub cycling_efc_exponent: Option<f64>,
+    /// c: d ln r_cyc / dT, per K, where the cycling scale has a temperature term (held from
+    /// cycle tests at several temperatures; None without one).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cycling_per_kelvin: Option<f64>,
 }
 
 /// The raw-unit slope of `column` in `scale`: None when the scale has no linear term in it,
@@ -66,6 +70,12 @@ impl PowerLaws {
                 .zip(norm.soc.as_ref())
                 .map(|(kappa, soc)| kappa / soc.std),
             cycling_efc_exponent: slope(&w.cycling_scale, EFC, norm.efc.as_ref(), true),
+            cycling_per_kelvin: slope(
+                &w.cycling_scale,
+                TEMPERATURE,
+                Some(&norm.temperature_c),
+                false,
+            ),
         }
     }
 }

@@ -64,8 +64,9 @@ pub struct AdditiveScale {
     power_columns: Vec<usize>,
     power_signs: Vec<i8>,
     power: Option<Param<Tensor<2>>>,
-    /// The slopes held instead of ±softplus(θ) (one per linear term), from outside the data.
-    held_slopes: Option<Vec<f64>>,
+    /// The slopes held instead of ±softplus(θ), from outside the data: one entry per linear
+    /// term, None where the term's slope is trained (empty: all trained).
+    held_slopes: Vec<Option<f64>>,
     /// The output bias `[1]`.
     out_bias: Param<Tensor<1>>,
 }
@@ -98,7 +99,7 @@ pub fn additive_scale(terms: &[TermSpec], width: usize, device: &Device) -> Addi
             .map(|t| if t.trend == Trend::PowerLaw { -1 } else { 1 })
             .collect(),
         out_bias: Initializer::Zeros.init_with([1], Some(1), Some(1), device),
-        held_slopes: None,
+        held_slopes: vec![],
     }
 }
 
@@ -128,12 +129,15 @@ impl TanhTerms {
 }
 
 impl AdditiveScale {
-    /// The same scale with every linear term's slope held at `slope` (normalised units), if
-    /// given: θ then receives no gradient.
-    pub fn with_held_slope(self, slope: Option<f64>) -> Self {
+    /// The same scale with its linear terms' slopes held at `slopes` (normalised units, one
+    /// entry per linear term in the order of the terms, None to train that one): a held
+    /// term's θ receives no gradient. Entries past the linear terms are ignored.
+    pub fn with_held_slopes(self, slopes: Vec<Option<f64>>) -> Self {
         let n = self.power_signs.len();
+        let mut held = slopes;
+        held.resize(n, None);
         Self {
-            held_slopes: slope.filter(|_| n > 0).map(|s| vec![s; n]),
+            held_slopes: held,
             ..self
         }
     }
@@ -152,21 +156,30 @@ impl AdditiveScale {
         log
     }
 
-    /// The linear terms' slopes in effect, `[n, 1]`: ±softplus(θ).
+    /// The linear terms' slopes in effect, `[n, 1]`: ±softplus(θ), or the held value.
     fn slopes(&self) -> Option<Tensor<2>> {
         self.power.as_ref().map(|p| {
             let theta = p.val();
             let options = (&theta.device(), theta.dtype());
-            if let Some(held) = &self.held_slopes {
-                return Tensor::<2>::from_data(
-                    TensorData::new(held.clone(), [held.len(), 1]),
-                    options,
-                );
+            let column = |v: Vec<f64>| {
+                let n = v.len();
+                Tensor::<2>::from_data(TensorData::new(v, [n, 1]), options)
+            };
+            if !self.held_slopes.is_empty() && self.held_slopes.iter().all(Option::is_some) {
+                return column(self.held_slopes.iter().flatten().copied().collect());
             }
             let signs: Vec<f64> = self.power_signs.iter().map(|&s| f64::from(s)).collect();
-            let n = signs.len();
-            softplus(theta.clone(), 1.0)
-                * Tensor::<2>::from_data(TensorData::new(signs, [n, 1]), options)
+            let trained = softplus(theta.clone(), 1.0) * column(signs);
+            if self.held_slopes.iter().all(Option::is_none) {
+                return trained;
+            }
+            // Some held: theirs replace the trained entries, whose θ then gets no gradient.
+            let trained_mask = self
+                .held_slopes
+                .iter()
+                .map(|h| f64::from(u8::from(h.is_none())));
+            let held = self.held_slopes.iter().map(|h| h.unwrap_or(0.0));
+            trained * column(trained_mask.collect()) + column(held.collect())
         })
     }
 

@@ -6,18 +6,20 @@
 //! show, is `laws.depth_weight` where given, else fitted so that the window term follows the
 //! tests' law over the training cells' windows ([`super::depth_weight`]).
 //!
-//! A table fixes one law per temperature while the model holds one: tables at several
-//! temperatures are refused, as are laws the model's structure cannot hold (k ≤ 0, γ < 1 or
-//! ≈ 1 with the window term, p > 1).
+//! Tests at several temperatures give one law and the rate's growth with temperature: storage
+//! tests the calendar rate's ([`StorageAcrossTemperatures`], held as
+//! `model.calendar_per_kelvin`), cycle tests the cycling rate's ([`AcrossTemperatures`],
+//! `model.cycling_per_kelvin`). Laws the model's structure cannot hold are refused (k ≤ 0,
+//! γ < 1 or ≈ 1 with the window term, p > 1).
 
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::cycle_law::{CycleFit, CycleLaw, DepthResponse};
+use super::cycle_law::{AcrossTemperatures, CycleFit, CycleLaw, DepthResponse};
 use super::depth_weight::{DepthWeightError, DepthWeightFit, fit_depth_weight};
 use super::power_fit::LawFitError;
-use super::storage_law::{StorageFit, StorageLaw};
+use super::storage_law::{StorageAcrossTemperatures, StorageFit, StorageLaw};
 use crate::config::{LawsConfig, TrainConfig};
 use crate::data::ageing_tests::{AgeingTestError, CYCLE_TESTS, STORAGE_TESTS, read_checks};
 use crate::data::windows::WindowTable;
@@ -127,7 +129,7 @@ pub fn fit_tables(config: &TrainConfig) -> Result<FittedTables, CellTestsError> 
     let mut depth_weight_to_fit = None;
     let laws = &config.laws;
     if let Some(path) = &laws.storage_tests {
-        let law = storage_law(path)?;
+        let (law, across) = storage_law(path)?;
         let k = law
             .holdable_exponent()
             .ok_or_else(|| CellTestsError::SocLawNotGrowing {
@@ -135,22 +137,38 @@ pub fn fit_tables(config: &TrainConfig) -> Result<FittedTables, CellTestsError> 
                 k: law.calendar_soc_exponent,
             })?;
         resolved.model.calendar_soc_exponent = Some(k);
-        let concerns: Vec<String> = law
+        let mut concerns: Vec<String> = law
             .concerns()
             .into_iter()
             .map(StorageLaw::explain)
             .collect();
+        if let Some(across) = &across {
+            concerns.extend(across.concerns());
+        }
         held.push(held_law(
             "calendar_soc_exponent",
             k,
             STORAGE,
             path,
-            concerns,
+            concerns.clone(),
         ));
+        if let Some(across) = across {
+            resolved.model.calendar_per_kelvin = Some(across.calendar_per_kelvin);
+            held.push(held_law(
+                "calendar_per_kelvin",
+                across.calendar_per_kelvin,
+                STORAGE,
+                path,
+                concerns,
+            ));
+        }
     }
     if let Some(path) = &laws.cycle_tests {
-        let law = cycle_law(path)?;
-        let concerns: Vec<String> = law.concerns().into_iter().map(CycleLaw::explain).collect();
+        let (law, across) = cycle_law(path)?;
+        let mut concerns: Vec<String> = law.concerns().into_iter().map(CycleLaw::explain).collect();
+        if let Some(across) = &across {
+            concerns.extend(across.concerns());
+        }
         let efc_exponent =
             law.holdable_efc_exponent()
                 .ok_or_else(|| CellTestsError::Accelerating {
@@ -199,8 +217,18 @@ pub fn fit_tables(config: &TrainConfig) -> Result<FittedTables, CellTestsError> 
             efc_exponent,
             CYCLE,
             path,
-            concerns,
+            concerns.clone(),
         ));
+        if let Some(across) = across {
+            resolved.model.cycling_per_kelvin = Some(across.cycling_per_kelvin);
+            held.push(held_law(
+                "cycling_per_kelvin",
+                across.cycling_per_kelvin,
+                CYCLE,
+                path,
+                concerns,
+            ));
+        }
     }
     Ok(FittedTables {
         laws: LawsOfTests {
@@ -257,7 +285,11 @@ fn held_law(key: &str, value: f64, source: &str, tests: &Path, concerns: Vec<Str
     }
 }
 
-fn storage_law(path: &Path) -> Result<StorageLaw, CellTestsError> {
+/// The storage tests' law: at one temperature its fit, at several the fit nearest their
+/// mean temperature (for its levels' concerns) with the mean k, and the growth per K.
+fn storage_law(
+    path: &Path,
+) -> Result<(StorageLaw, Option<StorageAcrossTemperatures>), CellTestsError> {
     let checks = read_checks(&STORAGE_TESTS, path).map_err(|source| CellTestsError::Read {
         key: STORAGE,
         source,
@@ -267,10 +299,22 @@ fn storage_law(path: &Path) -> Result<StorageLaw, CellTestsError> {
         key: STORAGE,
         source,
     })?;
-    one_temperature(path, STORAGE, fit.laws, |l| l.celsius)
+    let Some(across) = fit.across_temperatures else {
+        return Ok((
+            one_temperature(path, STORAGE, fit.laws, |l| l.celsius)?,
+            None,
+        ));
+    };
+    let mut law =
+        nearest_mean_temperature(path, STORAGE, fit.laws, &across.celsius, |l| l.celsius)?;
+    law.p = across.p;
+    law.calendar_soc_exponent = across.calendar_soc_exponent;
+    Ok((law, Some(across)))
 }
 
-fn cycle_law(path: &Path) -> Result<CycleLaw, CellTestsError> {
+/// The cycle tests' law: at one temperature its fit, at several the fit nearest their mean
+/// temperature (for its depths' concerns) with the means of γ and p, and the growth per K.
+fn cycle_law(path: &Path) -> Result<(CycleLaw, Option<AcrossTemperatures>), CellTestsError> {
     let checks = read_checks(&CYCLE_TESTS, path)
         .map_err(|source| CellTestsError::Read { key: CYCLE, source })?;
     let fit = CycleFit::of(&checks).map_err(|source| CellTestsError::Fit {
@@ -278,7 +322,33 @@ fn cycle_law(path: &Path) -> Result<CycleLaw, CellTestsError> {
         key: CYCLE,
         source,
     })?;
-    one_temperature(path, CYCLE, fit.laws, |l| l.celsius)
+    let Some(across) = fit.across_temperatures else {
+        return Ok((one_temperature(path, CYCLE, fit.laws, |l| l.celsius)?, None));
+    };
+    let mut law = nearest_mean_temperature(path, CYCLE, fit.laws, &across.celsius, |l| l.celsius)?;
+    law.p = across.p;
+    law.depth_exponent = across.depth_exponent;
+    law.efc_exponent = across.efc_exponent;
+    Ok((law, Some(across)))
+}
+
+/// The fit of the temperature nearest the mean of `celsius`.
+fn nearest_mean_temperature<L>(
+    path: &Path,
+    key: &'static str,
+    laws: Vec<L>,
+    celsius: &[f64],
+    at: impl Fn(&L) -> Option<f64>,
+) -> Result<L, CellTestsError> {
+    let mean = celsius.iter().sum::<f64>() / celsius.len() as f64;
+    let distance = |l: &L| at(l).map_or(f64::INFINITY, |t| (t - mean).abs());
+    laws.into_iter()
+        .min_by(|a, b| distance(a).total_cmp(&distance(b)))
+        .ok_or_else(|| CellTestsError::SeveralTemperatures {
+            path: path.to_path_buf(),
+            key,
+            temperatures: String::new(),
+        })
 }
 
 /// The one law of a table (its fits come one per temperature, at least one: a table without

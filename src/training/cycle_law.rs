@@ -17,7 +17,7 @@
 
 use serde::Serialize;
 
-use super::power_fit::{Concern, LawFitError, Words, concerns, law_lines};
+use super::power_fit::{Concern, LawFitError, Words, concerns, law_lines, range, slope_per_kelvin};
 use crate::data::ageing_tests::AgeingCheck;
 
 /// One depth of a fit.
@@ -113,13 +113,97 @@ pub struct CycleFit {
     pub checks: usize,
     /// One fit per test temperature, in increasing temperature.
     pub laws: Vec<CycleLaw>,
+    /// With tests at several temperatures: the one law a model holds for all of them.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub across_temperatures: Option<AcrossTemperatures>,
 }
 
 impl CycleFit {
     pub fn of(checks: &[AgeingCheck]) -> Result<Self, LawFitError> {
+        let laws = fit(checks)?;
         Ok(Self {
             checks: checks.len(),
-            laws: fit(checks)?,
+            across_temperatures: AcrossTemperatures::of(&laws),
+            laws,
+        })
+    }
+}
+
+/// Tests at several temperatures as one law: the model's depth and throughput laws do not
+/// depend on the temperature, so γ and p are the means of the temperatures' fits, and the
+/// cycling rate grows with it as e^(c·T).
+///
+/// At a given state of the cell the wear per EFC grows as F^(1/p) (as with the depth), so
+/// c = d ln F(D₀)/dT ÷ p̄: the least-squares slope over the temperatures of each fit's line
+/// ln F = a + s·ln D at one reference depth D₀ (the geometric mean of the tested depths),
+/// divided by the mean power p̄.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AcrossTemperatures {
+    /// The test temperatures, °C.
+    pub celsius: Vec<f64>,
+    /// Mean p.
+    pub p: f64,
+    /// Mean γ.
+    pub depth_exponent: f64,
+    /// Mean p − 1.
+    pub efc_exponent: f64,
+    /// D₀.
+    pub reference_depth: f64,
+    /// ln F(D₀) of each temperature.
+    pub ln_f: Vec<f64>,
+    /// c, per K: `[model] cycling_per_kelvin`.
+    pub cycling_per_kelvin: f64,
+    /// The largest and smallest p and γ of the temperatures' fits.
+    pub p_range: (f64, f64),
+    pub depth_exponent_range: (f64, f64),
+}
+
+/// A spread of p or γ between temperatures above this is named: the mean holds only roughly.
+const TEMPERATURE_SPREAD: f64 = 0.05;
+
+impl AcrossTemperatures {
+    /// What the means do not carry: p or γ that differ between the temperatures.
+    pub fn concerns(&self) -> Vec<String> {
+        let mut out = vec![];
+        for (name, (low, high)) in [("p", self.p_range), ("γ", self.depth_exponent_range)] {
+            if high - low > TEMPERATURE_SPREAD {
+                out.push(format!(
+                    "the temperatures' fits differ in {name} ({low:.3}–{high:.3}): the model holds their mean at every temperature"
+                ));
+            }
+        }
+        out
+    }
+
+    /// None unless at least two fits have distinct temperatures.
+    pub fn of(laws: &[CycleLaw]) -> Option<Self> {
+        let celsius: Vec<f64> = laws.iter().map(|l| l.celsius).collect::<Option<_>>()?;
+        let ln_depths: Vec<f64> = laws
+            .iter()
+            .flat_map(|l| l.levels.iter().map(|level| level.depth.ln()))
+            .collect();
+        let ln_reference = ln_depths.iter().sum::<f64>() / ln_depths.len() as f64;
+        let ln_f: Vec<f64> = laws
+            .iter()
+            .map(|law| {
+                // Any level's point on the line, moved along it to D₀.
+                let level = &law.levels[0];
+                level.ln_f - level.off_line + law.ln_f_slope * (ln_reference - level.depth.ln())
+            })
+            .collect();
+        let slope = slope_per_kelvin(&celsius, &ln_f)?;
+        let n = laws.len() as f64;
+        let p = laws.iter().map(|l| l.p).sum::<f64>() / n;
+        Some(Self {
+            p,
+            depth_exponent: laws.iter().map(|l| l.depth_exponent).sum::<f64>() / n,
+            efc_exponent: p - 1.0,
+            reference_depth: ln_reference.exp(),
+            cycling_per_kelvin: slope / p,
+            p_range: range(laws.iter().map(|l| l.p)),
+            depth_exponent_range: range(laws.iter().map(|l| l.depth_exponent)),
+            ln_f,
+            celsius,
         })
     }
 }
@@ -193,6 +277,38 @@ mod tests {
         assert!(law.levels.iter().all(|l| l.off_line.abs() < 1e-12));
         assert_eq!(law.levels[2].last_efc, 400.0);
         assert_eq!(law.levels[0].checks, 3);
+    }
+
+    #[test]
+    fn tests_at_three_temperatures_give_the_growth_per_kelvin_at_the_mean_power() {
+        // F(D) = c(T)·D^s with ln c falling 0.026 per K: c = −0.026 / p.
+        let mut rows = vec![];
+        for celsius in [10.0, 25.0, 35.0] {
+            let c = 2e-4 * f64::exp(-0.026 * (celsius - 25.0));
+            rows.extend(exact(c, 0.96, 0.68).into_iter().map(|check| AgeingCheck {
+                celsius: Some(celsius),
+                ..check
+            }));
+        }
+        let fit = CycleFit::of(&rows).unwrap();
+        assert_eq!(fit.laws.len(), 3);
+        let across = fit.across_temperatures.unwrap();
+        assert_eq!(across.celsius, vec![10.0, 25.0, 35.0]);
+        assert!(
+            (across.cycling_per_kelvin + 0.026 / 0.68).abs() < 1e-9,
+            "{across:?}"
+        );
+        assert!((across.depth_exponent - (1.0 + 0.96 / 0.68)).abs() < 1e-9);
+        assert!((across.efc_exponent + 0.32).abs() < 1e-9);
+        // The geometric mean of 0.1, 0.3 and 0.9.
+        assert!((across.reference_depth - 0.3).abs() < 1e-12);
+        // One temperature: nothing across.
+        assert!(
+            CycleFit::of(&exact(2e-4, 0.96, 0.68))
+                .unwrap()
+                .across_temperatures
+                .is_none()
+        );
     }
 
     #[test]

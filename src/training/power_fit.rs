@@ -270,9 +270,44 @@ pub fn concerns(
     found
 }
 
+/// The least-squares slope of `values` against `celsius` (per K); None unless the
+/// temperatures differ.
+pub fn slope_per_kelvin(celsius: &[f64], values: &[f64]) -> Option<f64> {
+    let n = celsius.len() as f64;
+    let mean_t = celsius.iter().sum::<f64>() / n;
+    let mean_v = values.iter().sum::<f64>() / n;
+    let spread: f64 = celsius.iter().map(|t| (t - mean_t).powi(2)).sum();
+    (spread > 0.0).then(|| {
+        celsius
+            .iter()
+            .zip(values)
+            .map(|(t, v)| (t - mean_t) * (v - mean_v))
+            .sum::<f64>()
+            / spread
+    })
+}
+
+/// The smallest and largest of `values`.
+pub fn range(values: impl IntoIterator<Item = f64>) -> (f64, f64) {
+    values
+        .into_iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+            (lo.min(x), hi.max(x))
+        })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_slope_per_kelvin_is_the_least_squares_line_and_needs_two_temperatures() {
+        let slope = slope_per_kelvin(&[10.0, 25.0, 35.0], &[1.0, 1.3, 1.5]).unwrap();
+        // Σ(t − 23.33)(v − 1.2667) / Σ(t − 23.33)²
+        assert!((slope - 0.02).abs() < 1e-3, "{slope}");
+        assert!(slope_per_kelvin(&[25.0, 25.0], &[1.0, 2.0]).is_none());
+        assert_eq!(range([0.3, -1.0, 2.0]), (-1.0, 2.0));
+    }
 
     #[test]
     fn concerns_start_past_their_thresholds() {

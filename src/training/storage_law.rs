@@ -14,7 +14,7 @@
 
 use serde::Serialize;
 
-use super::power_fit::{Concern, LawFitError, Words, concerns, law_lines};
+use super::power_fit::{Concern, LawFitError, Words, concerns, law_lines, range, slope_per_kelvin};
 use crate::data::ageing_tests::AgeingCheck;
 
 /// One state of charge of a fit.
@@ -55,6 +55,83 @@ pub struct StorageFit {
     pub checks: usize,
     /// One fit per storage temperature, in increasing temperature.
     pub laws: Vec<StorageLaw>,
+    /// With tests at several temperatures: the one law a model holds for all of them.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub across_temperatures: Option<StorageAcrossTemperatures>,
+}
+
+/// Storage tests at several temperatures as one law: the model's state-of-charge law does
+/// not depend on the temperature, so k is the mean of the temperatures' fits, and the
+/// calendar rate grows with it as e^(q·T).
+///
+/// At a given state of the cell the calendar rate grows as K^(1/p), so q = d ln K(s₀)/dT ÷ p̄:
+/// the least-squares slope over the temperatures of each fit's line ln K = a + b·s at one
+/// reference state of charge s₀ (the mean of the tested ones), divided by the mean power p̄.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StorageAcrossTemperatures {
+    /// The storage temperatures, °C.
+    pub celsius: Vec<f64>,
+    /// Mean p.
+    pub p: f64,
+    /// Mean k.
+    pub calendar_soc_exponent: f64,
+    /// s₀.
+    pub reference_soc: f64,
+    /// ln K(s₀) of each temperature.
+    pub ln_k: Vec<f64>,
+    /// q, per K: `[model] calendar_per_kelvin`.
+    pub calendar_per_kelvin: f64,
+    /// The smallest and largest p and k of the temperatures' fits.
+    pub p_range: (f64, f64),
+    pub calendar_soc_exponent_range: (f64, f64),
+}
+
+/// A spread of p or k between temperatures above this is named: the mean holds only roughly.
+const TEMPERATURE_SPREAD: f64 = 0.05;
+
+impl StorageAcrossTemperatures {
+    /// None unless at least two fits have distinct temperatures.
+    pub fn of(laws: &[StorageLaw]) -> Option<Self> {
+        let celsius: Vec<f64> = laws.iter().map(|l| l.celsius).collect::<Option<_>>()?;
+        let socs: Vec<f64> = laws
+            .iter()
+            .flat_map(|l| l.levels.iter().map(|level| level.soc))
+            .collect();
+        let reference = socs.iter().sum::<f64>() / socs.len() as f64;
+        let ln_k: Vec<f64> = laws
+            .iter()
+            .map(|law| {
+                let level = &law.levels[0];
+                level.ln_k - level.off_line + law.ln_k_slope * (reference - level.soc)
+            })
+            .collect();
+        let slope = slope_per_kelvin(&celsius, &ln_k)?;
+        let n = laws.len() as f64;
+        let p = laws.iter().map(|l| l.p).sum::<f64>() / n;
+        Some(Self {
+            p,
+            calendar_soc_exponent: laws.iter().map(|l| l.calendar_soc_exponent).sum::<f64>() / n,
+            reference_soc: reference,
+            calendar_per_kelvin: slope / p,
+            p_range: range(laws.iter().map(|l| l.p)),
+            calendar_soc_exponent_range: range(laws.iter().map(|l| l.calendar_soc_exponent)),
+            ln_k,
+            celsius,
+        })
+    }
+
+    /// What the means do not carry: p or k that differ between the temperatures.
+    pub fn concerns(&self) -> Vec<String> {
+        let mut out = vec![];
+        for (name, (low, high)) in [("p", self.p_range), ("k", self.calendar_soc_exponent_range)] {
+            if high - low > TEMPERATURE_SPREAD {
+                out.push(format!(
+                    "the temperatures' fits differ in {name} ({low:.3}–{high:.3}): the model holds their mean at every temperature"
+                ));
+            }
+        }
+        out
+    }
 }
 
 impl StorageLaw {
@@ -87,9 +164,11 @@ impl StorageLaw {
 
 impl StorageFit {
     pub fn of(checks: &[AgeingCheck]) -> Result<Self, LawFitError> {
+        let laws = fit(checks)?;
         Ok(Self {
             checks: checks.len(),
-            laws: fit(checks)?,
+            across_temperatures: StorageAcrossTemperatures::of(&laws),
+            laws,
         })
     }
 }
