@@ -40,15 +40,8 @@ pub enum CellTestsError {
         #[source]
         source: LawFitError,
     },
-    #[error(
-        "{} (laws.{key}): tests at {temperatures} °C, and training holds one law; keep the rows of one temperature, the one nearest the cars' use",
-        path.display()
-    )]
-    SeveralTemperatures {
-        path: PathBuf,
-        key: &'static str,
-        temperatures: String,
-    },
+    #[error("{} (laws.{key}): the tests give no law to hold; add checks", path.display())]
+    NoLaw { path: PathBuf, key: &'static str },
     #[error(
         "{} (laws.storage_tests): k = {k:.3} ≤ 0: calendar ageing does not grow with the state of charge in these tests; remove laws.storage_tests and soc from model.inputs",
         path.display()
@@ -299,17 +292,14 @@ fn storage_law(
         key: STORAGE,
         source,
     })?;
-    let Some(across) = fit.across_temperatures else {
-        return Ok((
-            one_temperature(path, STORAGE, fit.laws, |l| l.celsius)?,
-            None,
-        ));
-    };
-    let mut law =
-        nearest_mean_temperature(path, STORAGE, fit.laws, &across.celsius, |l| l.celsius)?;
-    law.p = across.p;
-    law.calendar_soc_exponent = across.calendar_soc_exponent;
-    Ok((law, Some(across)))
+    let across = fit.across_temperatures;
+    let celsius = across.as_ref().map(|a| a.celsius.as_slice());
+    let mut law = law_to_hold(path, STORAGE, fit.laws, celsius, |l| l.celsius)?;
+    if let Some(across) = &across {
+        law.p = across.p;
+        law.calendar_soc_exponent = across.calendar_soc_exponent;
+    }
+    Ok((law, across))
 }
 
 /// The cycle tests' law: at one temperature its fit, at several the fit nearest their mean
@@ -322,57 +312,36 @@ fn cycle_law(path: &Path) -> Result<(CycleLaw, Option<AcrossTemperatures>), Cell
         key: CYCLE,
         source,
     })?;
-    let Some(across) = fit.across_temperatures else {
-        return Ok((one_temperature(path, CYCLE, fit.laws, |l| l.celsius)?, None));
-    };
-    let mut law = nearest_mean_temperature(path, CYCLE, fit.laws, &across.celsius, |l| l.celsius)?;
-    law.p = across.p;
-    law.depth_exponent = across.depth_exponent;
-    law.efc_exponent = across.efc_exponent;
-    Ok((law, Some(across)))
+    let across = fit.across_temperatures;
+    let celsius = across.as_ref().map(|a| a.celsius.as_slice());
+    let mut law = law_to_hold(path, CYCLE, fit.laws, celsius, |l| l.celsius)?;
+    if let Some(across) = &across {
+        law.p = across.p;
+        law.depth_exponent = across.depth_exponent;
+        law.efc_exponent = across.efc_exponent;
+    }
+    Ok((law, across))
 }
 
-/// The fit of the temperature nearest the mean of `celsius`.
-fn nearest_mean_temperature<L>(
+/// The fit a model holds: the one law of tests at one temperature, or the fit of the
+/// temperature nearest the mean of `across` (the tests' temperatures). A table without checks
+/// is refused when read, so there is at least one.
+fn law_to_hold<L>(
     path: &Path,
     key: &'static str,
     laws: Vec<L>,
-    celsius: &[f64],
+    across: Option<&[f64]>,
     at: impl Fn(&L) -> Option<f64>,
 ) -> Result<L, CellTestsError> {
-    let mean = celsius.iter().sum::<f64>() / celsius.len() as f64;
-    let distance = |l: &L| at(l).map_or(f64::INFINITY, |t| (t - mean).abs());
+    let mean = across.map(|t| t.iter().sum::<f64>() / t.len() as f64);
+    let distance = |l: &L| match (at(l), mean) {
+        (Some(t), Some(mean)) => (t - mean).abs(),
+        _ => 0.0,
+    };
     laws.into_iter()
         .min_by(|a, b| distance(a).total_cmp(&distance(b)))
-        .ok_or_else(|| CellTestsError::SeveralTemperatures {
+        .ok_or_else(|| CellTestsError::NoLaw {
             path: path.to_path_buf(),
             key,
-            temperatures: String::new(),
         })
-}
-
-/// The one law of a table (its fits come one per temperature, at least one: a table without
-/// checks is refused when read).
-fn one_temperature<L>(
-    path: &Path,
-    key: &'static str,
-    laws: Vec<L>,
-    celsius: impl Fn(&L) -> Option<f64>,
-) -> Result<L, CellTestsError> {
-    let mut laws = laws.into_iter();
-    match (laws.next(), laws.next()) {
-        (Some(law), None) => Ok(law),
-        (first, second) => Err(CellTestsError::SeveralTemperatures {
-            path: path.to_path_buf(),
-            key,
-            temperatures: first
-                .iter()
-                .chain(&second)
-                .chain(&laws.collect::<Vec<_>>())
-                .filter_map(&celsius)
-                .map(|t| t.to_string())
-                .collect::<Vec<_>>()
-                .join(", "),
-        }),
-    }
 }
