@@ -159,7 +159,7 @@ impl Normalization {
     /// `[batch, 1]`; differentiable in both (every row its own C-rate).
     pub fn input(&self, x: Tensor<2>, soc: Tensor<2>, c: Tensor<2>) -> NetInput {
         let batch = c.dims()[0];
-        let index = Tensor::<1, Int>::arange(0..batch as i64, &c.device());
+        let index = Tensor::<1, Int>::arange(0..batch as i64, &c.device()).reshape([batch, 1]);
         let c_norm = self.c_tensor(c.clone());
         NetInput {
             x,
@@ -201,7 +201,7 @@ impl Normalization {
             rates: DistinctRates {
                 c: self.c_tensor(c_raw.clone()),
                 c_raw,
-                index: Tensor::from_data(TensorData::new(index, [conditions.len()]), device),
+                index: Tensor::from_data(TensorData::new(index, [conditions.len(), 1]), device),
             },
             c: self.c_tensor(c.clone()),
             c_raw: c,

@@ -256,8 +256,9 @@ pub struct DistinctRates {
     pub c: Tensor<2>,
     /// `[n, 1]` the same in 1/h.
     pub c_raw: Tensor<2>,
-    /// `[batch]` each row's index into `c`.
-    pub index: Tensor<1, Int>,
+    /// `[batch, 1]` each row's index into `c` (a gather index: unlike a select, whose
+    /// backend copies row by row, it reads and, backwards, adds in one pass, in the same order).
+    pub index: Tensor<2, Int>,
 }
 
 impl FadeNetConfig {
@@ -356,7 +357,7 @@ impl FadeNet {
             let soft = (gap.clone().neg() / tau.clone()).exp().log1p() - std::f64::consts::LN_2;
             shape = (shape + chord + gap) * 0.5 + soft * tau;
         }
-        let cycling = scales.log_cycling.clone().exp() * shape.select(0, rates.index.clone());
+        let cycling = scales.log_cycling.clone().exp() * shape.gather(0, rates.index.clone());
         (calendar, cycling)
     }
 

@@ -182,13 +182,13 @@ impl Block {
 }
 
 /// Per-item values `[items, 1]` (all cells' items stacked) → every cell's cumulative sums after
-/// each of its intervals `[intervals, 1]`, by two reads of one running sum.
+/// each of its intervals `[intervals, 1]`, by two reads (gathers) of one running sum.
 #[derive(Debug, Clone)]
 struct Accumulation {
-    /// `[intervals]`: where the running sum (with a leading 0) ends each cumulative sum …
-    end: Tensor<1, Int>,
+    /// `[intervals, 1]`: where the running sum (with a leading 0) ends each cumulative sum …
+    end: Tensor<2, Int>,
     /// … and where its cell's items begin.
-    start: Tensor<1, Int>,
+    start: Tensor<2, Int>,
 }
 
 impl Accumulation {
@@ -202,7 +202,7 @@ impl Accumulation {
         }
         let index = |v: Vec<i64>| {
             let n = v.len();
-            Tensor::<1, Int>::from_data(TensorData::new(v, [n]), device)
+            Tensor::<2, Int>::from_data(TensorData::new(v, [n, 1]), device)
         };
         Self {
             end: index(end),
@@ -215,6 +215,6 @@ impl Accumulation {
     fn apply(&self, values: Tensor<2>) -> Tensor<2> {
         let zero = Tensor::zeros([1, 1], &values.device());
         let running = Tensor::cat(vec![zero, values.cumsum(0)], 0);
-        running.clone().select(0, self.end.clone()) - running.select(0, self.start.clone())
+        running.clone().gather(0, self.end.clone()) - running.gather(0, self.start.clone())
     }
 }
