@@ -412,23 +412,7 @@ fn tests_at_several_temperatures_hold_each_rates_growth_with_temperature() {
     // Each part at a given C-rate and state grows by e^(slope·ΔT) from 15 to 25 °C.
     let checkpoint = dir.path().join("ckpt");
     let parts_at = |celsius: &str| {
-        let args = [
-            "rates",
-            "--checkpoint",
-            checkpoint.to_str().unwrap(),
-            "--age-days",
-            "200",
-            "--efc",
-            "120",
-            "--celsius",
-            celsius,
-            "--out",
-            dir.path().to_str().unwrap(),
-            "--json",
-        ];
-        let out = common::v2g(dir.path(), &args);
-        assert!(out.status.success(), "{}", common::stderr(&out));
-        let rates: serde_json::Value = serde_json::from_str(&common::stdout(&out)).unwrap();
+        let rates = common::rates_json_at(dir.path(), &checkpoint, celsius, &[]);
         let laws = &rates["power_laws"];
         assert!((laws["calendar_per_kelvin"].as_f64().unwrap() - q).abs() < 1e-9);
         assert!((laws["cycling_per_kelvin"].as_f64().unwrap() - c).abs() < 1e-9);

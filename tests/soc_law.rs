@@ -49,7 +49,7 @@ fn a_held_soc_law_is_what_training_ends_with_and_what_rates_reports() {
         "{trained}"
     );
     let held = dir.path().join("ckpt");
-    let text = common::rates(dir.path(), &held, &[]);
+    let text = common::rates(dir.path(), &held, "20", &[]);
     let json = common::rates_json(dir.path(), &held, &[]);
     // Held in an f32 parameter: within its rounding of the configured value.
     let k = soc_exponent(&json);

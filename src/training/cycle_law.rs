@@ -17,7 +17,9 @@
 
 use serde::Serialize;
 
-use super::power_fit::{Concern, LawFitError, Words, concerns, law_lines, range, slope_per_kelvin};
+use super::power_fit::{
+    Concern, LawFitError, Words, concerns, law_lines, range, slope_per_kelvin, spread_concerns,
+};
 use crate::data::ageing_tests::AgeingCheck;
 
 /// One depth of a fit.
@@ -158,21 +160,10 @@ pub struct AcrossTemperatures {
     pub depth_exponent_range: (f64, f64),
 }
 
-/// A spread of p or γ between temperatures above this is named: the mean holds only roughly.
-const TEMPERATURE_SPREAD: f64 = 0.05;
-
 impl AcrossTemperatures {
     /// What the means do not carry: p or γ that differ between the temperatures.
     pub fn concerns(&self) -> Vec<String> {
-        let mut out = vec![];
-        for (name, (low, high)) in [("p", self.p_range), ("γ", self.depth_exponent_range)] {
-            if high - low > TEMPERATURE_SPREAD {
-                out.push(format!(
-                    "the temperatures' fits differ in {name} ({low:.3}–{high:.3}): the model holds their mean at every temperature"
-                ));
-            }
-        }
-        out
+        spread_concerns(&[("p", self.p_range), ("γ", self.depth_exponent_range)])
     }
 
     /// None unless at least two fits have distinct temperatures.

@@ -287,6 +287,24 @@ pub fn slope_per_kelvin(celsius: &[f64], values: &[f64]) -> Option<f64> {
     })
 }
 
+/// A spread of an exponent between temperatures above this is named: the mean holds only
+/// roughly.
+const TEMPERATURE_SPREAD: f64 = 0.05;
+
+/// What the means of the fits at several temperatures do not carry: each named exponent whose
+/// (smallest, largest) over the temperatures lie more than [`TEMPERATURE_SPREAD`] apart.
+pub fn spread_concerns(ranges: &[(&str, (f64, f64))]) -> Vec<String> {
+    ranges
+        .iter()
+        .filter(|(_, (low, high))| high - low > TEMPERATURE_SPREAD)
+        .map(|(name, (low, high))| {
+            format!(
+                "the temperatures' fits differ in {name} ({low:.3}–{high:.3}): the model holds their mean at every temperature"
+            )
+        })
+        .collect()
+}
+
 /// The smallest and largest of `values`.
 pub fn range(values: impl IntoIterator<Item = f64>) -> (f64, f64) {
     values
@@ -299,6 +317,18 @@ pub fn range(values: impl IntoIterator<Item = f64>) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn only_exponents_spread_beyond_the_limit_are_named() {
+        let named = spread_concerns(&[("p", (0.50, 0.56)), ("k", (2.00, 2.04))]);
+        assert_eq!(named.len(), 1, "{named:?}");
+        assert!(
+            named[0].contains("differ in p (0.500–0.560)"),
+            "{}",
+            named[0]
+        );
+        assert!(spread_concerns(&[("γ", (1.40, 1.44))]).is_empty());
+    }
 
     #[test]
     fn the_slope_per_kelvin_is_the_least_squares_line_and_needs_two_temperatures() {

@@ -14,7 +14,9 @@
 
 use serde::Serialize;
 
-use super::power_fit::{Concern, LawFitError, Words, concerns, law_lines, range, slope_per_kelvin};
+use super::power_fit::{
+    Concern, LawFitError, Words, concerns, law_lines, range, slope_per_kelvin, spread_concerns,
+};
 use crate::data::ageing_tests::AgeingCheck;
 
 /// One state of charge of a fit.
@@ -86,9 +88,6 @@ pub struct StorageAcrossTemperatures {
     pub calendar_soc_exponent_range: (f64, f64),
 }
 
-/// A spread of p or k between temperatures above this is named: the mean holds only roughly.
-const TEMPERATURE_SPREAD: f64 = 0.05;
-
 impl StorageAcrossTemperatures {
     /// None unless at least two fits have distinct temperatures.
     pub fn of(laws: &[StorageLaw]) -> Option<Self> {
@@ -122,15 +121,7 @@ impl StorageAcrossTemperatures {
 
     /// What the means do not carry: p or k that differ between the temperatures.
     pub fn concerns(&self) -> Vec<String> {
-        let mut out = vec![];
-        for (name, (low, high)) in [("p", self.p_range), ("k", self.calendar_soc_exponent_range)] {
-            if high - low > TEMPERATURE_SPREAD {
-                out.push(format!(
-                    "the temperatures' fits differ in {name} ({low:.3}–{high:.3}): the model holds their mean at every temperature"
-                ));
-            }
-        }
-        out
+        spread_concerns(&[("p", self.p_range), ("k", self.calendar_soc_exponent_range)])
     }
 }
 

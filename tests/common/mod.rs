@@ -270,8 +270,9 @@ pub fn train_quiet(dir: &Path, config: &Path) -> String {
     stdout(&out)
 }
 
-/// The stdout of `v2g rates` of `checkpoint` at 200 days, 120 efc and 20 °C, with `extra`.
-pub fn rates(dir: &Path, checkpoint: &Path, extra: &[&str]) -> String {
+/// The stdout of `v2g rates` of `checkpoint` at 200 days, 120 efc and `celsius` °C, with
+/// `extra`.
+pub fn rates(dir: &Path, checkpoint: &Path, celsius: &str, extra: &[&str]) -> String {
     let mut args = vec![
         "rates",
         "--checkpoint",
@@ -281,7 +282,7 @@ pub fn rates(dir: &Path, checkpoint: &Path, extra: &[&str]) -> String {
         "--efc",
         "120",
         "--celsius",
-        "20",
+        celsius,
         "--out",
         dir.to_str().unwrap(),
     ];
@@ -291,8 +292,19 @@ pub fn rates(dir: &Path, checkpoint: &Path, extra: &[&str]) -> String {
     stdout(&out)
 }
 
+/// `v2g rates --json` of `checkpoint` at 200 days, 120 efc and 20 °C, with `extra`.
 pub fn rates_json(dir: &Path, checkpoint: &Path, extra: &[&str]) -> serde_json::Value {
+    rates_json_at(dir, checkpoint, "20", extra)
+}
+
+/// The same at `celsius` °C.
+pub fn rates_json_at(
+    dir: &Path,
+    checkpoint: &Path,
+    celsius: &str,
+    extra: &[&str],
+) -> serde_json::Value {
     let mut args = vec!["--json"];
     args.extend_from_slice(extra);
-    serde_json::from_str(&rates(dir, checkpoint, &args)).unwrap()
+    serde_json::from_str(&rates(dir, checkpoint, celsius, &args)).unwrap()
 }
