@@ -65,7 +65,7 @@ pub struct AdditiveScale {
     power_signs: Vec<i8>,
     power: Option<Param<Tensor<2>>>,
     /// The slopes held instead of ±softplus(θ), from outside the data: one entry per linear
-    /// term, None where the term's slope is trained (empty: all trained).
+    /// term, None where the term's slope is trained.
     held_slopes: Vec<Option<f64>>,
     /// The output bias `[1]`.
     out_bias: Param<Tensor<1>>,
@@ -99,7 +99,7 @@ pub fn additive_scale(terms: &[TermSpec], width: usize, device: &Device) -> Addi
             .map(|t| if t.trend == Trend::PowerLaw { -1 } else { 1 })
             .collect(),
         out_bias: Initializer::Zeros.init_with([1], Some(1), Some(1), device),
-        held_slopes: vec![],
+        held_slopes: vec![None; linear.len()],
     }
 }
 
@@ -165,7 +165,7 @@ impl AdditiveScale {
                 let n = v.len();
                 Tensor::<2>::from_data(TensorData::new(v, [n, 1]), options)
             };
-            if !self.held_slopes.is_empty() && self.held_slopes.iter().all(Option::is_some) {
+            if self.held_slopes.iter().all(Option::is_some) {
                 return column(self.held_slopes.iter().flatten().copied().collect());
             }
             let signs: Vec<f64> = self.power_signs.iter().map(|&s| f64::from(s)).collect();
