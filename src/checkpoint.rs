@@ -208,6 +208,7 @@ pub fn fade_net_config(model: &ModelConfig, norm: &Normalization) -> FadeNetConf
         soc: model.optional_inputs().soc,
         depth: model.depth_wear(),
         depth_law: model.depth_law,
+        flat_rate_law: model.flat_rate_law,
     }
 }
 

@@ -87,6 +87,10 @@ pub struct LawsConfig {
     /// `depth` among the inputs, `model.depth_law`'s exponent.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cycle_tests: Option<PathBuf>,
+    /// Cycle-ageing tests over C-rates at one depth: where their wear per EFC does not grow
+    /// with the rate they set `model.flat_rate_law`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rate_tests: Option<PathBuf>,
     /// κ of `model.depth_law` beside the cycle tests' exponent (full cycles do not show it);
     /// without it, training fits κ so that the window term follows the tests' law over the
     /// training cells' windows.
@@ -233,6 +237,11 @@ pub struct ModelConfig {
     /// grows as K(soc)·tᵖ (k = d ln K / d soc ÷ p).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub calendar_soc_exponent: Option<f64>,
+    /// The cycling wear per charge moved does not grow with the C-rate: the PICNN's rate shape
+    /// is held at zero, so the throughput term a·|c| (and the window term) carry all cycling.
+    /// From cycle tests over C-rates (`v2g rate-law`); without it the PICNN trains the shape.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub flat_rate_law: bool,
 }
 
 /// Every input a model may take, in the order they are listed.
@@ -256,6 +265,7 @@ impl Default for ModelConfig {
             cycling_per_kelvin: None,
             calendar_per_kelvin: None,
             calendar_soc_exponent: None,
+            flat_rate_law: false,
         }
     }
 }
@@ -629,6 +639,18 @@ impl TrainConfig {
                     "add efc to model.inputs (the cycle tests' law is the cycling rate's in throughput) or remove the key",
                 ));
             }
+        }
+        if let Some(tests) = &laws.rate_tests
+            && model.flat_rate_law
+        {
+            return Err(invalid(
+                "model.flat_rate_law",
+                "true".to_string(),
+                &format!(
+                    "laws.rate_tests = {} sets it from the tests: remove one of the two",
+                    shown(tests)
+                ),
+            ));
         }
         let depth_law_from_tests = laws.cycle_tests.is_some() && model.depth_wear();
         match laws.depth_weight {

@@ -194,6 +194,19 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Whether the cycling wear per charge moved grows with the C-rate, from a cell's cycle
+    /// tests over C-rates at one depth: the value of `[model] flat_rate_law`.
+    RateLaw {
+        /// CSV, one row per capacity check: c_rate (per h), efc (equivalent full cycles),
+        /// relative_capacity (÷ the cell's first check) and optionally celsius (each
+        /// temperature is fitted apart) and calendar_loss (a stored control's loss on the
+        /// check's day, taken off each check's loss).
+        #[arg(long)]
+        tests: PathBuf,
+        /// Print exactly one JSON object on stdout.
+        #[arg(long)]
+        json: bool,
+    },
     /// Schedule many EV sessions (one per row of a CSV) in parallel.
     Fleet {
         #[arg(long, default_value = "checkpoints/picnn")]
@@ -333,6 +346,7 @@ fn run(cli: Cli) -> Result<()> {
                 });
             app::cycle_law::run(&tests, json, replay)
         }
+        Command::RateLaw { tests, json } => app::rate_law::run(&tests, json),
         Command::Eval {
             checkpoint,
             cells,

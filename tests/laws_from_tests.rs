@@ -111,6 +111,48 @@ fn training_holds_the_laws_the_tests_fit_and_says_where_they_come_from() {
     assert!((laws["cycling_efc_exponent"].as_f64().unwrap() - p_prime).abs() < 1e-4);
 }
 
+/// Cycle tests over C-rates whose wear per EFC does not depend on the rate (m = 0).
+const FLAT_RATES: &str = "c_rate,efc,relative_capacity\n0.5,0,1\n0.5,100,0.99\n0.5,400,0.98\n2,0,1\n2,100,0.99\n2,400,0.98\n";
+/// The same with the wear growing with the rate (m = ln 2 / ln 4 / p ≈ 1).
+const GROWING_RATES: &str = "c_rate,efc,relative_capacity\n0.5,0,1\n0.5,100,0.99\n0.5,400,0.98\n2,0,1\n2,100,0.98\n2,400,0.96\n";
+
+#[test]
+fn flat_rate_tests_hold_the_cycling_wear_per_charge_at_any_c_rate() {
+    let dir = tempfile::tempdir().unwrap();
+    let table = dir.path().join("rates.csv");
+    std::fs::write(&table, FLAT_RATES).unwrap();
+    let fit = law_json(dir.path(), "rate-law", table.to_str().unwrap());
+    let m = fit["laws"][0]["rate_exponent"].as_f64().unwrap();
+    assert!(m.abs() < 1e-12, "{fit}");
+
+    let config = config_with(dir.path(), "", &format!("rate_tests = {table:?}"));
+    let printed = common::train_quiet(dir.path(), &config);
+    assert!(
+        printed.contains("cycling part's rate shape: flat")
+            && printed.contains(&format!("held (laws.rate_tests: {}", table.display())),
+        "{printed}"
+    );
+    let stored = std::fs::read_to_string(dir.path().join("ckpt/config.toml")).unwrap();
+    assert!(stored.contains("flat_rate_law = true"), "{stored}");
+    // The rate terms' cycling is the throughput term alone: r_cyc ∝ √(c² + δ²) − δ.
+    let rates = common::rates_json(dir.path(), &dir.path().join("ckpt"), &[]);
+    let per_hinge: Vec<f64> = rates["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|r| r["c_rate"].as_f64().unwrap().abs() >= 0.1)
+        .map(|r| {
+            let c = r["c_rate"].as_f64().unwrap();
+            let delta = v2g::model::fade_net::THROUGHPUT_SMOOTHING;
+            r["cycling_per_h"].as_f64().unwrap() / ((c * c + delta * delta).sqrt() - delta)
+        })
+        .collect();
+    let (low, high) = per_hinge
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(l, h), &v| (l.min(v), h.max(v)));
+    assert!(low > 0.0 && high / low - 1.0 < 1e-9, "{per_hinge:?}");
+}
+
 /// A cycle-test table whose wear per EFC does not depend on the depth (γ = 1).
 const FLAT_CYCLES: &str = "depth,efc,relative_capacity\n0.2,0,1\n0.2,100,0.99\n0.2,400,0.98\n0.8,0,1\n0.8,100,0.99\n0.8,400,0.98\n";
 /// Storage tests whose loss falls with the state of charge (k < 0).
@@ -192,6 +234,22 @@ fn laws_a_model_cannot_hold_or_keys_that_change_nothing_are_refused_before_train
                 "does not grow with the depth",
                 "remove depth from model.inputs",
             ],
+        ),
+        (
+            "",
+            "rate_tests = \"TABLE\"".to_string(),
+            Some(GROWING_RATES),
+            vec![
+                "laws.rate_tests",
+                "grows with the C-rate",
+                "remove laws.rate_tests",
+            ],
+        ),
+        (
+            "flat_rate_law = true",
+            "rate_tests = \"TABLE\"".to_string(),
+            Some(FLAT_RATES),
+            vec!["`model.flat_rate_law` = true", "remove one of the two"],
         ),
         (
             "",

@@ -15,6 +15,11 @@ chemistries was measured.
    takes κ from `window_fit.py`'s window fit of the class (from the generator itself).
    `--cycle-celsius 10 25 35` writes the cycle tests at those temperatures into one table,
    from which training also holds the cycling rate's growth with temperature.
+   `--rate-tests` also writes cycle tests over C-rates (`cycle_fit.py --rate-csv`, at the
+   middle of those temperatures) as `[laws] rate_tests`: where their wear per EFC does not grow with
+   the rate, training holds the PICNN's rate shape at zero (`flat_rate_law`).
+   `--parked` adds three parked cells (`make_ev_cell.py --park-soc`: storage at 0.5, 0.7 and
+   0.9 in 15, 20 and 25 °C climates, with the EV cells' capacity checks) to the training cells.
 3. Replays the tests through the model with `storage-law` / `cycle-law --checkpoint` (with
    `--laws`), and runs `blast_check.py --model CLASS` on the named cases and on `--random N`.
 
@@ -40,6 +45,8 @@ from blast_check import new_cell  # noqa: E402
 from window_fit import depth_law  # noqa: E402
 # sim-ev-a…d: (letter, base ambient °C, V2G hours per workday).
 CELLS = [("a", 15, 0), ("b", 15, 4), ("c", 25, 2), ("d", 25, 6)]
+# Parked cells of --parked: (state of charge, base ambient °C).
+PARKED = [(0.5, 15), (0.7, 20), (0.9, 25)]
 CYCLE_TESTS_C_RATE = 0.5  # cycle_fit.py's protocol
 
 
@@ -51,7 +58,7 @@ def run(args, **kwargs):
     return done.stdout
 
 
-def config_text(out, laws, depth_weight, train_seed):
+def config_text(out, laws, depth_weight, train_seed, rate_tests=False, parked=False):
     """configs/picnn-capacities.toml for the cells in `out`, with `[laws]` when asked."""
     with open(os.path.join(REPO, "configs/picnn-capacities.toml")) as f:
         text = f.read()
@@ -62,6 +69,12 @@ def config_text(out, laws, depth_weight, train_seed):
         text = text.replace("(seeds 7, 8, 9)", f"(seeds {train_seed}, {train_seed + 1}, {train_seed + 2})")
     for letter, _, _ in CELLS:
         text = text.replace(f'"data/cells/sim-ev-{letter}.mat"', f'"{out}/cell-{letter}.mat"')
+    if parked:
+        first = f'train = ["{out}/cell-a.mat"'
+        if first not in text:
+            sys.exit("configs/picnn-capacities.toml no longer trains on sim-ev-a first: update chemistry_check.py's --parked")
+        names = "".join(f'"{out}/parked-{soc:g}.mat", ' for soc, _ in PARKED)
+        text = text.replace(first, f'train = [{names}"{out}/cell-a.mat"')
     text = text.replace('"data/processed"', f'"{out}/processed"')
     text = text.replace('"checkpoints/picnn-capacities"', f'"{out}/checkpoint"')
     if depth_weight is not None:
@@ -73,6 +86,8 @@ def config_text(out, laws, depth_weight, train_seed):
         text += f'cycle_tests = "{out}/cycles.csv"\n'
         if depth_weight not in (None, "windows"):
             text += f"depth_weight = {depth_weight}\n"
+    if rate_tests:
+        text += f'rate_tests = "{out}/rates.csv"\n'
     return text
 
 
@@ -106,6 +121,10 @@ def main():
     parser.add_argument("--cycle-celsius", type=float, nargs="+", default=[25.0], metavar="T",
                         help="with --laws: the cycle tests' temperatures, °C (default 25; several "
                              "give the cycling rate's growth with temperature, model.cycling_per_kelvin)")
+    parser.add_argument("--rate-tests", action="store_true",
+                        help="with --laws: also cycle tests over C-rates as [laws] rate_tests")
+    parser.add_argument("--parked", action="store_true",
+                        help="also train on three parked cells (storage with the EV cells' capacity checks)")
     parser.add_argument("--train-seed", type=int, default=None, metavar="N",
                         help="training's [training] seed (default: picnn-capacities.toml's 7; its race starts N … N + 2)")
     parser.add_argument("--random", type=int, default=30, metavar="N",
@@ -114,6 +133,8 @@ def main():
     args = parser.parse_args()
     if args.cycle_celsius != [25.0] and args.laws != "both":
         parser.error("--cycle-celsius needs --laws with the cycle tests")
+    if args.rate_tests and args.laws != "both":
+        parser.error("--rate-tests needs --laws with the cycle tests")
     if args.depth_weight is not None and args.laws != "both":
         parser.error("--depth-weight needs --laws with the cycle tests (it weighs the depth law they set)")
     new_cell(args.model)  # an unknown class stops here, before any folder is written
@@ -132,6 +153,12 @@ def main():
                    "--capacity-ah", str(args.capacity_ah), "--base-c", str(base_c),
                    "--v2g-hours", str(v2g_hours), "--seed", str(args.seed + i),
                    "--out", f"{out}/cell-{letter}.mat"]).strip())
+    if args.parked:
+        for k, (soc, base_c) in enumerate(PARKED, start=11):
+            print(run([python, f"{HERE}/make_ev_cell.py", "--model", args.model,
+                       "--capacity-ah", str(args.capacity_ah), "--base-c", str(base_c),
+                       "--v2g-hours", "0", "--park-soc", str(soc), "--seed", str(args.seed + k),
+                       "--out", f"{out}/parked-{soc:g}.mat"]).strip())
     if args.laws:
         run([python, f"{HERE}/storage_fit.py", "--model", args.model, "--csv", f"{out}/storage.csv"])
     if args.laws == "both":
@@ -145,9 +172,14 @@ def main():
                 tables.append(f.read().splitlines())
         with open(f"{out}/cycles.csv", "w") as f:
             f.write("\n".join(tables[0] + [row for table in tables[1:] for row in table[1:]]) + "\n")
+        if args.rate_tests:
+            middle = sorted(args.cycle_celsius)[len(args.cycle_celsius) // 2]
+            print(run([python, f"{HERE}/cycle_fit.py", "--model", args.model, "--celsius",
+                       str(middle), "--rate-csv", f"{out}/rates.csv"]).splitlines()[0])
     config = f"{out}/config.toml"
     with open(config, "w") as f:
-        f.write(config_text(out, args.laws, args.depth_weight, args.train_seed))
+        f.write(config_text(out, args.laws, args.depth_weight, args.train_seed, args.rate_tests,
+                            args.parked))
 
     trained = subprocess.run([args.binary, "train", "--config", config, "--quiet"], cwd=REPO,
                              capture_output=True, text=True)

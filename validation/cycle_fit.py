@@ -15,8 +15,12 @@ s = d ln F / d ln D, and γ = 1 + s/p. The script checks that against the genera
 response: a cell pre-aged by 200 EFC at D = 0.5, then cycled one more day at each depth; the
 slope of ln(cycling loss per EFC) against ln D is what γ − 1 prices.
 
+`--rate-csv PATH` also writes cycle tests over C-rates at one depth (`RATE_DEPTH`, the 80 %
+of many makers' cycle-life tests) for `[laws] rate_tests`: the same protocol at each of
+`RATE_C_RATES`, with the same control.
+
 Usage (outside CI): .venv/bin/python validation/cycle_fit.py [--model CLASS] [--celsius T]
-[--csv PATH]
+[--csv PATH] [--rate-csv PATH]
 """
 
 import argparse
@@ -33,12 +37,14 @@ from storage_fit import pooled_fit, rest  # noqa: E402
 DEPTHS = (0.1, 0.2, 0.4, 0.6, 0.8, 1.0)
 C_RATE = 0.5
 CHECK_EFC = np.arange(20, 401, 20)
+RATE_DEPTH = 0.8
+RATE_C_RATES = (0.25, 0.5, 1.0, 2.0)
 MID_SOC = 0.5
 
 
-def cycling_day(cell, day, depth, celsius):
-    """One day of cycles over `depth` around MID_SOC at C_RATE; returns the EFC done."""
-    half_h = depth / C_RATE
+def cycling_day(cell, day, depth, celsius, c_rate=C_RATE):
+    """One day of cycles over `depth` around MID_SOC at `c_rate`; returns the EFC done."""
+    half_h = depth / c_rate
     cycles = max(1, int(24 // (2 * half_h)))
     low, high = MID_SOC - depth / 2, MID_SOC + depth / 2
     t, soc = [0.0], [low]
@@ -54,13 +60,13 @@ def cycling_day(cell, day, depth, celsius):
     return cycles * depth
 
 
-def cycle_test(model, depth, celsius):
+def cycle_test(model, depth, celsius, c_rate=C_RATE):
     """(efc, day, total loss, cycling loss) at each of CHECK_EFC of a fresh cell cycled over
-    `depth`."""
+    `depth` at `c_rate`."""
     cell, efc, checks, day = new_cell(model), 0.0, [], 0
     for target in CHECK_EFC:
         while efc < target - 1e-9:
-            efc += cycling_day(cell, day, depth, celsius)
+            efc += cycling_day(cell, day, depth, celsius, c_rate)
             day += 1
         total, _, cycling = loss_parts(cell)
         checks.append((efc, day, total, cycling))
@@ -76,11 +82,12 @@ def control_losses(model, days, celsius):
     return losses
 
 
-def write_csv(path, depths, tests, control, celsius):
-    """The tests as `v2g cycle-law --tests` reads them: the capacity a check would read and
-    the control's loss on its day."""
+def write_csv(path, depths, tests, control, celsius, level="depth"):
+    """The tests as `v2g cycle-law --tests` reads them (with level "c_rate": as `[laws]
+    rate_tests` reads them): the capacity a check would read and the control's loss on its
+    day."""
     with open(path, "w") as f:
-        f.write("depth,efc,relative_capacity,calendar_loss,celsius\n")
+        f.write(f"{level},efc,relative_capacity,calendar_loss,celsius\n")
         for depth, checks in zip(depths, tests):
             f.write(f"{depth},0,1,0,{celsius}\n")
             for efc, day, total, _ in checks:
@@ -113,7 +120,21 @@ def main():
     parser.add_argument("--celsius", type=float, default=25.0, help="test temperature, °C")
     parser.add_argument("--csv", metavar="PATH",
                         help="also write the tests' capacity checks for `v2g cycle-law --tests`")
+    parser.add_argument("--rate-csv", metavar="PATH",
+                        help=f"also write tests over the C-rates {RATE_C_RATES} at depth {RATE_DEPTH} "
+                             "for `[laws] rate_tests`")
     args = parser.parse_args()
+
+    if args.rate_csv:
+        rates = np.array(RATE_C_RATES)
+        rate_tests = [cycle_test(args.model, RATE_DEPTH, args.celsius, c) for c in rates]
+        days = max(day for checks in rate_tests for _, day, _, _ in checks)
+        write_csv(args.rate_csv, rates, rate_tests, control_losses(args.model, days, args.celsius),
+                  args.celsius, level="c_rate")
+        p, ln_f = fit(rate_tests)
+        s, _ = np.polyfit(np.log(rates), ln_f, 1)
+        print(f"rate tests at depth {RATE_DEPTH}: fade ∝ EFC^p with p = {p:.3f}; d ln F / d ln C = {s:.3f}; "
+              f"wear per EFC ∝ C^{s / p:.3f} (simulated)")
 
     depths = np.array(DEPTHS)
     tests = [cycle_test(args.model, depth, args.celsius) for depth in depths]

@@ -8,9 +8,12 @@ use of your choice, so that a checkpoint can be scored on a cell it has never se
     .venv/bin/python validation/make_ev_cell.py --base-c 20 --v2g-hours 3 --out /tmp/ev-20-3.mat
     target/release/v2g eval --checkpoint checkpoints/picnn --cells /tmp/ev-20-3.mat
 
-The daily use is `blast_check.ev_day` (the same script's EV day); every 14th day is a
+The daily use is `blast_check.ev_day` (the same script's EV day), or with `--park-soc S` a
+cell parked at S all day (a storage test with the same capacity checks, in the same layout,
+for training beside the EV cells); every 14th day is a
 reference test: a 2 A charge to full, a rest, a 1 A reference discharge to empty (its
-capacity is the cell model's capacity that day), a rest and a recharge to 0.85. Currents are
+capacity is the cell model's capacity that day), a rest and a recharge to 0.85 (a parked cell
+returns to S the next morning at 0.22 C). Currents are
 C-rate × the cell's current capacity; NASA's sign convention (positive when discharging).
 The cell temperature is the ambient (these currents heat an 18650 by well under 1 K).
 Voltages are a stand-in (a straight line from 3.2 V empty to 4.2 V full): v2g does not read
@@ -108,6 +111,14 @@ def reference_day(day, base_c, soc_start, capacity_ah, scale, reading_per_k):
     return np.array(t), np.array(s), labels
 
 
+def parked_day(soc_start, park_soc):
+    """Breakpoints (s from midnight, soc) of a parked day: to `park_soc` at 0.22 C from 09:00
+    (at least a minute, so that no two breakpoints share a time), then rest."""
+    h = 3600.0
+    move = max(60.0, abs(park_soc - soc_start) / 0.22 * h)
+    return np.array([0.0, 9 * h, 9 * h + move, DAY]), np.array([soc_start, soc_start, park_soc, park_soc])
+
+
 def segment_label(dsoc):
     if dsoc > 0:
         return ("C", "charge (random walk)")
@@ -128,8 +139,13 @@ def main():
     parser.add_argument("--reading-per-k", type=float, default=0.0,
                         help="how much more a reference discharge reads per K above 25 °C, "
                              "fraction of the capacity (the shipped sim-ev cells: about 1.8e-4)")
+    parser.add_argument("--park-soc", type=float, default=None, metavar="S",
+                        help="park the cell at state of charge S between the capacity checks instead "
+                             "of using it as an EV (needs --v2g-hours 0)")
     parser.add_argument("--out", required=True, help="the .mat file to write")
     args = parser.parse_args()
+    if args.park_soc is not None and not (0.0 <= args.park_soc <= 1.0 and args.v2g_hours == 0):
+        parser.error(f"--park-soc {args.park_soc}: a state of charge 0 to 1, with --v2g-hours 0")
 
     cell = new_cell(args.model)
     scale = args.capacity_ah / FRESH_CAPACITY_AH
@@ -142,7 +158,8 @@ def main():
         if day % REFERENCE_EVERY_DAYS == 0:
             t, s, labels = reference_day(day, args.base_c, soc, capacity, scale, args.reading_per_k)
         else:
-            t, s, _ = ev_day(day, args.base_c, args.v2g_hours, rng, soc)
+            t, s = parked_day(soc, args.park_soc) if args.park_soc is not None else \
+                ev_day(day, args.base_c, args.v2g_hours, rng, soc)[:2]
             labels = [segment_label(b - a) for a, b in zip(s[:-1], s[1:])]
         for k, (t0, t1) in enumerate(zip(t[:-1], t[1:])):
             if t1 <= t0:
@@ -176,11 +193,16 @@ def main():
 
     fields = ("comment", "type", "relativeTime", "time", "current", "voltage", "temperature", "date")
     data = {
-        "procedure": "EV use: daily drives, workday parking with V2G steps, home charging, periodic reference tests (simulated)",
+        "procedure": ("storage at one state of charge, periodic reference tests (simulated)"
+                      if args.park_soc is not None else
+                      "EV use: daily drives, workday parking with V2G steps, home charging, periodic reference tests (simulated)"),
         "description": (
-            f"Simulated EV-usage cell ({args.model}, BLAST-Lite ageing x1.0), base ambient "
-            f"{args.base_c} C, {args.v2g_hours} h/day of V2G steps on workdays, reference test every "
-            f"{REFERENCE_EVERY_DAYS} days; reference reading {args.reading_per_k:g} per K; seed {args.seed}"
+            (f"Simulated parked cell ({args.model}, BLAST-Lite ageing x1.0) at state of charge "
+             f"{args.park_soc}, base ambient {args.base_c} C, reference test every "
+             if args.park_soc is not None else
+             f"Simulated EV-usage cell ({args.model}, BLAST-Lite ageing x1.0), base ambient "
+             f"{args.base_c} C, {args.v2g_hours} h/day of V2G steps on workdays, reference test every ")
+            + f"{REFERENCE_EVERY_DAYS} days; reference reading {args.reading_per_k:g} per K; seed {args.seed}"
         ),
         "step": [{k: step[k] for k in fields} for step in steps],
     }

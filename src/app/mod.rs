@@ -7,6 +7,7 @@ pub mod export;
 pub mod fleet;
 pub mod prepare;
 pub mod progress;
+pub mod rate_law;
 pub mod rates;
 pub mod schedule;
 pub mod simulate;

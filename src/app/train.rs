@@ -297,6 +297,24 @@ pub fn run(config_path: &Path, quiet: bool) -> Result<()> {
             (10.0 * c).exp()
         );
     }
+    let flat_from_tests = metrics
+        .held_from_tests
+        .iter()
+        .find(|l| l.key == "flat_rate_law");
+    if written.model.flat_rate_law || flat_from_tests.is_some() {
+        let how = match flat_from_tests {
+            Some(law) => format!(
+                "held ({}: {}; their wear per EFC ∝ C^{:.3})",
+                law.source,
+                law.tests.display(),
+                law.value
+            ),
+            None => "held (model.flat_rate_law)".to_string(),
+        };
+        println!(
+            "cycling part's rate shape: flat, wear per charge moved a·|c| at any C-rate (PICNN held at 0): {how}"
+        );
+    }
     if let Some(law) = metrics
         .held_from_tests
         .iter()

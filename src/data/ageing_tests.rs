@@ -1,14 +1,15 @@
-//! Ageing tests of a cell: cells held at one stress level each, a state of charge in storage
-//! or a depth of discharge in cycling, their capacity checked now and then. A CSV with one
-//! row per check:
+//! Ageing tests of a cell: cells held at one stress level each, a state of charge in storage,
+//! a depth of discharge or a C-rate in cycling, their capacity checked now and then. A CSV
+//! with one row per check:
 //!
-//! - the level column: `soc` (storage tests) or `depth` (cycle tests), per unit;
+//! - the level column: `soc` (storage tests), `depth` (cycle tests over depths, per unit) or
+//!   `c_rate` (cycle tests over C-rates, per h);
 //! - the clock column: `days` of storage or `efc`, equivalent full cycles (charge moved ÷
 //!   twice the capacity), at the check (0: the first check);
 //! - `relative_capacity`: the capacity at the check ÷ the cell's capacity at its first check;
 //! - `celsius` (optional): the test temperature; tests at several temperatures are fitted
 //!   apart;
-//! - `calendar_loss` (optional, cycle tests only): the loss of a stored control cell at the
+//! - `calendar_loss` (optional, cycle and rate tests): the loss of a stored control cell at the
 //!   check's day, at the tests' temperature and mean state of charge, taken off the check's
 //!   loss so that the fit sees cycling alone.
 
@@ -40,6 +41,13 @@ fn depth_of_discharge(depth: f64) -> bool {
     depth > 0.0 && depth <= 1.0
 }
 
+fn cycling_rate(c_rate: f64) -> bool {
+    c_rate > 0.0 && c_rate <= MAX_TEST_C_RATE
+}
+
+/// The highest C-rate of a rate test, per h.
+pub const MAX_TEST_C_RATE: f64 = 10.0;
+
 /// Storage tests: `soc`, `days`, `relative_capacity`, optionally `celsius`.
 pub const STORAGE_TESTS: TestLayout = TestLayout {
     level: "soc",
@@ -56,6 +64,18 @@ pub const CYCLE_TESTS: TestLayout = TestLayout {
     level: "depth",
     level_fix: "a depth of discharge per unit, above 0 and at most 1 (percent ÷ 100)",
     level_valid: depth_of_discharge,
+    clock: "efc",
+    clock_fix: "equivalent full cycles at the check (charge moved ÷ twice the capacity), from 0",
+    start: "0 efc",
+    calendar_control: true,
+};
+
+/// Cycle-ageing tests over C-rates (at one depth): `c_rate`, `efc`, `relative_capacity`,
+/// optionally `celsius`.
+pub const RATE_TESTS: TestLayout = TestLayout {
+    level: "c_rate",
+    level_fix: "the C-rate the cell cycled at, per h, above 0 and at most 10",
+    level_valid: cycling_rate,
     clock: "efc",
     clock_fix: "equivalent full cycles at the check (charge moved ÷ twice the capacity), from 0",
     start: "0 efc",
@@ -80,7 +100,8 @@ impl TestLayout {
 /// One capacity check.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AgeingCheck {
-    /// The state of charge or depth of discharge the cell is tested at, per unit.
+    /// The state of charge or depth of discharge (per unit) or the C-rate (per h) the cell
+    /// is tested at.
     pub level: f64,
     /// Days of storage or equivalent full cycles at the check.
     pub clock: f64,

@@ -40,6 +40,13 @@
 //! cycling never heals the cell and resting costs calendar ageing only. In the normalised
 //! input y = (c − mean)/std, −c is the mirror 2·y₀ − y of y about y₀ = y(c = 0).
 //!
+//! With a flat rate law (`flat_rate_law`, from cycle tests over C-rates whose wear per EFC
+//! does not grow with the rate, [`crate::training::rate_law`]) the PICNN's last layer is held
+//! independent of c ([`Picnn::without_rate_shape`]), so its even part is exactly 0 and the
+//! throughput term below carries the rate terms' cycling: EV capacity records cannot tell a
+//! growth with the rate from one with the depth (the days that cycle deeper run their V2G
+//! steps faster), and a free PICNN takes up a rate dependence the cell need not have.
+//!
 //! Why the throughput term a·(√(c² + δ²) − δ), a ≥ 0, δ = [`THROUGHPUT_SMOOTHING`]: cycle fade
 //! grows with charge throughput ∫|c| dt whatever the rate, so wear per kWh must not vanish at
 //! low C-rates. The even PICNN part alone is flat at c = 0 (zero slope) and makes slow
@@ -125,6 +132,9 @@ pub struct FadeNetConfig {
     /// κ > 0 of the calendar rate's exp(κ·s) in the normalised state of charge, held
     /// instead of trained (only with `soc`).
     pub soc_slope: Option<f64>,
+    /// The PICNN's rate shape held at zero: the wear per charge moved does not grow with the
+    /// C-rate (a flat rate law, from cycle tests over C-rates).
+    pub flat_rate_law: bool,
 }
 
 /// The window term's depth law held from outside the capacity data: γ, the growth of a
@@ -220,6 +230,8 @@ pub struct FadeNet {
     /// θ of a = softplus(θ), the wear per unit of |c|.
     throughput: Param<Tensor<1>>,
     cycling: Picnn,
+    /// Whether the PICNN's rate shape is held at zero ([`Picnn::without_rate_shape`]).
+    flat_rate_law: bool,
     /// (θ_β, θ_γ, θ_κ) of β = DEPTH_HOURS·exp(θ_β), γ = 1 + softplus(θ_γ) and κ = exp(θ_κ),
     /// present when the depth of cycling is an input.
     depth: Option<Param<Tensor<1>>>,
@@ -285,7 +297,12 @@ impl FadeNetConfig {
             cycling_scale: additive_scale(&cycling_terms, self.scale_width, device)
                 .with_held_slopes(cycling_slopes),
             throughput: Initializer::Zeros.init_with([1], Some(1), Some(1), device),
-            cycling: convex.init(device),
+            cycling: if self.flat_rate_law {
+                convex.init(device).without_rate_shape()
+            } else {
+                convex.init(device)
+            },
+            flat_rate_law: self.flat_rate_law,
             depth: self.depth.then(|| depth_start(self.depth_law, device)),
             depth_law_held: self.depth_law.is_some(),
         }
@@ -392,10 +409,16 @@ impl FadeNet {
         Some(self.cycling_scale.log_scale(x).exp() * swing * over_rows(beta, windows))
     }
 
-    /// Projects every W⁽ᶻ⁾ of the cycling PICNN onto the non-negative orthant.
+    /// Projects every W⁽ᶻ⁾ of the cycling PICNN onto the non-negative orthant and, with a
+    /// flat rate law, its rate shape back to zero.
     pub fn clamp_convex_weights(self) -> Self {
+        let cycling = self.cycling.clamp_convex_weights();
         Self {
-            cycling: self.cycling.clamp_convex_weights(),
+            cycling: if self.flat_rate_law {
+                cycling.without_rate_shape()
+            } else {
+                cycling
+            },
             ..self
         }
     }

@@ -140,6 +140,23 @@ impl Picnn {
         self
     }
 
+    /// The same network with its output independent of y: the last layer's W⁽ʸ⁾ and W⁽ᶻ⁾
+    /// set to 0 (`Param::map` keeps the ids). Its output is then a function of x alone, so
+    /// the even part ½·(f(c) + f(−c)) − f(0) of [`super::fade_net`] is exactly 0. Applied
+    /// after each optimiser step (as the W⁽ᶻ⁾ clamp), it holds a flat rate law.
+    pub fn without_rate_shape(mut self) -> Self {
+        let zero = |mut linear: Linear| {
+            linear.weight = linear.weight.map(|w| w.zeros_like());
+            linear
+        };
+        if let Some(last) = self.layers.last_mut() {
+            let y = last.y.clone();
+            last.y = zero(y);
+            last.z = last.z.take().map(zero);
+        }
+        self
+    }
+
     /// The weights as plain numbers.
     pub fn weights(&self) -> Result<PicnnWeights, TensorReadError> {
         let optional = |l: &Option<Linear>| l.as_ref().map(dense).transpose();

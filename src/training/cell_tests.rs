@@ -9,8 +9,10 @@
 //! Tests at several temperatures give one law and the rate's growth with temperature: storage
 //! tests the calendar rate's ([`StorageAcrossTemperatures`], held as
 //! `model.calendar_per_kelvin`), cycle tests the cycling rate's ([`AcrossTemperatures`],
-//! `model.cycling_per_kelvin`). Laws the model's structure cannot hold are refused (k ≤ 0,
-//! γ < 1 or ≈ 1 with the window term, p > 1).
+//! `model.cycling_per_kelvin`). Cycle tests over C-rates ([`super::rate_law`]) whose wear per
+//! EFC does not grow with the rate at any of their temperatures set `model.flat_rate_law`.
+//! Laws the model's structure cannot hold are refused (k ≤ 0, γ < 1 or ≈ 1 with the window
+//! term, p > 1, a wear per EFC that grows or falls with the C-rate).
 
 use std::path::{Path, PathBuf};
 
@@ -19,9 +21,12 @@ use serde::{Deserialize, Serialize};
 use super::cycle_law::{AcrossTemperatures, CycleFit, CycleLaw, DepthResponse};
 use super::depth_weight::{DepthWeightError, DepthWeightFit, fit_depth_weight};
 use super::power_fit::LawFitError;
+use super::rate_law::{RateLaw, RateResponse};
 use super::storage_law::{StorageAcrossTemperatures, StorageFit, StorageLaw};
 use crate::config::{LawsConfig, TrainConfig};
-use crate::data::ageing_tests::{AgeingTestError, CYCLE_TESTS, STORAGE_TESTS, read_checks};
+use crate::data::ageing_tests::{
+    AgeingTestError, CYCLE_TESTS, RATE_TESTS, STORAGE_TESTS, read_checks,
+};
 use crate::data::windows::WindowTable;
 use crate::model::DepthLaw;
 
@@ -61,6 +66,17 @@ pub enum CellTestsError {
         path.display()
     )]
     Accelerating { path: PathBuf, p: f64 },
+    #[error(
+        "{} (laws.rate_tests): the wear per EFC {how} with the C-rate in these tests{at} (∝ C^{exponent:.3}): the model holds a flat rate law only; remove laws.rate_tests{fix}",
+        path.display()
+    )]
+    RateDependent {
+        path: PathBuf,
+        exponent: f64,
+        how: &'static str,
+        at: String,
+        fix: &'static str,
+    },
     #[error("{} (laws.cycle_tests): the depth law's weight", path.display())]
     DepthWeight {
         path: PathBuf,
@@ -73,9 +89,11 @@ pub enum CellTestsError {
 /// `held_from_tests`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct HeldLaw {
-    /// The `[model]` key it sets: `calendar_soc_exponent`, `efc_exponent` or
-    /// `depth_law.exponent`.
+    /// The `[model]` key it sets: `calendar_soc_exponent`, `efc_exponent`,
+    /// `depth_law.exponent`, … or `flat_rate_law`.
     pub key: String,
+    /// The value held; for `flat_rate_law` the tests' m of the wear per EFC ∝ C^m (≈ 0, held
+    /// at 0).
     pub value: f64,
     /// The `[laws]` key that names the table, and the table.
     pub source: String,
@@ -223,6 +241,17 @@ pub fn fit_tables(config: &TrainConfig) -> Result<FittedTables, CellTestsError> 
             ));
         }
     }
+    if let Some(path) = &laws.rate_tests {
+        let law = flat_rate_law(path)?;
+        resolved.model.flat_rate_law = true;
+        held.push(held_law(
+            "flat_rate_law",
+            law.rate_exponent,
+            RATE,
+            path,
+            law.concerns(),
+        ));
+    }
     Ok(FittedTables {
         laws: LawsOfTests {
             config: resolved,
@@ -267,6 +296,7 @@ impl FittedTables {
 
 const STORAGE: &str = "storage_tests";
 const CYCLE: &str = "cycle_tests";
+const RATE: &str = "rate_tests";
 
 fn held_law(key: &str, value: f64, source: &str, tests: &Path, concerns: Vec<String>) -> HeldLaw {
     HeldLaw {
@@ -321,6 +351,43 @@ fn cycle_law(path: &Path) -> Result<(CycleLaw, Option<AcrossTemperatures>), Cell
         law.efc_exponent = across.efc_exponent;
     }
     Ok((law, across))
+}
+
+/// The rate tests' law where it is flat at every test temperature: the fit nearest their mean
+/// temperature.
+fn flat_rate_law(path: &Path) -> Result<RateLaw, CellTestsError> {
+    let checks = read_checks(&RATE_TESTS, path)
+        .map_err(|source| CellTestsError::Read { key: RATE, source })?;
+    let laws = super::rate_law::fit(&checks).map_err(|source| CellTestsError::Fit {
+        path: path.to_path_buf(),
+        key: RATE,
+        source,
+    })?;
+    for law in &laws {
+        let (exponent, how, fix) = match law.response() {
+            RateResponse::Flat { .. } => continue,
+            RateResponse::Grows { exponent } => (
+                exponent,
+                "grows",
+                " (the PICNN then trains the rate shape from the capacities)",
+            ),
+            RateResponse::Falls { exponent } => (
+                exponent,
+                "falls",
+                " (a convex rate shape cannot fall with the rate; the PICNN trains it from the capacities)",
+            ),
+        };
+        return Err(CellTestsError::RateDependent {
+            path: path.to_path_buf(),
+            exponent,
+            how,
+            at: law.celsius.map_or(String::new(), |t| format!(" at {t} °C")),
+            fix,
+        });
+    }
+    let celsius: Option<Vec<f64>> = laws.iter().map(|l| l.celsius).collect();
+    let across = celsius.filter(|t| t.len() > 1);
+    law_to_hold(path, RATE, laws, across.as_deref(), |l| l.celsius)
 }
 
 /// The fit a model holds: the one law of tests at one temperature, or the fit of the

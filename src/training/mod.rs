@@ -9,6 +9,7 @@ pub mod evaluate;
 pub mod metrics;
 pub mod model_at_tests;
 pub mod power_fit;
+pub mod rate_law;
 pub mod reading;
 pub mod report;
 pub mod storage_law;
