@@ -14,7 +14,8 @@ chemistries was measured.
    the training cells' windows (as `configs/picnn.toml` does); `--depth-weight fit`
    takes κ from `window_fit.py`'s window fit of the class (from the generator itself).
    `--cycle-celsius 10 25 35` writes the cycle tests at those temperatures into one table,
-   from which training also holds the cycling rate's growth with temperature.
+   from which training also holds the cycling rate's growth with temperature;
+   `--storage-celsius 10 25 35` does the same for the storage tests and the calendar rate.
    `--rate-tests` also writes cycle tests over C-rates (`cycle_fit.py --rate-csv`, at the
    middle of those temperatures) as `[laws] rate_tests`: where their wear per EFC does not grow with
    the rate, training holds the PICNN's rate shape at zero (`flat_rate_law`).
@@ -91,6 +92,18 @@ def config_text(out, laws, depth_weight, train_seed, rate_tests=False, parked=Fa
     return text
 
 
+def one_table(python, script, model, temperatures, stem):
+    """`script --csv` at every temperature asked for, as one table `stem`.csv (the header once)."""
+    tables = []
+    for celsius in temperatures:
+        part = f"{stem}-{celsius:g}.csv"
+        run([python, f"{HERE}/{script}", "--model", model, "--celsius", str(celsius), "--csv", part])
+        with open(part) as f:
+            tables.append(f.read().splitlines())
+    with open(f"{stem}.csv", "w") as f:
+        f.write("\n".join(tables[0] + [row for table in tables[1:] for row in table[1:]]) + "\n")
+
+
 def depth_weight(text):
     """`--depth-weight`: a κ > 0, `windows` or `fit`."""
     if text in ("windows", "fit"):
@@ -118,6 +131,9 @@ def main():
                         help="with --laws: add the window term, its depth law from the cycle tests "
                              "and this κ ('windows': fitted by training to the tests' law over the "
                              "training cells' windows; 'fit': window_fit.py's κ of the class)")
+    parser.add_argument("--storage-celsius", type=float, nargs="+", default=[25.0], metavar="T",
+                        help="with --laws: the storage tests' temperatures, °C (default 25; several "
+                             "give the calendar rate's growth with temperature, model.calendar_per_kelvin)")
     parser.add_argument("--cycle-celsius", type=float, nargs="+", default=[25.0], metavar="T",
                         help="with --laws: the cycle tests' temperatures, °C (default 25; several "
                              "give the cycling rate's growth with temperature, model.cycling_per_kelvin)")
@@ -131,6 +147,8 @@ def main():
                         help="random cases of blast_check.py (0: the named cases only)")
     parser.add_argument("--binary", default="target/release/v2g")
     args = parser.parse_args()
+    if args.storage_celsius != [25.0] and not args.laws:
+        parser.error("--storage-celsius needs --laws")
     if args.cycle_celsius != [25.0] and args.laws != "both":
         parser.error("--cycle-celsius needs --laws with the cycle tests")
     if args.rate_tests and args.laws != "both":
@@ -160,18 +178,9 @@ def main():
                        "--v2g-hours", "0", "--park-soc", str(soc), "--seed", str(args.seed + k),
                        "--out", f"{out}/parked-{soc:g}.mat"]).strip())
     if args.laws:
-        run([python, f"{HERE}/storage_fit.py", "--model", args.model, "--csv", f"{out}/storage.csv"])
+        one_table(python, "storage_fit.py", args.model, args.storage_celsius, f"{out}/storage")
     if args.laws == "both":
-        # One table of the tests at every temperature asked for (the header once).
-        tables = []
-        for celsius in args.cycle_celsius:
-            part = f"{out}/cycles-{celsius:g}.csv"
-            run([python, f"{HERE}/cycle_fit.py", "--model", args.model, "--celsius", str(celsius),
-                 "--csv", part])
-            with open(part) as f:
-                tables.append(f.read().splitlines())
-        with open(f"{out}/cycles.csv", "w") as f:
-            f.write("\n".join(tables[0] + [row for table in tables[1:] for row in table[1:]]) + "\n")
+        one_table(python, "cycle_fit.py", args.model, args.cycle_celsius, f"{out}/cycles")
         if args.rate_tests:
             middle = sorted(args.cycle_celsius)[len(args.cycle_celsius) // 2]
             print(run([python, f"{HERE}/cycle_fit.py", "--model", args.model, "--celsius",
