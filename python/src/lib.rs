@@ -14,7 +14,9 @@ use pyo3::types::PyBytes;
 
 use v2g::checkpoint::load_model;
 use v2g::config::{parse_toml, read_toml};
-use v2g::data::ageing_tests::{AgeingCheck, CYCLE_TESTS, STORAGE_TESTS, TestLayout, parse_checks};
+use v2g::data::ageing_tests::{
+    AgeingCheck, CYCLE_TESTS, RATE_TESTS, STORAGE_TESTS, TestLayout, parse_checks,
+};
 use v2g::model::evaluator::RateEvaluator;
 use v2g::model::export::ExportedModel;
 use v2g::model::rate_query::RateQuery;
@@ -30,6 +32,7 @@ use v2g::schedule::step_pool::StepPool;
 use v2g::schedule::{Algorithm, Scheduler};
 use v2g::training::cycle_law::CycleFit;
 use v2g::training::model_at_tests::ModelAtTests;
+use v2g::training::rate_law::RateFit;
 use v2g::training::storage_law::StorageFit;
 
 create_exception!(
@@ -463,11 +466,21 @@ fn cycle_law(py: Python<'_>, label: &str, tests: Vec<u8>) -> PyResult<String> {
     })
 }
 
+/// Whether the cycling wear per charge moved grows with the C-rate, from a table of cycle
+/// tests over C-rates, as `v2g rate-law --json` does.
+#[pyfunction]
+fn rate_law(py: Python<'_>, label: &str, tests: Vec<u8>) -> PyResult<String> {
+    law_json(py, &RATE_TESTS, label, tests, |checks| {
+        Ok(serde_json::to_string(&RateFit::of(checks)?)?)
+    })
+}
+
 #[pymodule]
 fn _v2g(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Model>()?;
     m.add_function(wrap_pyfunction!(storage_law, m)?)?;
     m.add_function(wrap_pyfunction!(cycle_law, m)?)?;
+    m.add_function(wrap_pyfunction!(rate_law, m)?)?;
     m.add("InfeasibleSession", m.py().get_type::<InfeasibleSession>())?;
     m.add("FLEET_COLUMNS", v2g::schedule::fleet::COLUMNS.to_vec())?;
     Ok(())

@@ -28,9 +28,10 @@ from ._v2g import FLEET_COLUMNS as _FLEET_COLUMNS
 from ._v2g import InfeasibleSession
 from ._v2g import Model as _NativeModel
 from ._v2g import cycle_law as _native_cycle_law
+from ._v2g import rate_law as _native_rate_law
 from ._v2g import storage_law as _native_storage_law
 
-__all__ = ["Model", "InfeasibleSession", "V2GWarning", "FLEET_COLUMNS", "storage_law", "cycle_law"]
+__all__ = ["Model", "InfeasibleSession", "V2GWarning", "FLEET_COLUMNS", "storage_law", "cycle_law", "rate_law"]
 
 #: The columns a fleet's sessions table may have (``id`` is required).
 FLEET_COLUMNS: tuple[str, ...] = tuple(_FLEET_COLUMNS)
@@ -140,6 +141,22 @@ def cycle_law(tests: Any) -> dict[str, Any]:
     ``calendar_loss`` (a stored control's loss on the check's day, taken off). A bad row
     raises ``ValueError`` naming the row, the column and the fix."""
     return _fitted_law(_native_cycle_law, tests)
+
+
+def rate_law(tests: Any) -> dict[str, Any]:
+    """Whether the cycling wear per charge moved grows with the C-rate, from a cell's cycle
+    tests over C-rates at one depth, as ``v2g rate-law --json`` gives it (without the file
+    name): ``checks`` (rows) and ``laws``, one per test temperature, each with ``celsius``,
+    ``p`` (fade ∝ EFCᵖ), ``ln_f_slope`` (d ln F / d ln C), ``rate_exponent`` (m = ln_f_slope
+    / p: the wear per EFC ∝ C^m; below 0.1 in size the training configuration's ``[laws]
+    rate_tests`` sets ``[model] flat_rate_law``) and ``levels`` (per C-rate: ``c_rate``,
+    ``checks``, ``last_efc``, ``last_loss``, ``ln_f``, ``off_line``, ``own_p``).
+
+    ``tests`` is a CSV path or a pandas or polars DataFrame with one row per capacity check
+    and the columns ``c_rate`` (per h), ``efc``, ``relative_capacity`` and optionally
+    ``celsius`` and ``calendar_loss``. A bad row raises ``ValueError`` naming the row, the
+    column and the fix."""
+    return _fitted_law(_native_rate_law, tests)
 
 
 class Model:
