@@ -525,6 +525,15 @@ fn negative_efc_is_refused() {
 }
 
 #[test]
+fn a_state_of_health_outside_zero_to_one_is_refused() {
+    bad_session(
+        "efc = 250",
+        "efc = 250\nsoh = 1.2",
+        &["`soh` = 1.2", "state of health in (0, 1]"],
+    );
+}
+
+#[test]
 fn rates_show_calendar_and_cycling_parts() {
     let dir = tempfile::tempdir().unwrap();
     let ckpt = shared_checkpoint().to_str().unwrap();

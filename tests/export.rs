@@ -150,7 +150,7 @@ fn exported_json_reproduces_the_f64_model_to_1e9_and_burn_to_f32_precision() {
     );
     assert!(out.status.success(), "{}", common::stderr(&out));
     let model: Value = serde_json::from_str(&std::fs::read_to_string(&out_path).unwrap()).unwrap();
-    assert_eq!(model["format"], "v2g-picnn/5");
+    assert_eq!(model["format"], "v2g-picnn/6");
     assert!(
         model["floor"]["slope"].as_f64().unwrap() > 0.0,
         "the model has a cycling floor"

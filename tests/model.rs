@@ -232,3 +232,68 @@ fn slow_cycling_keeps_at_least_half_the_wear_per_charge_of_c0() {
         }
     }
 }
+
+/// The state-of-health estimate is the model's own fade so far: for each training cell of
+/// the checkpoint, the fade the estimate gives a battery of the cell's final age and
+/// throughput at the cell's mean temperature is within 10 % of the fade the model predicts
+/// over the cell's actual usage (every row's rate and every window's term summed).
+#[test]
+fn estimated_fade_so_far_matches_the_models_replay_of_its_training_cells() {
+    use v2g::data::prepare;
+    use v2g::model::evaluator::{CellState, RateEvaluator};
+    let checkpoint = Checkpoint::load(common::shared_checkpoint(), &device::cpu()).unwrap();
+    let evaluator = RateEvaluator::new(&checkpoint.model).unwrap();
+    let training_use = evaluator
+        .norm
+        .training_use
+        .expect("a model with throughput stores its training use");
+    let data = &checkpoint.config.data;
+    let cells = prepare::load_all(&data.processed, &data.train, data.binning()).unwrap();
+    for cell in &cells {
+        let u = &cell.usage;
+        let state = |i: usize| CellState {
+            age_days: u.age_days[i],
+            temperature_c: u.temperature_c[i],
+            efc: u.efc[i],
+        };
+        let rows: f64 = (0..u.len())
+            .map(|i| {
+                evaluator
+                    .parts(&state(i), u.soc[i], u.c_rate[i])
+                    .total_per_h()
+                    * u.hours[i]
+            })
+            .sum();
+        let w = &cell.windows;
+        let windows: f64 = (0..w.len())
+            .map(|i| {
+                let state = CellState {
+                    age_days: w.age_days[i],
+                    temperature_c: w.temperature_c[i],
+                    efc: w.efc[i],
+                };
+                evaluator
+                    .window_fade(&state, w.depth[i], w.moved[i])
+                    .unwrap_or(0.0)
+            })
+            .sum();
+        let hours: f64 = u.hours.iter().sum();
+        let mean_temperature = u
+            .temperature_c
+            .iter()
+            .zip(&u.hours)
+            .map(|(t, h)| t * h)
+            .sum::<f64>()
+            / hours;
+        let latest = |column: &[f64]| column.iter().copied().fold(0.0, f64::max);
+        let (age, efc) = (latest(&u.age_days), latest(&u.efc));
+        let estimated = training_use.fade_so_far(&evaluator, age, efc, mean_temperature);
+        let replayed = rows + windows;
+        assert!(
+            (estimated / replayed - 1.0).abs() < 0.10,
+            "{}: estimated {estimated:.4e}, replayed {replayed:.4e}",
+            cell.summary.name
+        );
+        assert_eq!(training_use.estimate(&evaluator, 0.0, 0.0, 25.0), 1.0);
+    }
+}

@@ -9,6 +9,7 @@ use proptest::prelude::*;
 
 use v2g::checkpoint::load_model;
 use v2g::schedule::feasible::Bounds;
+use v2g::schedule::health::HealthSource;
 use v2g::schedule::problem::Project;
 use v2g::schedule::projection::Projector;
 use v2g::schedule::series::SeriesCache;
@@ -432,4 +433,77 @@ fn a_scheduler_that_solved_another_session_gives_a_fresh_schedulers_answer() {
     assert!(reused.converged && fresh.converged);
     assert_eq!(reused.power_kw, fresh.power_kw);
     assert_eq!(reused.objective_eur, fresh.objective_eur);
+}
+
+/// Energies are per unit of today's capacity, the model's charge per unit of the capacity
+/// when new: a battery at a state of health of 0.8 with 40 kWh moving P kW has the rate
+/// terms' cycling of a new 50-kWh battery moving the same P (both at C-rates η·P/50), and
+/// θ2 prices its fade at γ × 50 kWh.
+#[test]
+fn the_state_of_health_counts_charge_in_units_of_the_capacity_when_new() {
+    let (model, device) = load_model(common::shared_checkpoint()).unwrap();
+    let scheduler = Scheduler::new(&model, device).unwrap();
+    let new = session(|f| f.soh = Some(1.0));
+    let aged = session(|f| {
+        f.soh = Some(0.8);
+        f.capacity_kwh = 40.0;
+    });
+    // 4 kW for the first 4 h, within [e_min, e_max] for both batteries.
+    let x: Vec<f64> = (0..96).map(|t| if t < 16 { 4.0 } else { 0.0 }).collect();
+    let a = describe(&scheduler.prepare(&new, "new").unwrap(), x.clone());
+    let b = describe(&scheduler.prepare(&aged, "aged").unwrap(), x);
+    let cycling = |s: &v2g::schedule::Schedule| -> Vec<f64> {
+        s.fade
+            .iter()
+            .zip(&s.calendar_fade)
+            .map(|(f, c)| f - c)
+            .collect()
+    };
+    let (ca, cb) = (cycling(&a), cycling(&b));
+    assert!(ca[0] > 0.0);
+    for (t, (p, q)) in ca.iter().zip(&cb).enumerate() {
+        assert!(
+            (p - q).abs() <= 1e-12 * p.abs().max(1e-12),
+            "interval {t}: {p} vs {q}"
+        );
+    }
+    // The aged battery's energy climbs faster (per unit of 40 kWh), so its calendar part differs.
+    assert!(b.energy_pu[16] > a.energy_pu[16]);
+    let fade: f64 = b.fade.iter().sum::<f64>() + b.depth_fade.iter().sum::<f64>();
+    let theta2 = b.degradation_cost_eur;
+    assert!(
+        (theta2 - 585.0 * 50.0 * fade).abs() <= 1e-12 * theta2,
+        "{theta2} vs {}",
+        585.0 * 50.0 * fade
+    );
+    assert_eq!(b.state_of_health, 0.8);
+    assert_eq!(b.state_of_health_source, HealthSource::Given);
+}
+
+/// Without `soh` the model estimates it: below 1 for a battery of a year and 250 cycles,
+/// exactly 1 for a new one, and the session priced with the estimate given as `soh` is the
+/// same schedule.
+#[test]
+fn a_missing_state_of_health_is_the_models_estimate() {
+    let (model, device) = load_model(common::shared_checkpoint()).unwrap();
+    let scheduler = Scheduler::new(&model, device).unwrap();
+    let estimated = scheduler.schedule(&session(|_| {}), "estimated").unwrap();
+    assert_eq!(estimated.state_of_health_source, HealthSource::Estimated);
+    let h = estimated.state_of_health;
+    assert!((0.5..1.0).contains(&h), "estimate {h}");
+    let given = scheduler
+        .schedule(&session(|f| f.soh = Some(h)), "given")
+        .unwrap();
+    assert_eq!(given.power_kw, estimated.power_kw);
+    assert_eq!(given.objective_eur, estimated.objective_eur);
+    let fresh = scheduler
+        .schedule(
+            &session(|f| {
+                f.age_days = 0.0;
+                f.efc = Some(0.0);
+            }),
+            "fresh",
+        )
+        .unwrap();
+    assert_eq!(fresh.state_of_health, 1.0);
 }

@@ -58,13 +58,14 @@ fn the_state_carries_over_from_day_to_day() {
             let (d, next) = (&pair[0], &pair[1]);
             let start_capacity = d.before.state_of_health * f.capacity_kwh;
             // Age by one day, efc up by at least the driving, health down by the day's fade:
-            // the session's and the unplugged hours' wear are γ × today's capacity × fade.
+            // the session's and the unplugged hours' wear are γ × the capacity when new ×
+            // fade (a fraction of it).
             assert_eq!(next.before.age_days, d.before.age_days + 1.0);
             assert!(
                 next.before.efc
                     >= d.before.efc + profile.driven_kwh(d.date) / (2.0 * f.capacity_kwh) - 1e-12
             );
-            let fade = (d.wear_eur + d.unplugged_wear_eur) / (f.gamma_eur_per_kwh * start_capacity);
+            let fade = (d.wear_eur + d.unplugged_wear_eur) / (f.gamma_eur_per_kwh * f.capacity_kwh);
             // The cycling part (session and driving) is positive on a day that drives and
             // less than all the day's wear, whose rest is calendar ageing.
             assert!(profile.driven_kwh(d.date) > 0.0);

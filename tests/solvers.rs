@@ -149,6 +149,7 @@ fn eight_intervals() -> v2g::schedule::feasible::Bounds {
         discharge_max_kw: vec![22.0; 8],
         charge_gain: 0.9 * 0.25 / 50.0,
         discharge_gain: 0.25 / (0.9 * 50.0),
+        soh: 1.0,
         e0: 0.5,
         e_min: 0.2,
         e_max: 0.9,

@@ -80,8 +80,10 @@ fn degradation_prices_the_window_fade_which_grows_with_cycling() {
     };
     let (calm, v2g) = (run("0"), run("1"));
     let file = &Session::load(&session).unwrap().file;
-    let price = file.gamma_eur_per_kwh * file.capacity_kwh;
     for report in [&calm, &v2g] {
+        // θ2 is γ × the capacity when new (capacity_kwh ÷ the state of health) × the fade.
+        let price = file.gamma_eur_per_kwh * file.capacity_kwh
+            / report["state_of_health"].as_f64().unwrap();
         // One 24-h window for the default day; θ2 prices the rate fade and the window fade.
         assert_eq!(report["depth_fade"].as_array().unwrap().len(), 1);
         assert!(sum(&report["depth_fade"]) > 0.0);

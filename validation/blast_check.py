@@ -7,9 +7,11 @@ cells). For each case this script
 1. ages a BLAST-Lite cell day by day with an EV-like use (morning and evening drives,
    V2G on workdays, home charging to 0.8-0.9, rest; ambient = base + 8 K seasonal +
    3 K daily; with --reference-tests a full capacity check every 14 days, as the shipped
-   cells have), one state update per day, counting its equivalent full cycles;
+   cells have), one state update per day, counting its equivalent full cycles in units of
+   the capacity when new (a swing of state of charge moves the day's capacity);
 2. runs `v2g schedule --json` at rho = 0 and rho = 1 for a session at that age and
-   throughput, at the case's session temperature;
+   throughput, with the cell's relative capacity as its state of health `soh` (left out
+   with --no-soh, so that v2g estimates it), at the case's session temperature;
 3. replays each schedule's energy_pu (the state of charge) at the session temperature on a
    copy of the aged cell and compares the true capacity fade with v2g's summed `fade` and
    `depth_fade`:
@@ -131,8 +133,10 @@ def aged_cell(days, base_c, v2g_hours, seed, reference_tests=False, model=None):
             t, s, temp = reference_day(day, base_c, soc)
         else:
             t, s, temp = ev_day(day, base_c, v2g_hours, rng, soc)
+        # Throughput in cycles of the capacity when new, ∫|I| dt / (2·Q₀), as the training
+        # cells count it: a swing of state of charge moves the day's capacity, q·Q₀.
+        efc += np.sum(np.abs(np.diff(s))) / 2 * float(cell.outputs["q"][-1])
         cell.update_battery_state(day * DAY + t, s, temp)
-        efc += np.sum(np.abs(np.diff(s))) / 2
         soc = s[-1]
     return cell, efc
 
@@ -237,6 +241,9 @@ def main():
                              "another chemistry, e.g. from make_ev_cell.py --model)")
     parser.add_argument("--reference-tests", action="store_true",
                         help="give the histories a capacity check every 14 days, as the shipped cells have")
+    parser.add_argument("--no-soh", action="store_true",
+                        help="leave the state of health (the generator's capacity now ÷ when new) out of "
+                             "the sessions, so that v2g estimates it")
     parser.add_argument("--session", action="append", default=[], metavar="KEY=VALUE",
                         help="a further top-level session key for every case, e.g. p_max_kw=11 or "
                              "horizon_h=24 (repeatable; TOML values)")
@@ -258,8 +265,9 @@ def main():
     for i, (label, days, base_c, v2g_h, session_c, start, e0, e_des) in enumerate(cases):
         cell, efc = aged_cell(days, base_c, v2g_h, seed=100 + i, reference_tests=args.reference_tests,
                               model=args.model)
+        soh = "" if args.no_soh else f"soh = {float(cell.outputs['q'][-1]):.4f}\n"
         session = (
-            f"age_days = {days}\nefc = {efc:.3f}\ne0 = {e0}\ne_des = {e_des}\n{args.session_keys}"
+            f"age_days = {days}\nefc = {efc:.3f}\n{soh}e0 = {e0}\ne_des = {e_des}\n{args.session_keys}"
             f"[tariff]\nfile = \"{prices}\"\nstart = \"{start}\"\n"
             f"[temperature]\ncelsius = {session_c}\n"
         )
@@ -277,6 +285,7 @@ def main():
             model_calendar = sum(report["calendar_fade"])
             total, calendar, cycling = true_fade(cell, start_s, energy, report["dt_h"], temps)
             result[rho] = (fade, total)
+            soh_priced = report.get("state_of_health", 1.0)
             parts[rho] = dict(model_idle=idle, model_calendar=model_calendar,
                               model_cycling=fade - model_calendar, true_calendar=calendar,
                               true_cycling=cycling, depth=max(energy) - min(energy))
@@ -286,7 +295,9 @@ def main():
         margin = margin_model / margin_true if margin_true > 0 else float("nan")
         passed = bool(abs(level - 1) <= args.tolerance and abs(margin - 1) <= args.tolerance)
         ok &= passed
-        rows.append(dict(case=label, age_days=days, efc=round(float(efc), 1), base_c=base_c,
+        rows.append(dict(case=label, age_days=days, efc=round(float(efc), 1),
+                         soh=round(float(cell.outputs["q"][-1]), 4), soh_priced=round(float(soh_priced), 4),
+                         base_c=base_c,
                          v2g_h=v2g_h, session_c=session_c,
                          fade_rho0_model=float(result[0.0][0]), fade_rho0_true=float(result[0.0][1]),
                          extra_rho1_model=float(margin_model), extra_rho1_true=float(margin_true),

@@ -12,6 +12,7 @@ use crate::data::tables::write_csv;
 use crate::schedule::Algorithm;
 use crate::schedule::fleet::{FleetResult, prepare_base, read_rows, schedule_fleet};
 use crate::schedule::fleet_results::{Totals, profiles_frame, results_frame};
+use crate::schedule::health::HealthSource;
 use crate::schedule::session::SessionFile;
 
 /// `results.csv` → `results-profiles.csv`.
@@ -65,6 +66,8 @@ pub fn run(
             schedule_wear_eur: Option<f64>,
             cycling_degradation_eur: Option<f64>,
             wear_eur_per_kwh: Option<f64>,
+            soh: Option<f64>,
+            soh_source: Option<HealthSource>,
             objective_eur: Option<f64>,
             warnings: Vec<String>,
         }
@@ -78,6 +81,8 @@ pub fn run(
                 schedule_wear_eur: r.schedule.as_ref().map(|s| s.schedule_wear_eur),
                 cycling_degradation_eur: r.schedule.as_ref().map(|s| s.cycling_degradation_eur),
                 wear_eur_per_kwh: r.schedule.as_ref().map(|s| s.wear_eur_per_kwh),
+                soh: r.schedule.as_ref().map(|s| s.state_of_health),
+                soh_source: r.schedule.as_ref().map(|s| s.state_of_health_source),
                 objective_eur: r.schedule.as_ref().map(|s| s.objective_eur),
                 warnings: r
                     .schedule

@@ -9,6 +9,7 @@ use crate::checkpoint::load_model;
 use crate::data::tables::write_csv;
 use crate::plot;
 use crate::schedule::certify::{Method, solve};
+use crate::schedule::health::HealthSource;
 use crate::schedule::session::Session;
 use crate::schedule::{Algorithm, Schedule, Scheduler};
 
@@ -101,15 +102,30 @@ pub fn warn(warnings: &[String], strict: bool) -> Result<()> {
     Ok(())
 }
 
+/// The state of health a schedule was priced with, and where it came from.
+pub fn health_line(s: &Schedule) -> String {
+    let h = s.state_of_health;
+    match s.state_of_health_source {
+        HealthSource::Given => format!("state of health {h:.4} (the session's soh)"),
+        HealthSource::Estimated => format!(
+            "state of health {h:.4}: estimated by the model for a battery of this age and efc used as its training cells were (soh = the capacity now ÷ when new prices yours)"
+        ),
+        HealthSource::New => format!(
+            "state of health {h}: no soh given and this checkpoint cannot estimate it, priced as a new battery"
+        ),
+    }
+}
+
 /// The costs, the wear split and the final energy of a schedule, however it was found.
 fn outcome(s: &Schedule) -> String {
     format!(
-        "ρ = {:.3}: V2G cost {:.4} €, degradation cost {:.4} €, objective {:.4} €\n{}\nfinal energy {:.4} pu",
+        "ρ = {:.3}: V2G cost {:.4} €, degradation cost {:.4} €, objective {:.4} €\n{}\n{}\nfinal energy {:.4} pu",
         s.rho,
         s.v2g_cost_eur,
         s.degradation_cost_eur,
         s.objective_eur,
         wear_line(s),
+        health_line(s),
         s.energy_pu.last().copied().unwrap_or(f64::NAN),
     )
 }

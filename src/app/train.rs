@@ -14,6 +14,7 @@ use crate::model::FadeModel;
 use crate::model::evaluator::RateEvaluator;
 use crate::model::mlp::mlp;
 use crate::model::power_laws::PowerLaws;
+use crate::model::state_of_health::TrainingUse;
 use crate::training::cell_tests::{HeldLaw, LawsOfTests, fit_tables};
 use crate::training::convergence::{STILL_FALLING, late_epochs, late_fall};
 use crate::training::depth_weight::DepthWeightFit;
@@ -138,7 +139,7 @@ pub fn train_from_config(config: &TrainConfig, progress: bool) -> Result<TrainMe
         },
     );
     bar.finish_and_clear();
-    let (picnn, baseline) = (picnn?, baseline?);
+    let (mut picnn, baseline) = (picnn?, baseline?);
     let constant = constant_rate(&train_set);
 
     let cpu = device::cpu();
@@ -156,7 +157,11 @@ pub fn train_from_config(config: &TrainConfig, progress: bool) -> Result<TrainMe
         mlp_per_k: baseline.reading_per_k,
     };
     let evaluation = evaluate(&scored, &frozen, &frozen_mlp, constant, reading, &cpu)?;
-    let power_laws = PowerLaws::of(&RateEvaluator::new(&frozen)?);
+    let evaluator = RateEvaluator::new(&frozen)?;
+    let power_laws = PowerLaws::of(&evaluator);
+    // What a session's missing state of health is estimated from (model::state_of_health).
+    let usage: Vec<_> = train_set.iter().map(|c| &c.usage).collect();
+    picnn.model.norm.training_use = TrainingUse::fit(&evaluator, &usage, &windows);
     let last = picnn.history.last().copied();
     let metrics = TrainMetrics {
         seed: t.seed,

@@ -1,7 +1,7 @@
 //! The exchange form of a trained model (`v2g export`): every weight of both PICNNs with
 //! its shape, the activations, the normalisation and the units, as one JSON document.
 //!
-//! Schema (`format` = `v2g-picnn/5`), with `Dense = {d_in, d_out, weight, bias}` computing
+//! Schema (`format` = `v2g-picnn/6`), with `Dense = {d_in, d_out, weight, bias}` computing
 //! `out = in · W + b`, `W` row-major `[d_in][d_out]`, `bias` absent (null) for W⁽ᶻ⁾ and W⁽ʸ⁾:
 //!
 //! ```text
@@ -23,6 +23,10 @@
 //!                 `cycling` replaced by smax(u, slope·(√(c_rate² + δ²) − δ)) with
 //!                 smax(u, v) = softness·ln(e^{u/softness} + e^{v/softness}) − softness·ln 2;
 //!                 normalization.c_floor_per_h = c_rate (new in /5)
+//! normalization.training_use   {calendar_soc_factor, cycling_per_efc} | absent: ē and w̄ of
+//!                 the state-of-health estimate ([`super::state_of_health`]; new in /6).
+//!                 C-rates and charge moved are per unit of the capacity when new: a
+//!                 session's are soh × its energy steps
 //! ```
 
 use serde::{Deserialize, Serialize};
@@ -31,7 +35,7 @@ use super::fade_net::{DEPTH_SMOOTHING, THROUGHPUT_SMOOTHING};
 use super::normalization::Normalization;
 use super::weights::FadeWeights;
 
-pub const FORMAT: &str = "v2g-picnn/5";
+pub const FORMAT: &str = "v2g-picnn/6";
 
 /// The convex input of each network.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -15,6 +15,7 @@ pub mod precision;
 pub mod rate_query;
 pub mod rows;
 pub mod scale;
+pub mod state_of_health;
 pub mod test_replay;
 pub mod weights;
 

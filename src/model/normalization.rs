@@ -8,6 +8,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::state_of_health::TrainingUse;
 use crate::data::usage::UsageTable;
 
 /// An affine map v ↦ (v − mean)/std, or with `log1p` v ↦ (ln(1 + v) − mean)/std, with the
@@ -84,6 +85,11 @@ pub struct Normalization {
     /// floor: none).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub c_floor_per_h: Option<f64>,
+    /// The training cells' use as the trained model prices it, for the state of health a
+    /// session does not give (set after training; absent for a model without throughput and
+    /// in checkpoints from before it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub training_use: Option<TrainingUse>,
 }
 
 /// The share of the training cells' charge throughput moved below the cycling floor's c₀.
@@ -129,6 +135,7 @@ impl Normalization {
                 rows().map(|(u, i)| (u.c_rate[i], u.hours[i])),
                 FLOOR_THROUGHPUT_SHARE,
             ),
+            training_use: None,
         }
     }
 

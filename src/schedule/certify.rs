@@ -64,7 +64,7 @@ pub fn solve(
         report.schedule = pgd.expect("solved above");
         return Ok(report);
     }
-    let certified = conic::solve(scheduler.model, session)?;
+    let certified = conic::solve(scheduler.model, &prepared.session)?;
     let mut exact = describe(
         &prepared,
         prepared.bounds.without_round_trips(&certified.schedule),

@@ -6,23 +6,25 @@
 //!
 //! ```text
 //! J(x) = ρ·dt·Σₜ (α⁺ₜ·P⁺ₜ − α⁻ₜ·P⁻ₜ) + w·Σₜ [Aₜ·exp(κ·yₜ) + Bₜ·g(cₜ)]
-//! Δeₜ  = k⁺·P⁺ₜ − k⁻·P⁻ₜ,  cₜ = Δeₜ/dt (the cell's C-rate),  sₜ = (eₜ₋₁ + eₜ)/2,  yₜ = (sₜ − μ)/σ
-//! w    = (1 − ρ)·γ·capacity·dt·scale        (€ per unit of network output and interval)
+//! Δeₜ  = k⁺·P⁺ₜ − k⁻·P⁻ₜ,  cₜ = h·Δeₜ/dt (the cell's C-rate),  sₜ = (eₜ₋₁ + eₜ)/2,  yₜ = (sₜ − μ)/σ
+//! w    = (1 − ρ)·γ·(capacity/h)·dt·scale    (€ per unit of network output and interval)
 //! g(c) = a·(√(c² + δ²) − δ) + ½·(f(v₀ + c/σ_c) + f(v₀ − c/σ_c)) − f(v₀)
 //! ```
 //!
-//! with α⁺ the import and α⁻ the export price. J depends on the energy path only through
-//! Δe and s, so with calₜ = Aₜ·exp(κ·yₜ) the gradient is O(T):
-//! ∂J/∂Δeⱼ = w·[Bⱼ·g'(cⱼ)/dt + (κ/σ)·(calⱼ/2 + Σ_{t>j} calₜ)], ∂J/∂P⁺ⱼ = ρ·dt·α⁺ⱼ + k⁺·∂J/∂Δeⱼ,
+//! with α⁺ the import and α⁻ the export price and h the state of health (energies are per
+//! unit of today's capacity, the model's charge and fade per unit of the capacity when new,
+//! Q₀ = capacity/h). J depends on the energy path only through Δe and s, so with
+//! calₜ = Aₜ·exp(κ·yₜ) the gradient is O(T):
+//! ∂J/∂Δeⱼ = w·[Bⱼ·g'(cⱼ)·h/dt + (κ/σ)·(calⱼ/2 + Σ_{t>j} calₜ)], ∂J/∂P⁺ⱼ = ρ·dt·α⁺ⱼ + k⁺·∂J/∂Δeⱼ,
 //! ∂J/∂P⁻ⱼ = −ρ·dt·α⁻ⱼ − k⁻·∂J/∂Δeⱼ. The Hessian is that of Σₜ [Dₜ·Δeₜ²/2 + hₜ·sₜ²/2] locally,
-//! with Dₜ = w·Bₜ·g''(cₜ)/dt² and hₜ = w·κ²·calₜ/σ² ([`Curvature`]). f, f' and f'' come from
+//! with Dₜ = w·Bₜ·g''(cₜ)·(h/dt)² and hₜ = w·κ²·calₜ/σ² ([`Curvature`]). f, f' and f'' come from
 //! the PICNN's exact forward mode in f64, with its constant x path folded in once
 //! ([`FixedInputPicnn`]), so
 //! values carry no f32 noise. A model with a window term adds
 //! w_D·Σ_w B_w·β·((Θ_w + κ·D_w + ε)^γ − ε^γ) over the session's 24-h windows,
 //! w_D = (1 − ρ)·γ·capacity·scale ([`super::depth`]); its gradient in the energies eₜ enters
-//! ∂J/∂Δeⱼ as Σ_{t>j} ∂/∂eₜ, the one in the charge moved Θ_w enters ∂J/∂P±ⱼ with the gains
-//! k±, and its Hessian is kept per window ([`Curvature::depth`]).
+//! ∂J/∂Δeⱼ as Σ_{t>j} ∂/∂eₜ, the one in the charge moved Θ_w enters ∂J/∂P±ⱼ with the
+//! charge moved per kW h·k±, and its Hessian is kept per window ([`Curvature::depth`]).
 
 use num_dual::{Dual2_64, DualNum};
 
@@ -56,7 +58,8 @@ pub struct Conditioned<'a> {
     weights: &'a FadeWeights,
     bounds: Bounds,
     rho: f64,
-    dt_h: f64,
+    /// h/dt: the C-rate of an energy step, cₜ = Δeₜ·h/dt.
+    rate_per_step: f64,
     /// α⁺ₜ·dt and α⁻ₜ·dt, €/kW.
     import_dt: Vec<f64>,
     export_dt: Vec<f64>,
@@ -107,14 +110,15 @@ impl<'a> Conditioned<'a> {
         let f0 = cycling.forward(v0);
         let per_interval = |prices: &[f64]| prices.iter().map(|a| a * s.dt_h).collect();
         let depth = DepthWindows::new(weights.depth, &cycling_scale, s.dt_h);
+        let bounds = Bounds::of(session);
         Self {
             weights,
-            bounds: Bounds::of(session),
             rho: s.rho,
-            dt_h: s.dt_h,
+            rate_per_step: bounds.soh / s.dt_h,
+            bounds,
             import_dt: per_interval(&session.import_eur_per_kwh),
             export_dt: per_interval(&session.export_eur_per_kwh),
-            fade_price_eur: s.gamma_eur_per_kwh * s.capacity_kwh,
+            fade_price_eur: session.fade_price_eur(),
             fade_per_output: norm.rate_scale_per_h * s.dt_h,
             log_calendar,
             cycling_scale,
@@ -158,7 +162,7 @@ impl<'a> Conditioned<'a> {
         let per_interval: Vec<f64> = plus
             .iter()
             .zip(minus)
-            .map(|(p, m)| self.bounds.charge_gain * p + self.bounds.discharge_gain * m)
+            .map(|(p, m)| self.bounds.charge_moved() * p + self.bounds.discharge_moved() * m)
             .collect();
         Some(windows.states(&self.bounds.energy(x), &windows.moved(&per_interval)))
     }
@@ -193,7 +197,7 @@ impl<'a> Conditioned<'a> {
         (out.re, out.v1, out.v2)
     }
 
-    /// The C-rate cₜ = Δeₜ/dt and calₜ = Aₜ·exp(κ·yₜ) (network output units) per interval.
+    /// The C-rate cₜ = Δeₜ·h/dt and calₜ = Aₜ·exp(κ·yₜ) (network output units) per interval.
     fn path(&self, x: &[f64]) -> (Vec<f64>, Vec<f64>) {
         let steps = self.bounds.energy_steps(x);
         let mut previous = self.bounds.e0;
@@ -207,7 +211,7 @@ impl<'a> Conditioned<'a> {
                 (log_a + self.kappa * y).exp()
             })
             .collect();
-        let c_rate = steps.iter().map(|d| d / self.dt_h).collect();
+        let c_rate = steps.iter().map(|d| d * self.rate_per_step).collect();
         (c_rate, calendar)
     }
 
@@ -305,7 +309,7 @@ impl SecondOrder for Conditioned<'_> {
                 }
             }
         }
-        let per_step = 1.0 / (self.dt_h * self.dt_h);
+        let per_step = self.rate_per_step * self.rate_per_step;
         let mut energy_step = vec![0.0; steps];
         let mut later_depth = 0.0; // Σ_{t>j} ∂(depth term)/∂eₜ
         let mut later = 0.0; // Σ_{t>j} calₜ
@@ -317,12 +321,14 @@ impl SecondOrder for Conditioned<'_> {
             cycling[j] = g;
             later_depth += depth_gradient[j + 1];
             let step = w
-                * (self.cycling_scale[j] * dg / self.dt_h + soc_gain * (0.5 * calendar[j] + later))
+                * (self.cycling_scale[j] * dg * self.rate_per_step
+                    + soc_gain * (0.5 * calendar[j] + later))
                 + later_depth;
             let (k_plus, k_minus) = (self.bounds.charge_gain, self.bounds.discharge_gain);
-            gradient[j] = self.rho * self.import_dt[j] + k_plus * (step + moved_gradient[j]);
+            let (m_plus, m_minus) = (self.bounds.charge_moved(), self.bounds.discharge_moved());
+            gradient[j] = self.rho * self.import_dt[j] + k_plus * step + m_plus * moved_gradient[j];
             gradient[steps + j] =
-                -self.rho * self.export_dt[j] - k_minus * (step - moved_gradient[j]);
+                -self.rho * self.export_dt[j] - k_minus * step + m_minus * moved_gradient[j];
             later += calendar[j];
         }
         let depth_fade = depth_units * self.depth_fade_per_output;

@@ -217,21 +217,24 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
     if min_weight < 0.0 {
         return Err(NotConvex { min_weight }.into());
     }
+    // The state of health as the scheduler prices it (given, or the model's estimate).
+    let (session, _) = super::health::resolve(&evaluator, session);
+    let session = &session;
     let weights = &evaluator.weights;
     let norm = &model.norm;
     let s = &session.file;
     let bounds = Bounds::of(session);
     let steps = session.steps;
     let (c_mean, c_std) = (norm.c_rate.mean, norm.c_rate.std);
-    // y = (c − mean)/std with the C-rate c = (k⁺·P⁺ − k⁻·P⁻)/dt: y − y₀ = dy⁺·P⁺ − dy⁻·P⁻.
+    // y = (c − mean)/std with the C-rate c = h·(k⁺·P⁺ − k⁻·P⁻)/dt (h the state of health):
+    // y − y₀ = dy⁺·P⁺ − dy⁻·P⁻.
     let y0 = -c_mean / c_std;
     let (dy_plus, dy_minus) = (
-        bounds.charge_gain / (s.dt_h * c_std),
-        bounds.discharge_gain / (s.dt_h * c_std),
+        bounds.charge_moved() / (s.dt_h * c_std),
+        bounds.discharge_moved() / (s.dt_h * c_std),
     );
     // € per unit of network output in one interval.
-    let price =
-        (1.0 - s.rho) * s.gamma_eur_per_kwh * s.capacity_kwh * s.dt_h * norm.rate_scale_per_h;
+    let price = (1.0 - s.rho) * session.fade_price_eur() * s.dt_h * norm.rate_scale_per_h;
 
     // Variables: P⁺ (T), P⁻ (T), e (T), then (s, v) per unit and interval.
     let columns = Columns { steps };
@@ -348,8 +351,7 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
     let mut depth_cones: Vec<DepthCones> = Vec::new();
     let mut depth_costs: Vec<(usize, f64)> = Vec::new();
     if let Some(windows) = DepthWindows::new(weights.depth, &cycling_scale, s.dt_h) {
-        let depth_price =
-            (1.0 - s.rho) * s.gamma_eur_per_kwh * s.capacity_kwh * norm.rate_scale_per_h;
+        let depth_price = (1.0 - s.rho) * session.fade_price_eur() * norm.rate_scale_per_h;
         let d = windows.weights();
         for (points, b) in windows.points().iter().zip(windows.scale()) {
             let energies: Vec<Affine> = points
@@ -435,11 +437,11 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
     }
     for &(w, t, _) in &throughput_cones {
         rows.push(&[(w, -1.0)], 0.0);
-        // c = (k⁺·P⁺ − k⁻·P⁻)/dt
+        // c = h·(k⁺·P⁺ − k⁻·P⁻)/dt
         rows.push(
             &[
-                (columns.plus(t), -bounds.charge_gain / s.dt_h),
-                (columns.minus(t), bounds.discharge_gain / s.dt_h),
+                (columns.plus(t), -bounds.charge_moved() / s.dt_h),
+                (columns.minus(t), bounds.discharge_moved() / s.dt_h),
             ],
             0.0,
         );
@@ -492,8 +494,8 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
         rows.push(&[], 1.0);
         let mut u = vec![(window.high, -kappa), (window.low, kappa)];
         for t in window.intervals.clone() {
-            u.push((columns.plus(t), -bounds.charge_gain));
-            u.push((columns.minus(t), -bounds.discharge_gain));
+            u.push((columns.plus(t), -bounds.charge_moved()));
+            u.push((columns.minus(t), -bounds.discharge_moved()));
         }
         rows.push(&u, DEPTH_SMOOTHING);
     }

@@ -42,6 +42,9 @@ pub struct Bounds {
     pub charge_gain: f64,
     /// Energy taken per kW sold over one interval (per unit): k⁻.
     pub discharge_gain: f64,
+    /// The state of health: energies are per unit of today's capacity, the model's charge
+    /// and C-rates per unit of the capacity when new, so an energy step Δe moves soh·Δe.
+    pub soh: f64,
     pub e0: f64,
     pub e_min: f64,
     pub e_max: f64,
@@ -79,6 +82,7 @@ impl Bounds {
             discharge_max_kw: vec![d_max; session.steps],
             charge_gain,
             discharge_gain,
+            soh: session.state_of_health(),
             e0: s.e0,
             e_min: s.e_min,
             e_max: s.e_max,
@@ -122,6 +126,16 @@ impl Bounds {
     pub fn net_power(&self, x: &[f64]) -> Vec<f64> {
         let (plus, minus) = self.split(x);
         plus.iter().zip(minus).map(|(p, m)| p - m).collect()
+    }
+
+    /// Charge moved per kW bought over one interval, in units of the capacity when new: soh·k⁺.
+    pub fn charge_moved(&self) -> f64 {
+        self.soh * self.charge_gain
+    }
+
+    /// Charge moved per kW sold over one interval, in units of the capacity when new: soh·k⁻.
+    pub fn discharge_moved(&self) -> f64 {
+        self.soh * self.discharge_gain
     }
 
     /// The energy change of each interval, k⁺·P⁺ₜ − k⁻·P⁻ₜ (per unit).
@@ -292,6 +306,7 @@ mod tests {
             discharge_max_kw: vec![22.0; 3],
             charge_gain: 0.9 * 0.25 / 50.0,
             discharge_gain: 0.25 / (0.9 * 50.0),
+            soh: 1.0,
             e0: 0.5,
             e_min: 0.2,
             e_max: 0.9,

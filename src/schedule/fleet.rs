@@ -3,7 +3,7 @@
 //!
 //! `sessions.csv` has one row per EV with the column `id` and any of `start` (RFC 3339; or
 //! `arrival` with `departure`, which also sets the horizon), `horizon_h`, `e0`, `e_des`,
-//! `capacity_kwh`, `p_max_kw`, `rho`, `age_days`, `efc`, `eta`. Missing columns and empty cells take the
+//! `capacity_kwh`, `p_max_kw`, `rho`, `age_days`, `efc`, `soh`, `eta`. Missing columns and empty cells take the
 //! base session's values; `start` moves the tariff and temperature windows when those come
 //! from files.
 
@@ -20,7 +20,7 @@ use super::{Schedule, Scheduler};
 use crate::model::evaluator::RateEvaluator;
 use crate::model::{FadeModel, FadeNet};
 
-pub const COLUMNS: [&str; 15] = [
+pub const COLUMNS: [&str; 16] = [
     "id",
     "start",
     "arrival",
@@ -33,6 +33,7 @@ pub const COLUMNS: [&str; 15] = [
     "rho",
     "age_days",
     "efc",
+    "soh",
     "eta",
     "eta_charge",
     "eta_discharge",
@@ -195,8 +196,9 @@ impl FleetRow {
                 *slot = v;
             }
         }
-        let optional: [(&str, &mut Option<f64>); 4] = [
+        let optional: [(&str, &mut Option<f64>); 5] = [
             ("efc", &mut file.efc),
+            ("soh", &mut file.soh),
             ("eta", &mut file.eta),
             ("eta_charge", &mut file.eta_charge),
             ("eta_discharge", &mut file.eta_discharge),

@@ -58,6 +58,16 @@ pub fn results_frame(results: &[FleetResult], totals: Option<&Totals>) -> Polars
     let mut wear = pick(&|s| s.schedule_wear_eur);
     let mut cycling = pick(&|s| s.cycling_degradation_eur);
     let mut wear_per_kwh = pick(&|s| s.wear_eur_per_kwh);
+    let mut soh = pick(&|s| s.state_of_health);
+    let mut soh_source: Vec<String> = results
+        .iter()
+        .map(|r| {
+            r.schedule
+                .as_ref()
+                .map(|s| s.state_of_health_source.name().to_string())
+                .unwrap_or_default()
+        })
+        .collect();
     let mut warnings: Vec<String> = results
         .iter()
         .map(|r| {
@@ -84,8 +94,10 @@ pub fn results_frame(results: &[FleetResult], totals: Option<&Totals>) -> Polars
         wear.push(Some(totals.schedule_wear_eur));
         cycling.push(Some(totals.cycling_degradation_eur));
         objective.push(Some(totals.objective_eur));
+        soh_source.push(String::new());
         for column in [
             &mut wear_per_kwh,
+            &mut soh,
             &mut final_energy,
             &mut iterations,
             &mut solve_ms,
@@ -104,6 +116,8 @@ pub fn results_frame(results: &[FleetResult], totals: Option<&Totals>) -> Polars
         "schedule_wear_eur" => wear,
         "cycling_degradation_eur" => cycling,
         "wear_eur_per_kwh" => wear_per_kwh,
+        "soh" => soh,
+        "soh_source" => soh_source,
         "objective_eur" => objective,
         "final_energy_pu" => final_energy,
         "iterations" => iterations,

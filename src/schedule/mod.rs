@@ -18,6 +18,7 @@ pub mod depth;
 pub mod feasible;
 pub mod fleet;
 pub mod fleet_results;
+pub mod health;
 pub mod newton;
 pub mod newton_step;
 pub mod objective;
@@ -44,6 +45,7 @@ use crate::model::power_laws::PowerLaws;
 use crate::model::{FadeModel, FadeNet};
 use conditioned::Conditioned;
 use feasible::Bounds;
+use health::HealthSource;
 use newton::NewtonSettings;
 use newton_step::NewtonStep;
 use objective::{Costs, Objective};
@@ -121,6 +123,10 @@ pub struct Schedule {
     pub timings: Timings,
     /// Largest constraint violation of Ω (0 inside).
     pub violation: f64,
+    /// The state of health priced (capacity now ÷ when new): C-rates and charge moved are
+    /// `soh` × the energy steps, θ2 is γ·(capacity_kwh/soh)·fade.
+    pub state_of_health: f64,
+    pub state_of_health_source: HealthSource,
     /// Session conditions outside the model's training range.
     pub warnings: Vec<String>,
 }
@@ -175,6 +181,8 @@ pub struct Prepared<'a> {
     method: Method,
     /// θ2 at zero power.
     pub idle_degradation_eur: f64,
+    /// Where `session`'s state of health came from.
+    pub health: HealthSource,
     /// Session conditions outside the model's training range.
     pub warnings: Vec<String>,
 }
@@ -244,6 +252,8 @@ impl<'a> Scheduler<'a> {
         previous: Option<NewtonStep>,
     ) -> Result<Prepared<'_>> {
         range::require_inputs(&self.model.norm, session, path)?;
+        let (session, health) = health::resolve(&self.evaluator, session);
+        let session = &session;
         let laws = PowerLaws::of(&self.evaluator);
         let warnings = range::warnings(&self.model.norm, &laws, session);
         let bounds = Bounds::of(session);
@@ -269,6 +279,7 @@ impl<'a> Scheduler<'a> {
             objective,
             method,
             idle_degradation_eur,
+            health,
             warnings,
         })
     }
@@ -391,6 +402,8 @@ pub fn describe(prepared: &Prepared, x: Vec<f64>) -> Schedule {
         stopped_by: None,
         solve_ms: 0.0,
         timings: Timings::default(),
+        state_of_health: session.state_of_health(),
+        state_of_health_source: prepared.health,
         warnings: prepared.warnings.clone(),
     }
 }

@@ -148,7 +148,7 @@ fn model(
     (values, q)
 }
 
-/// The charge each window moves at `point`, Θ_w = Σₜ (k⁺·P⁺ₜ + k⁻·P⁻ₜ) over its intervals.
+/// The charge each window moves at `point`, Θ_w = h·Σₜ (k⁺·P⁺ₜ + k⁻·P⁻ₜ) over its intervals.
 fn window_moved(bounds: &Bounds, point: &[f64], windows: &[WindowCurvature]) -> Vec<f64> {
     let (plus, minus) = bounds.split(point);
     windows
@@ -156,7 +156,7 @@ fn window_moved(bounds: &Bounds, point: &[f64], windows: &[WindowCurvature]) -> 
         .map(|w| {
             let intervals = w.points.start..w.points.end - 1;
             intervals
-                .map(|t| bounds.charge_gain * plus[t] + bounds.discharge_gain * minus[t])
+                .map(|t| bounds.charge_moved() * plus[t] + bounds.discharge_moved() * minus[t])
                 .sum()
         })
         .collect()
@@ -168,7 +168,7 @@ fn depth_columns(columns: &Columns, w: usize) -> (usize, usize, usize) {
     (first, first + 1, first + 2)
 }
 
-/// The rows θ_w − Σₜ (k⁺·P⁺ₜ + k⁻·P⁻ₜ) = 0 that tie each window's θ to its charge moved.
+/// The rows θ_w − h·Σₜ (k⁺·P⁺ₜ + k⁻·P⁻ₜ) = 0 that tie each window's θ to its charge moved.
 fn moved_rows(bounds: &Bounds, windows: &[Range<usize>]) -> Vec<Vec<(usize, f64)>> {
     let columns = Columns {
         steps: bounds.steps,
@@ -179,8 +179,8 @@ fn moved_rows(bounds: &Bounds, windows: &[Range<usize>]) -> Vec<Vec<(usize, f64)
         .map(|(w, points)| {
             let mut row = vec![(depth_columns(&columns, w).2, 1.0)];
             for t in points.start..points.end - 1 {
-                row.push((columns.plus(t), -bounds.charge_gain));
-                row.push((columns.minus(t), -bounds.discharge_gain));
+                row.push((columns.plus(t), -bounds.charge_moved()));
+                row.push((columns.minus(t), -bounds.discharge_moved()));
             }
             row
         })

@@ -108,8 +108,10 @@ impl Objective {
         let import = session.import_eur_per_kwh.iter().map(|a| a * s.dt_h);
         let export = session.export_eur_per_kwh.iter().map(|a| -a * s.dt_h);
         let price_dt: Vec<f64> = import.chain(export).collect();
-        // Δeⱼ = k⁺·P⁺ⱼ − k⁻·P⁻ⱼ; sₜ − e₀ = Σ_{j<t} Δeⱼ + Δeₜ/2; cₜ = Δeₜ/dt.
+        // Δeⱼ = k⁺·P⁺ⱼ − k⁻·P⁻ⱼ; sₜ − e₀ = Σ_{j<t} Δeⱼ + Δeₜ/2; cₜ = h·Δeₜ/dt with h the
+        // state of health (the model's C-rate and charge are per unit of the capacity when new).
         let gains = [session.charge_gain(), -session.discharge_gain()];
+        let soh = session.state_of_health();
         let n = 2 * steps;
         let mut soc_map = vec![0.0; steps * n];
         let mut rate_map = vec![0.0; steps * n];
@@ -123,7 +125,7 @@ impl Objective {
                     energy_map[t * n + side * steps + j] = *gain;
                 }
                 soc_map[t * n + side * steps + t] = 0.5 * gain;
-                rate_map[t * n + side * steps + t] = gain / s.dt_h;
+                rate_map[t * n + side * steps + t] = soh * gain / s.dt_h;
             }
         }
         let windows: Vec<(usize, std::ops::Range<usize>)> = if model.net.has_window_term() {
@@ -135,8 +137,8 @@ impl Objective {
         let mut moved_map = vec![0.0; windows.len().max(1) * n];
         for (w, (_, points)) in windows.iter().enumerate() {
             for t in points.start..points.end - 1 {
-                moved_map[w * n + t] = gains[0];
-                moved_map[w * n + steps + t] = -gains[1];
+                moved_map[w * n + t] = soh * gains[0];
+                moved_map[w * n + steps + t] = -soh * gains[1];
             }
         }
         let x = model.norm.x(&conditions, f64s);
@@ -157,7 +159,7 @@ impl Objective {
             price_dt: column(price_dt.into_iter(), f64s),
             model,
             dt_h: s.dt_h,
-            fade_price_eur: s.gamma_eur_per_kwh * s.capacity_kwh,
+            fade_price_eur: session.fade_price_eur(),
         }
     }
 

@@ -127,10 +127,12 @@ pub fn warnings(norm: &Normalization, laws: &PowerLaws, session: &Session) -> Ve
             (lo.min(t), hi.max(t))
         });
     let mut out = state_range_warnings(norm, laws, s.age_days, temperatures, s.efc);
-    // The cell's C-rate Δe/dt at full power in either direction.
+    // The cell's C-rate soh·Δe/dt (per unit of the capacity when new) at full power in
+    // either direction.
+    let soh = session.state_of_health();
     let (up, down) = (
-        session.charge_gain() * s.p_max_kw / s.dt_h,
-        session.discharge_gain() * s.p_max_kw / s.dt_h,
+        soh * session.charge_gain() * s.p_max_kw / s.dt_h,
+        soh * session.discharge_gain() * s.p_max_kw / s.dt_h,
     );
     out.extend(outside("C-rate", " /h", (-down, up), &norm.c_rate, None));
     if let Some(range) = &norm.soc {

@@ -46,6 +46,11 @@ pub struct SessionFile {
     /// Equivalent full cycles the battery has done (model input of a checkpoint trained with
     /// throughput): kilometres × kWh per km ÷ (2 × capacity), plus any V2G cycling.
     pub efc: Option<f64>,
+    /// State of health: the battery's capacity now ÷ its capacity when new, as the battery
+    /// management reports it. `capacity_kwh` and the energies are those of today's capacity,
+    /// while the model counts charge and fade in units of the capacity when new (its Q₀), so
+    /// the same swing of state of charge moves `soh` times the charge in those units.
+    pub soh: Option<f64>,
     /// User preference ρ ∈ [0, 1]: 1 = revenue only, 0 = battery health only.
     pub rho: f64,
     pub tariff: TariffSource,
@@ -72,6 +77,7 @@ impl Default for SessionFile {
             gamma_eur_per_kwh: 585.0,
             age_days: 0.0,
             efc: None,
+            soh: None,
             rho: 0.5,
             tariff: TariffSource {
                 file: Some(PathBuf::from("data/prices/nl_day_ahead_hourly_utc.csv")),
@@ -303,6 +309,16 @@ impl Session {
             )
             .into());
         }
+        if let Some(soh) = file.soh
+            && !(soh.is_finite() && soh > 0.0 && soh <= 1.0)
+        {
+            return Err(invalid(
+                "soh",
+                soh.to_string(),
+                "the state of health in (0, 1]: the capacity now ÷ the capacity when new",
+            )
+            .into());
+        }
         check_rho(file.rho).map_err(|fix| invalid("rho", file.rho.to_string(), fix))?;
         let tariff = resolve_tariff(&file.tariff, file.dt_h, steps, path, cache)?;
         let (import, export) = tariff_prices(&file.tariff, &tariff, file.dt_h, path)?;
@@ -332,6 +348,17 @@ impl Session {
             Efficiency::Average => self.eta_discharge,
         };
         factor * self.file.dt_h / self.file.capacity_kwh
+    }
+
+    /// The state of health `soh` (1 when not given: a new battery).
+    pub fn state_of_health(&self) -> f64 {
+        self.file.soh.unwrap_or(1.0)
+    }
+
+    /// € per unit of relative fade (fraction of Q₀, the capacity when new):
+    /// γ·capacity_kwh/soh.
+    pub fn fade_price_eur(&self) -> f64 {
+        self.file.gamma_eur_per_kwh * self.file.capacity_kwh / self.state_of_health()
     }
 
     /// The same session with another preference ρ.

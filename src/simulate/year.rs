@@ -252,6 +252,7 @@ pub fn day_session(
         gamma_eur_per_kwh: f.gamma_eur_per_kwh,
         age_days: battery.age_days,
         efc: Some(battery.efc),
+        soh: Some(battery.state_of_health),
         rho,
         tariff,
         temperature: TemperatureSource {
@@ -487,7 +488,8 @@ fn run_day(
         efc: battery.efc,
     };
     let soc = 0.5 * (departure_level.min(1.0) + e0);
-    let drive_rate = -driven / (capacity * driving_h.max(1e-9));
+    // The model's C-rate and charge are per unit of the capacity when new.
+    let drive_rate = -driven / (f.capacity_kwh * driving_h.max(1e-9));
     let driving = evaluator.parts(&state, soc, drive_rate);
     let day_state = CellState {
         temperature_c: (session_temperature_h + unplugged_h * mean_temperature)
@@ -498,7 +500,7 @@ fn run_day(
     // charge the drive adds (0 without a window term).
     let window_fade = |span: DayWindow, moved_kwh: f64| {
         evaluator
-            .window_fade(&day_state, span.depth(), moved_kwh / capacity)
+            .window_fade(&day_state, span.depth(), moved_kwh / f.capacity_kwh)
             .unwrap_or(0.0)
     };
     let drive_window_fade =
@@ -507,8 +509,8 @@ fn run_day(
     let unplugged_fade = driving_h * driving.calendar_per_h
         + driving_cycling_fade
         + (unplugged_h - driving_h) * evaluator.parts(&state, soc, 0.0).total_per_h();
-    // Priced as the session's θ2: γ × the day's capacity × the fade.
-    let price = f.gamma_eur_per_kwh * capacity;
+    // Priced as the session's θ2: γ × the capacity when new × the fade (a fraction of it).
+    let price = f.gamma_eur_per_kwh * f.capacity_kwh;
     day.unplugged_wear_eur = price * unplugged_fade;
     day.cycling_wear_eur += price * driving_cycling_fade;
 
