@@ -103,9 +103,8 @@ pub fn warn(warnings: &[String], strict: bool) -> Result<()> {
 }
 
 /// The state of health a schedule was priced with, and where it came from.
-pub fn health_line(s: &Schedule) -> String {
-    let h = s.state_of_health;
-    match s.state_of_health_source {
+pub fn health_line(h: f64, source: HealthSource) -> String {
+    match source {
         HealthSource::Given => format!("state of health {h:.4} (the session's soh)"),
         HealthSource::Estimated => format!(
             "state of health {h:.4}: estimated by the model for a battery of this age and efc used as its training cells were (soh = the capacity now ÷ when new prices yours)"
@@ -125,7 +124,7 @@ fn outcome(s: &Schedule) -> String {
         s.degradation_cost_eur,
         s.objective_eur,
         wear_line(s),
-        health_line(s),
+        health_line(s.state_of_health, s.state_of_health_source),
         s.energy_pu.last().copied().unwrap_or(f64::NAN),
     )
 }

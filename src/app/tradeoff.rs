@@ -125,6 +125,10 @@ pub fn run(
                 first.idle_degradation_eur, session.file.rho
             );
         }
+        println!(
+            "{}",
+            super::schedule::health_line(result.state_of_health, result.state_of_health_source)
+        );
         println!("tradeoff.csv, tradeoff.png in {}", out.display());
     }
     Ok(())

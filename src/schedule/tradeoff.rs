@@ -4,6 +4,7 @@
 use anyhow::Result;
 use serde::Serialize;
 
+use super::health::HealthSource;
 use super::session::Session;
 use super::{Schedule, Scheduler, describe};
 use crate::config::ConfigError;
@@ -52,6 +53,9 @@ impl TradeoffRow {
 pub struct Tradeoff {
     pub curve: Vec<TradeoffRow>,
     pub references: Vec<TradeoffRow>,
+    /// The state of health every row is priced with, and where it came from.
+    pub state_of_health: f64,
+    pub state_of_health_source: HealthSource,
     /// Session conditions outside the model's training range.
     pub warnings: Vec<String>,
 }
@@ -107,10 +111,14 @@ pub fn tradeoff(
         references.push(row);
     }
     let warnings = prepared.warnings.clone();
+    let (state_of_health, state_of_health_source) =
+        (prepared.session.state_of_health(), prepared.health);
     scheduler.recycle(prepared);
     Ok(Tradeoff {
         curve,
         references,
+        state_of_health,
+        state_of_health_source,
         warnings,
     })
 }
