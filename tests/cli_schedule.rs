@@ -685,3 +685,25 @@ fn fill_gaps_h_interpolates_the_shipped_price_gap() {
         );
     }
 }
+
+/// `v2g rates` names the state of health a session of that battery without `soh` is priced
+/// with: the schedule's estimate at the same age, throughput and temperature.
+#[test]
+fn rates_name_the_state_of_health_a_session_is_priced_with() {
+    let dir = tempfile::tempdir().unwrap();
+    let session = session_with(dir.path(), "age_days = 365", "age_days = 200");
+    let session = std::fs::read_to_string(&session)
+        .unwrap()
+        .replacen("efc = 250", "efc = 120", 1)
+        .replacen("celsius = 25", "celsius = 20", 1);
+    let path = dir.path().join("session.toml");
+    std::fs::write(&path, session).unwrap();
+    let out = schedule(dir.path(), &path, &["--json"]);
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let s: serde_json::Value = serde_json::from_str(common::stdout(&out).trim()).unwrap();
+    assert_eq!(s["state_of_health_source"], "estimated");
+    let rates = common::rates_json(dir.path(), shared_checkpoint(), &[]);
+    let estimate = rates["soh_estimate"].as_f64().unwrap();
+    assert!(estimate < 1.0);
+    assert!((estimate - s["state_of_health"].as_f64().unwrap()).abs() < 1e-12);
+}

@@ -129,6 +129,10 @@ pub fn run(checkpoint: &Path, query: &RateQuery, out: &Path, json: bool) -> Resu
     )?;
     let laws = PowerLaws::of(&model);
     let warnings: Vec<String> = crate::schedule::range::state_warnings(norm, &laws, &state);
+    // What a session of this battery that gives no soh is priced with.
+    let soh_estimate = norm
+        .training_use
+        .map(|u| u.estimate(&model, query.age_days, efc, query.celsius));
     if json {
         #[derive(Serialize)]
         struct Report<'a> {
@@ -142,6 +146,9 @@ pub fn run(checkpoint: &Path, query: &RateQuery, out: &Path, json: bool) -> Resu
             /// c₀ of the cycling floor, 1/h (null: a model without one).
             floor_c_rate: Option<f64>,
             power_laws: PowerLaws,
+            /// The state of health the model estimates at this age and throughput (null: a
+            /// checkpoint that cannot estimate it).
+            soh_estimate: Option<f64>,
             warnings: &'a [String],
         }
         let report = Report {
@@ -153,6 +160,7 @@ pub fn run(checkpoint: &Path, query: &RateQuery, out: &Path, json: bool) -> Resu
             depths: &depths,
             floor_c_rate: norm.c_floor_per_h,
             power_laws: laws,
+            soh_estimate,
             warnings: &warnings,
         };
         println!("{}", serde_json::to_string(&report)?);
@@ -205,6 +213,11 @@ pub fn run(checkpoint: &Path, query: &RateQuery, out: &Path, json: bool) -> Resu
                 format!(" · e^({c:.4}·T), ×{:.2} per 10 K", (10.0 * c).exp())
             });
             println!("cycling part ∝ (1 + efc)^{p:.3}{temperature} at a given C-rate");
+        }
+        if let Some(h) = soh_estimate {
+            println!(
+                "state of health of this battery, as a session without soh is priced: {h:.4} (the model's fade so far at this age and efc, used as its training cells were)"
+            );
         }
         if !depths.is_empty() {
             let body: Vec<Vec<String>> = depths
