@@ -287,13 +287,25 @@ fn estimated_fade_so_far_matches_the_models_replay_of_its_training_cells() {
             / hours;
         let latest = |column: &[f64]| column.iter().copied().fold(0.0, f64::max);
         let (age, efc) = (latest(&u.age_days), latest(&u.efc));
-        let estimated = training_use.fade_so_far(&evaluator, age, efc, mean_temperature);
+        let estimated = training_use.fade_so_far(
+            &evaluator,
+            &CellState {
+                age_days: age,
+                temperature_c: mean_temperature,
+                efc,
+            },
+        );
         let replayed = rows + windows;
         assert!(
             (estimated / replayed - 1.0).abs() < 0.10,
             "{}: estimated {estimated:.4e}, replayed {replayed:.4e}",
             cell.summary.name
         );
-        assert_eq!(training_use.estimate(&evaluator, 0.0, 0.0, 25.0), 1.0);
+        let new = CellState {
+            age_days: 0.0,
+            temperature_c: 25.0,
+            efc: 0.0,
+        };
+        assert_eq!(training_use.estimate(&evaluator, &new), 1.0);
     }
 }

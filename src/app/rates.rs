@@ -130,9 +130,7 @@ pub fn run(checkpoint: &Path, query: &RateQuery, out: &Path, json: bool) -> Resu
     let laws = PowerLaws::of(&model);
     let warnings: Vec<String> = crate::schedule::range::state_warnings(norm, &laws, &state);
     // What a session of this battery that gives no soh is priced with.
-    let soh_estimate = norm
-        .training_use
-        .map(|u| u.estimate(&model, query.age_days, efc, query.celsius));
+    let soh_estimate = norm.training_use.map(|u| u.estimate(&model, &state));
     if json {
         #[derive(Serialize)]
         struct Report<'a> {

@@ -80,48 +80,34 @@ impl TrainingUse {
         })
     }
 
-    /// The model's capacity fade so far (fraction of Q₀) of a car of `age_days` and `efc`
-    /// at `temperature_c`, used as the training cells were.
-    pub fn fade_so_far(
-        &self,
-        evaluator: &RateEvaluator,
-        age_days: f64,
-        efc: f64,
-        temperature_c: f64,
-    ) -> f64 {
+    /// The model's capacity fade so far (fraction of Q₀) of a battery at `now` (its age and
+    /// throughput, at its temperature throughout), used as the training cells were.
+    pub fn fade_so_far(&self, evaluator: &RateEvaluator, now: &CellState) -> f64 {
         let w = &evaluator.weights;
-        let state = |age_days: f64, efc: f64| {
+        let x = |age_days: f64, efc: f64| {
             evaluator.x(&CellState {
                 age_days,
-                temperature_c,
                 efc,
+                ..*now
             })
         };
-        let calendar = log_integral(age_days, |a| {
-            let n = if age_days > 0.0 {
-                efc * a / age_days
-            } else {
-                0.0
-            };
-            24.0 * w.calendar_scale.log_scale(&state(a, n)).exp()
+        // The throughput grows evenly with age.
+        let (age, cycles) = (now.age_days, now.efc);
+        let calendar = log_integral(age, |a| {
+            let n = if age > 0.0 { cycles * a / age } else { 0.0 };
+            24.0 * w.calendar_scale.log_scale(&x(a, n)).exp()
         });
-        let cycling = log_integral(efc, |n| {
-            let a = if efc > 0.0 { age_days * n / efc } else { 0.0 };
-            w.cycling_scale.log_scale(&state(a, n)).exp()
+        let cycling = log_integral(cycles, |n| {
+            let a = if cycles > 0.0 { age * n / cycles } else { 0.0 };
+            w.cycling_scale.log_scale(&x(a, n)).exp()
         });
         evaluator.norm.rate_scale_per_h
             * (self.calendar_soc_factor * calendar + self.cycling_per_efc * cycling)
     }
 
     /// h = 1 − [`Self::fade_so_far`], kept in [`MIN_ESTIMATE`, 1].
-    pub fn estimate(
-        &self,
-        evaluator: &RateEvaluator,
-        age_days: f64,
-        efc: f64,
-        temperature_c: f64,
-    ) -> f64 {
-        (1.0 - self.fade_so_far(evaluator, age_days, efc, temperature_c)).clamp(MIN_ESTIMATE, 1.0)
+    pub fn estimate(&self, evaluator: &RateEvaluator, now: &CellState) -> f64 {
+        (1.0 - self.fade_so_far(evaluator, now)).clamp(MIN_ESTIMATE, 1.0)
     }
 }
 

@@ -4,7 +4,7 @@
 use serde::Serialize;
 
 use super::session::Session;
-use crate::model::evaluator::RateEvaluator;
+use crate::model::evaluator::{CellState, RateEvaluator};
 
 /// Where a schedule's state of health came from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
@@ -44,9 +44,11 @@ pub fn resolve(evaluator: &RateEvaluator, session: &Session) -> (Session, Health
     let s = &session.file;
     let soh = training_use.estimate(
         evaluator,
-        s.age_days,
-        s.efc.unwrap_or(0.0),
-        mean_temperature,
+        &CellState {
+            age_days: s.age_days,
+            temperature_c: mean_temperature,
+            efc: s.efc.unwrap_or(0.0),
+        },
     );
     let mut resolved = session.clone();
     resolved.file.soh = Some(soh);
