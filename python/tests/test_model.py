@@ -139,6 +139,20 @@ def test_bad_fleet_rows_and_a_bad_base_session(model):
         model.fleet(rows, {**default_session(), "p_max_kw": -3})
 
 
+def test_the_state_of_health_is_given_or_estimated(model):
+    estimated = model.schedule(default_session())
+    assert estimated["state_of_health_source"] == "estimated"
+    assert 0.5 < estimated["state_of_health"] < 1.0
+    given = model.schedule({**default_session(), "soh": estimated["state_of_health"]})
+    assert given["state_of_health_source"] == "given"
+    assert given["objective_eur"] == estimated["objective_eur"]
+    out = model.fleet([{"id": "aged", "soh": 0.8}, {"id": "unknown"}], "configs/session.toml")
+    assert list(out["soh_source"]) == ["given", "estimated"]
+    assert out["soh"][0] == 0.8
+    with pytest.raises(ValueError, match="`soh` = 1.2"):
+        model.schedule({**default_session(), "soh": 1.2})
+
+
 def test_out_of_range_warns_or_fails_with_strict(model):
     old = {**default_session(), "age_days": 5000, "efc": 3000}
     with pytest.warns(v2g.V2GWarning, match="outside the training range"):
