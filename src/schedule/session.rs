@@ -1,13 +1,14 @@
 //! A parking session (`configs/session.toml`): the EV, the charger, the user's wishes and
 //! the tariff and temperature over the horizon. Defaults follow the paper's §VI-A.
 //!
-//! Energies are per unit of `capacity_kwh`; power P is positive when charging. File paths
-//! are relative to the current folder.
+//! Energies are per unit of `capacity_kwh`, the capacity now; power P is positive when
+//! charging. The model counts charge in units of the capacity when new, capacity_kwh/soh
+//! ([`Session::state_of_health`]). File paths are relative to the current folder.
 //!
 //! Losses: with `efficiency = "split"` (default) charging P⁺ at the charger stores η_c·P⁺
 //! and discharging P⁻ to the grid takes P⁻/η_d from the battery, so a round trip returns
 //! η_c·η_d of the energy bought; with `efficiency = "average"` (the paper's model) both
-//! directions move η·P. The battery sees the stored power: its C-rate is Δe/dt.
+//! directions move η·P. The battery sees the stored power: its C-rate is soh·Δe/dt.
 
 use std::path::{Path, PathBuf};
 
