@@ -252,11 +252,11 @@ impl<'a> Scheduler<'a> {
         previous: Option<NewtonStep>,
     ) -> Result<Prepared<'_>> {
         range::require_inputs(&self.model.norm, session, path)?;
+        // The resolved session is the prepared one: one copy per session.
         let (session, health) = health::resolve(&self.evaluator, session);
-        let session = &session;
         let laws = PowerLaws::of(&self.evaluator);
-        let warnings = range::warnings(&self.model.norm, &laws, session);
-        let bounds = Bounds::of(session);
+        let warnings = range::warnings(&self.model.norm, &laws, &session);
+        let bounds = Bounds::of(&session);
         bounds.check()?;
         let method = match self.algorithm {
             Algorithm::Newton => Method::Newton(match previous.or_else(|| self.steps.take()) {
@@ -264,17 +264,17 @@ impl<'a> Scheduler<'a> {
                 None => NewtonStep::new(&bounds),
             }),
             Algorithm::Fista => Method::Fista {
-                objective: Box::new(Objective::new(self.model, session, &self.device)),
+                objective: Box::new(Objective::new(self.model, &session, &self.device)),
                 projector: Projector::new(&bounds)?,
             },
         };
-        let objective = Conditioned::new(&self.evaluator, session);
+        let objective = Conditioned::new(&self.evaluator, &session);
         let idle_degradation_eur = objective
             .evaluate(&vec![0.0; bounds.variables()])
             .0
             .degradation_cost_eur;
         Ok(Prepared {
-            session: session.clone(),
+            session,
             bounds,
             objective,
             method,
