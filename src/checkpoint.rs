@@ -195,6 +195,10 @@ pub fn fade_net_config(model: &ModelConfig, norm: &Normalization) -> FadeNetConf
         cycling_temperature_slope: model
             .cycling_per_kelvin
             .map(|per_kelvin| per_kelvin * norm.temperature_c.std),
+        // Age is normalised as ln(1 + age) too.
+        calendar_age_slope: model
+            .calendar_age_exponent
+            .map(|exponent| exponent * norm.age_days.std),
         calendar_temperature_slope: model
             .calendar_per_kelvin
             .map(|per_kelvin| per_kelvin * norm.temperature_c.std),

@@ -232,6 +232,10 @@ pub struct ModelConfig {
     /// several temperatures.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub calendar_per_kelvin: Option<f64>,
+    /// p′ of the calendar rate ∝ (1 + age)^p′, held instead of trained: from storage tests,
+    /// whose fade grows as K(soc)·tᵖ (p′ = p − 1).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub calendar_age_exponent: Option<f64>,
     /// k of the calendar rate ∝ e^(k·soc), per unit of state of charge, held instead of
     /// trained (needs `soc`): from storage tests at several states of charge, whose fade
     /// grows as K(soc)·tᵖ (k = d ln K / d soc ÷ p).
@@ -264,6 +268,7 @@ impl Default for ModelConfig {
             efc_exponent: None,
             cycling_per_kelvin: None,
             calendar_per_kelvin: None,
+            calendar_age_exponent: None,
             calendar_soc_exponent: None,
             flat_rate_law: false,
         }
@@ -473,6 +478,15 @@ impl TrainConfig {
                 ));
             }
         }
+        if let Some(exponent) = self.model.calendar_age_exponent
+            && !(exponent.is_finite() && exponent > -1.0 && exponent <= 0.0)
+        {
+            return Err(invalid(
+                "model.calendar_age_exponent",
+                exponent.to_string(),
+                "in (-1, 0]: storage fade ∝ tᵖ with 0 < p ≤ 1 gives p − 1, e.g. -0.5",
+            ));
+        }
         if let Some(per_kelvin) = self.model.calendar_per_kelvin
             && !(per_kelvin.is_finite() && (0.0..=0.5).contains(&per_kelvin))
         {
@@ -590,6 +604,16 @@ impl TrainConfig {
                     k.to_string(),
                     &format!(
                         "laws.storage_tests = {} sets it from the tests: remove one of the two",
+                        shown(tests)
+                    ),
+                ));
+            }
+            if let Some(p) = model.calendar_age_exponent {
+                return Err(invalid(
+                    "model.calendar_age_exponent",
+                    p.to_string(),
+                    &format!(
+                        "laws.storage_tests = {} sets it from the tests' power of time: remove one of the two",
                         shown(tests)
                     ),
                 ));

@@ -63,6 +63,13 @@ fn training_holds_the_laws_the_tests_fit_and_says_where_they_come_from() {
     );
     assert!(
         printed.contains(&format!(
+            "calendar part ∝ (1 + age)^(-0.493): held (laws.storage_tests: {})",
+            shipped(STORAGE)
+        )),
+        "{printed}"
+    );
+    assert!(
+        printed.contains(&format!(
             "cycling part ∝ (1 + efc)^(-0.321): held (laws.cycle_tests: {})",
             shipped(CYCLES)
         )),
@@ -72,10 +79,17 @@ fn training_holds_the_laws_the_tests_fit_and_says_where_they_come_from() {
     assert!(!printed.contains("depth law"), "{printed}");
 
     // Held at the fits' full precision: what the two commands report.
-    let k =
-        law_json(dir.path(), "storage-law", &shipped(STORAGE))["laws"][0]["calendar_soc_exponent"]
-            .as_f64()
-            .unwrap();
+    let storage = law_json(dir.path(), "storage-law", &shipped(STORAGE));
+    let k = storage["laws"][0]["calendar_soc_exponent"]
+        .as_f64()
+        .unwrap();
+    let age_exponent = storage["laws"][0]["calendar_age_exponent"]
+        .as_f64()
+        .unwrap();
+    assert_eq!(
+        age_exponent,
+        storage["laws"][0]["p"].as_f64().unwrap() - 1.0
+    );
     let p_prime = law_json(dir.path(), "cycle-law", &shipped(CYCLES))["laws"][0]["efc_exponent"]
         .as_f64()
         .unwrap();
@@ -91,8 +105,9 @@ fn training_holds_the_laws_the_tests_fit_and_says_where_they_come_from() {
             .as_f64()
             .unwrap()
     };
-    assert_eq!(held.len(), 2, "{held:?}");
+    assert_eq!(held.len(), 3, "{held:?}");
     assert_eq!(value("calendar_soc_exponent"), k);
+    assert_eq!(value("calendar_age_exponent"), age_exponent);
     assert_eq!(value("efc_exponent"), p_prime);
     // The checkpoint's configuration holds the values, so it loads without the tables.
     let stored = std::fs::read_to_string(dir.path().join("ckpt/config.toml")).unwrap();
@@ -105,9 +120,14 @@ fn training_holds_the_laws_the_tests_fit_and_says_where_they_come_from() {
         stored.contains(&format!("efc_exponent = {p_prime}")),
         "{stored}"
     );
+    assert!(
+        stored.contains(&format!("calendar_age_exponent = {age_exponent}")),
+        "{stored}"
+    );
     let rates = common::rates_json(dir.path(), &dir.path().join("ckpt"), &[]);
     let laws = &rates["power_laws"];
     assert!((laws["calendar_soc_exponent"].as_f64().unwrap() - k).abs() < 1e-4);
+    assert!((laws["calendar_age_exponent"].as_f64().unwrap() - age_exponent).abs() < 1e-4);
     assert!((laws["cycling_efc_exponent"].as_f64().unwrap() - p_prime).abs() < 1e-4);
 }
 
@@ -172,6 +192,22 @@ fn laws_a_model_cannot_hold_or_keys_that_change_nothing_are_refused_before_train
                 "laws.storage_tests",
                 "remove one of the two",
             ],
+        ),
+        (
+            "calendar_age_exponent = -0.5",
+            storage.clone(),
+            None,
+            vec![
+                "`model.calendar_age_exponent` = -0.5",
+                "sets it from the tests' power of time",
+                "remove one of the two",
+            ],
+        ),
+        (
+            "calendar_age_exponent = 0.2",
+            String::new(),
+            None,
+            vec!["`model.calendar_age_exponent` = 0.2", "in (-1, 0]"],
         ),
         (
             "efc_exponent = -0.3",
@@ -325,6 +361,7 @@ fn the_shipped_training_configurations_are_valid_and_the_default_holds_its_tests
                 keys,
                 [
                     "calendar_soc_exponent",
+                    "calendar_age_exponent",
                     "depth_law.exponent",
                     "depth_law.depth_weight",
                     "efc_exponent"
@@ -340,6 +377,36 @@ fn the_shipped_training_configurations_are_valid_and_the_default_holds_its_tests
         checked += 1;
     }
     assert!(checked >= 5, "{checked} configurations");
+}
+
+#[test]
+fn storage_tests_whose_loss_accelerates_leave_the_age_law_to_training_and_say_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let table = dir.path().join("storage.csv");
+    let mut text = String::from("soc,days,relative_capacity\n");
+    for (soc, k) in [(0.3, 1e-4), (0.9, 2e-4)] {
+        text.push_str(&format!("{soc},0,1\n"));
+        for days in [30.0_f64, 100.0] {
+            text.push_str(&format!("{soc},{days},{}\n", 1.0 - k * days.powf(1.5)));
+        }
+    }
+    std::fs::write(&table, text).unwrap();
+    let config = config_with(dir.path(), "", &format!("storage_tests = {table:?}"));
+    let config = v2g::config::TrainConfig::load(&config).unwrap();
+    let laws = v2g::training::cell_tests::fit_tables(&config)
+        .and_then(|tables| tables.hold(&[]))
+        .unwrap();
+    let keys: Vec<&str> = laws.held.iter().map(|l| l.key.as_str()).collect();
+    assert_eq!(keys, ["calendar_soc_exponent"]);
+    assert_eq!(laws.config.model.calendar_age_exponent, None);
+    assert!(
+        laws.held[0]
+            .concerns
+            .iter()
+            .any(|c| c.starts_with("p = 1.500") && c.ends_with("is left to training")),
+        "{:?}",
+        laws.held[0].concerns
+    );
 }
 
 #[test]

@@ -25,6 +25,10 @@ fn the_shipped_tests_give_the_generators_law_in_text_and_json() {
         "{text}"
     );
     assert!(text.contains("at 25 °C:"), "{text}");
+    assert!(
+        text.contains("[model] calendar_age_exponent = -0.493"),
+        "{text}"
+    );
     let out = common::v2g(
         dir.path(),
         &["storage-law", "--tests", &shipped(), "--json"],
@@ -62,6 +66,27 @@ fn levels_ageing_with_different_powers_of_time_are_named() {
     let printed = common::stdout(&out);
     assert!(
         printed.contains("different powers of time (0.400–0.600)"),
+        "{printed}"
+    );
+}
+
+#[test]
+fn a_loss_that_accelerates_with_time_gives_no_age_law_to_hold() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut text = String::from("soc,days,relative_capacity\n");
+    for (soc, k) in [(0.3, 1e-4), (0.9, 2e-4)] {
+        text.push_str(&format!("{soc},0,1\n"));
+        for days in [30.0_f64, 100.0] {
+            text.push_str(&format!("{soc},{days},{}\n", 1.0 - k * days.powf(1.5)));
+        }
+    }
+    let path = table(dir.path(), &text);
+    let out = common::v2g(dir.path(), &["storage-law", "--tests", &path]);
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let printed = common::stdout(&out);
+    assert!(
+        printed.contains("p = 1.500 is outside (0, 1]")
+            && !printed.contains("[model] calendar_age_exponent"),
         "{printed}"
     );
 }

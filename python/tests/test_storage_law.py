@@ -21,6 +21,7 @@ def test_a_path_and_both_dataframes_give_the_cli_json(v2g_bin):
         assert v2g.storage_law(tests) == cli
     law = cli["laws"][0]
     assert law["calendar_soc_exponent"] == pytest.approx(2.335, abs=5e-4)
+    assert law["calendar_age_exponent"] == pytest.approx(law["p"] - 1.0, abs=1e-12)
     assert [level["soc"] for level in law["levels"]] == [0.2, 0.35, 0.5, 0.65, 0.8, 0.95]
 
 

@@ -116,7 +116,8 @@ def storage_law(tests: Any) -> dict[str, Any]:
     ``v2g storage-law --json`` gives it (without the file name): ``checks`` (rows) and
     ``laws``, one per storage temperature, each with ``celsius``, ``p`` (fade ∝ tᵖ),
     ``ln_k_slope`` (d ln K / d soc), ``calendar_soc_exponent`` (k, the value of the training
-    configuration's ``[model] calendar_soc_exponent``) and ``levels`` (per state of charge:
+    configuration's ``[model] calendar_soc_exponent``), ``calendar_age_exponent`` (p − 1, its
+    ``[model] calendar_age_exponent``) and ``levels`` (per state of charge:
     ``soc``, ``checks``, ``last_days``, ``last_loss``, ``ln_k``, ``off_line``).
 
     ``tests`` is a CSV path or a pandas or polars DataFrame with one row per capacity check

@@ -1,5 +1,6 @@
-//! `v2g storage-law`: the calendar part's growth with the state of charge from a cell's storage
-//! tests, as the value of `[model] calendar_soc_exponent`.
+//! `v2g storage-law`: the calendar part's growth with the state of charge and its power law in
+//! age from a cell's storage tests, as the values of `[model] calendar_soc_exponent` and
+//! `calendar_age_exponent`.
 
 use std::path::Path;
 
@@ -59,6 +60,15 @@ pub fn run(tests: &Path, json: bool, replay: Option<Replay>) -> Result<()> {
                 "k ≤ 0: calendar ageing does not grow with the state of charge in these tests; a model for them leaves soc out of model.inputs"
             ),
         }
+        match law.holdable_age_exponent() {
+            Some(a) => println!(
+                "calendar part ∝ t^(p − 1) at a constant state: [model] calendar_age_exponent = {a:.3}"
+            ),
+            None => println!(
+                "p = {:.3} is outside (0, 1]: the model's calendar law in age, (1 + age)^(p − 1), cannot hold it and training leaves it free",
+                law.p
+            ),
+        }
         for concern in law.concerns() {
             println!("{}", StorageLaw::explain(concern));
         }
@@ -78,8 +88,8 @@ pub fn run(tests: &Path, json: bool, replay: Option<Replay>) -> Result<()> {
             (10.0 * across.calendar_per_kelvin).exp()
         );
         println!(
-            "one law for all of them (as [laws] storage_tests holds it): [model] calendar_soc_exponent = {:.2} (the mean), calendar_per_kelvin = {:.4}",
-            across.calendar_soc_exponent, across.calendar_per_kelvin
+            "one law for all of them (as [laws] storage_tests holds it): [model] calendar_soc_exponent = {:.2} (the mean), calendar_age_exponent = {:.3} (the mean p − 1), calendar_per_kelvin = {:.4}",
+            across.calendar_soc_exponent, across.calendar_age_exponent, across.calendar_per_kelvin
         );
         for concern in across.concerns() {
             println!("{concern}");
@@ -103,6 +113,12 @@ pub fn run(tests: &Path, json: bool, replay: Option<Replay>) -> Result<()> {
                 println!(
                     "(the model's rate reads the age, not the loss so far: it prices storage at one state of charge as e^(k·soc) where these tests' loss grows as e^(k·p·soc) = e^({:.3}·soc), so even the tests' own k gives ratios that grow with the state of charge)",
                     law.ln_k_slope
+                );
+            }
+            if let Some(a) = model.power_laws.calendar_age_exponent {
+                println!(
+                    "the model's calendar part ∝ (1 + age)^({a:.3}); these tests' p − 1 = {:.3}",
+                    law.calendar_age_exponent
                 );
             }
         }

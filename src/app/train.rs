@@ -237,13 +237,19 @@ pub fn run(config_path: &Path, quiet: bool) -> Result<()> {
             metrics.reference_span_k
         );
     }
+    // The laws of one table share its concerns: each is said once.
+    let mut warnings: Vec<String> = vec![];
     for law in &metrics.held_from_tests {
         for concern in &law.concerns {
-            eprintln!(
+            let line = format!(
                 "warning: {} ({}): {concern}",
                 law.tests.display(),
                 law.source
             );
+            if !warnings.contains(&line) {
+                eprintln!("{line}");
+                warnings.push(line);
+            }
         }
     }
     let laws = metrics.power_laws;
@@ -264,6 +270,15 @@ pub fn run(config_path: &Path, quiet: bool) -> Result<()> {
             "storage tests can hold it: v2g storage-law",
         );
         println!("calendar part ∝ e^({k:.3}·soc): {how}");
+    }
+    if let Some(p) = laws.and_then(|l| l.calendar_age_exponent) {
+        let how = how(
+            "calendar_age_exponent",
+            written.model.calendar_age_exponent.is_some(),
+            "capacity records of cells that age and cycle together fix it only loosely",
+            "storage tests can hold it: v2g storage-law",
+        );
+        println!("calendar part ∝ (1 + age)^({p:.3}): {how}");
     }
     if let Some(p) = laws.and_then(|l| l.cycling_efc_exponent) {
         let how = how(

@@ -127,6 +127,8 @@ pub struct FadeNetConfig {
     /// The cycling scale's slope in normalised temperature, held (only with a throughput
     /// input); None: the cycling scale has no temperature term.
     pub cycling_temperature_slope: Option<f64>,
+    /// The calendar scale's slope in normalised ln(1 + age), held instead of trained.
+    pub calendar_age_slope: Option<f64>,
     /// The calendar scale's slope in normalised temperature, held instead of trained.
     pub calendar_temperature_slope: Option<f64>,
     /// κ > 0 of the calendar rate's exp(κ·s) in the normalised state of charge, held
@@ -161,7 +163,10 @@ pub struct DepthLaw {
 /// lithium-ion cells; cycle fade grows as a power law of throughput (∝ efcᵖ). Age and
 /// throughput enter as ln(1 + v), so those terms are linear with a slope ≤ 0 (the rate's
 /// exponent p − 1), and temperature enters linearly with a slope ≥ 0, which keeps growing
-/// beyond the training range instead of saturating.
+/// beyond the training range instead of saturating. Each slope may be held from the cell's
+/// tests instead of trained (storage tests' p − 1 for age, cycle tests' for throughput):
+/// two years of records, in which age, throughput and the seasons grow together, fix the
+/// exponents only loosely, and an old car's price follows them.
 ///
 /// With a throughput input these are the only terms: A = exp(b + p·ln(1 + age) + q·T),
 /// B = exp(b′ + p′·ln(1 + efc)), and B·e^(c·T) with `cycling_temperature` (c held, from cycle
@@ -283,7 +288,7 @@ impl FadeNetConfig {
             scale_terms(self.n_x, self.cycling_temperature_slope.is_some());
         // The held slopes in the order of each scale's linear terms: calendar age, then
         // temperature; cycling throughput (with a throughput input), then temperature.
-        let calendar_slopes = vec![None, self.calendar_temperature_slope];
+        let calendar_slopes = vec![self.calendar_age_slope, self.calendar_temperature_slope];
         let cycling_slopes = if self.n_x > 2 {
             vec![self.cycling_slope, self.cycling_temperature_slope]
         } else {

@@ -1,7 +1,8 @@
 //! Laws from the cell's own ageing tests (`[laws]` of the configuration), for training to
-//! hold: the storage tests' k ([`super::storage_law`]) as `model.calendar_soc_exponent`, the
-//! cycle tests' p − 1 and γ ([`super::cycle_law`]) as `model.efc_exponent` and, with `depth`
-//! among the inputs, `model.depth_law`. Each is fitted as `v2g storage-law` and
+//! hold: the storage tests' k and p − 1 ([`super::storage_law`]) as
+//! `model.calendar_soc_exponent` and `model.calendar_age_exponent`, the cycle tests' p − 1 and
+//! γ ([`super::cycle_law`]) as `model.efc_exponent` and, with `depth` among the inputs,
+//! `model.depth_law`. Each is fitted as `v2g storage-law` and
 //! `v2g cycle-law` fit it, at full precision. The depth law's κ, which full cycles do not
 //! show, is `laws.depth_weight` where given, else fitted so that the window term follows the
 //! tests' law over the training cells' windows ([`super::depth_weight`]).
@@ -156,6 +157,13 @@ pub fn fit_tables(config: &TrainConfig) -> Result<FittedTables, CellTestsError> 
         if let Some(across) = &across {
             concerns.extend(across.concerns());
         }
+        let age_exponent = law.holdable_age_exponent();
+        if age_exponent.is_none() {
+            concerns.push(format!(
+                "p = {:.3}: the storage loss does not follow tᵖ with 0 < p ≤ 1, so the calendar part's law in age, (1 + age)^(p − 1), is left to training",
+                law.calendar_age_exponent + 1.0
+            ));
+        }
         held.push(held_law(
             "calendar_soc_exponent",
             k,
@@ -163,6 +171,16 @@ pub fn fit_tables(config: &TrainConfig) -> Result<FittedTables, CellTestsError> 
             path,
             concerns.clone(),
         ));
+        if let Some(exponent) = age_exponent {
+            resolved.model.calendar_age_exponent = Some(exponent);
+            held.push(held_law(
+                "calendar_age_exponent",
+                exponent,
+                STORAGE,
+                path,
+                concerns.clone(),
+            ));
+        }
         if let Some(across) = across {
             resolved.model.calendar_per_kelvin = Some(across.calendar_per_kelvin);
             held.push(held_law(
@@ -328,6 +346,7 @@ fn storage_law(
     if let Some(across) = &across {
         law.p = across.p;
         law.calendar_soc_exponent = across.calendar_soc_exponent;
+        law.calendar_age_exponent = across.calendar_age_exponent;
     }
     Ok((law, across))
 }

@@ -6,7 +6,10 @@
 //! line through ln K(s) by least squares gives d ln K / d s. The rate at a loss q is
 //! p·K^(1/p)·q^(1 − 1/p), so at a given state of the cell the calendar rate grows as
 //! K(s)^(1/p) = e^(k·s) with k = (d ln K / d s) / p: the model's
-//! `[model] calendar_soc_exponent`.
+//! `[model] calendar_soc_exponent`. At a constant state of charge and temperature the rate
+//! falls with storage time as t^(p − 1): the model's `[model] calendar_age_exponent`, its
+//! calendar part's power law in age (capacity records of cells that age together with their
+//! use fix it only loosely).
 //!
 //! Constant-soc tests give the cell's response to the state of charge it rests at now only
 //! where one loss mechanism ages it: a cell whose loss comes from several states (an LFP cell
@@ -48,6 +51,8 @@ pub struct StorageLaw {
     pub ln_k_slope: f64,
     /// k = (d ln K / d soc) / p.
     pub calendar_soc_exponent: f64,
+    /// p − 1: the calendar rate ∝ t^(p − 1) at a constant state.
+    pub calendar_age_exponent: f64,
 }
 
 /// The laws of a storage-test table: what `v2g storage-law --json` prints beside the file.
@@ -77,6 +82,8 @@ pub struct StorageAcrossTemperatures {
     pub p: f64,
     /// Mean k.
     pub calendar_soc_exponent: f64,
+    /// Mean p − 1.
+    pub calendar_age_exponent: f64,
     /// s₀.
     pub reference_soc: f64,
     /// ln K(s₀) of each temperature.
@@ -109,6 +116,7 @@ impl StorageAcrossTemperatures {
         let p = laws.iter().map(|l| l.p).sum::<f64>() / n;
         Some(Self {
             p,
+            calendar_age_exponent: p - 1.0,
             calendar_soc_exponent: laws.iter().map(|l| l.calendar_soc_exponent).sum::<f64>() / n,
             reference_soc: reference,
             calendar_per_kelvin: slope / p,
@@ -130,6 +138,13 @@ impl StorageLaw {
     /// value `[model] calendar_soc_exponent` can hold.
     pub fn holdable_exponent(&self) -> Option<f64> {
         Some(self.calendar_soc_exponent).filter(|&k| k > 0.0)
+    }
+
+    /// p − 1, if the tests' loss grows as tᵖ with 0 < p ≤ 1: the value
+    /// `[model] calendar_age_exponent` can hold (the calendar rate ∝ t^(p − 1) at a constant
+    /// state of charge and temperature).
+    pub fn holdable_age_exponent(&self) -> Option<f64> {
+        Some(self.calendar_age_exponent).filter(|&e| e > -1.0 && e <= 0.0)
     }
 
     /// What the fit shows that a held k does not carry.
@@ -196,6 +211,7 @@ pub fn fit(checks: &[AgeingCheck]) -> Result<Vec<StorageLaw>, LawFitError> {
             p: line.fit.p,
             ln_k_slope: line.slope,
             calendar_soc_exponent: line.slope / line.fit.p,
+            calendar_age_exponent: line.fit.p - 1.0,
         })
         .collect())
 }
