@@ -383,14 +383,7 @@ fn the_shipped_training_configurations_are_valid_and_the_default_holds_its_tests
 fn storage_tests_whose_loss_accelerates_leave_the_age_law_to_training_and_say_so() {
     let dir = tempfile::tempdir().unwrap();
     let table = dir.path().join("storage.csv");
-    let mut text = String::from("soc,days,relative_capacity\n");
-    for (soc, k) in [(0.3, 1e-4), (0.9, 2e-4)] {
-        text.push_str(&format!("{soc},0,1\n"));
-        for days in [30.0_f64, 100.0] {
-            text.push_str(&format!("{soc},{days},{}\n", 1.0 - k * days.powf(1.5)));
-        }
-    }
-    std::fs::write(&table, text).unwrap();
+    std::fs::write(&table, common::accelerating_storage_tests()).unwrap();
     let config = config_with(dir.path(), "", &format!("storage_tests = {table:?}"));
     let config = v2g::config::TrainConfig::load(&config).unwrap();
     let laws = v2g::training::cell_tests::fit_tables(&config)

@@ -73,13 +73,7 @@ fn levels_ageing_with_different_powers_of_time_are_named() {
 #[test]
 fn a_loss_that_accelerates_with_time_gives_no_age_law_to_hold() {
     let dir = tempfile::tempdir().unwrap();
-    let mut text = String::from("soc,days,relative_capacity\n");
-    for (soc, k) in [(0.3, 1e-4), (0.9, 2e-4)] {
-        text.push_str(&format!("{soc},0,1\n"));
-        for days in [30.0_f64, 100.0] {
-            text.push_str(&format!("{soc},{days},{}\n", 1.0 - k * days.powf(1.5)));
-        }
-    }
+    let text = common::accelerating_storage_tests();
     let path = table(dir.path(), &text);
     let out = common::v2g(dir.path(), &["storage-law", "--tests", &path]);
     assert!(out.status.success(), "{}", common::stderr(&out));

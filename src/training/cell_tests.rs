@@ -161,7 +161,7 @@ pub fn fit_tables(config: &TrainConfig) -> Result<FittedTables, CellTestsError> 
         if age_exponent.is_none() {
             concerns.push(format!(
                 "p = {:.3}: the storage loss does not follow tᵖ with 0 < p ≤ 1, so the calendar part's law in age, (1 + age)^(p − 1), is left to training",
-                law.calendar_age_exponent + 1.0
+                law.p
             ));
         }
         held.push(held_law(

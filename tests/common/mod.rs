@@ -308,3 +308,16 @@ pub fn rates_json_at(
     args.extend_from_slice(extra);
     serde_json::from_str(&rates(dir, checkpoint, celsius, &args)).unwrap()
 }
+
+/// Storage tests whose loss accelerates with time (q = K·t^1.5 at two states of charge), which
+/// the calendar part's age law (1 + age)^(p − 1) with p ≤ 1 cannot hold.
+pub fn accelerating_storage_tests() -> String {
+    let mut text = String::from("soc,days,relative_capacity\n");
+    for (soc, k) in [(0.3, 1e-4), (0.9, 2e-4)] {
+        text.push_str(&format!("{soc},0,1\n"));
+        for days in [30.0_f64, 100.0] {
+            text.push_str(&format!("{soc},{days},{}\n", 1.0 - k * days.powf(1.5)));
+        }
+    }
+    text
+}
