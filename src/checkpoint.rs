@@ -186,6 +186,7 @@ fn brief(reason: &str) -> String {
 pub fn fade_net_config(model: &ModelConfig, norm: &Normalization) -> FadeNetConfig {
     FadeNetConfig {
         n_x: norm.n_x(),
+        history: norm.history_c.is_some(),
         // The exponent in raw units is the slope in ln(1 + efc) over its standard deviation.
         cycling_slope: model
             .efc_exponent

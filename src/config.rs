@@ -213,7 +213,9 @@ pub struct ModelConfig {
     pub scale_width: Option<usize>,
     /// The model's inputs: `age_days`, `temperature_c` and `c_rate` always, `efc`
     /// (throughput, non-convex), `soc` (state of charge, convex in the calendar part) and
-    /// `depth` (each day's swing of the state of charge, convex; needs `efc`) if listed.
+    /// `depth` (each day's swing of the state of charge, convex; needs `efc`) and
+    /// `history_temperature_c` (the mean cell temperature so far, non-convex, in the calendar
+    /// part; needs `efc`) if listed.
     pub inputs: Vec<String>,
     /// The window term's depth law, held instead of trained (needs `depth` among the inputs).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -249,7 +251,15 @@ pub struct ModelConfig {
 }
 
 /// Every input a model may take, in the order they are listed.
-pub const INPUTS: [&str; 6] = ["age_days", "temperature_c", "efc", "soc", "depth", "c_rate"];
+pub const INPUTS: [&str; 7] = [
+    "age_days",
+    "temperature_c",
+    "efc",
+    "history_temperature_c",
+    "soc",
+    "depth",
+    "c_rate",
+];
 /// The inputs every model takes.
 const REQUIRED_INPUTS: [&str; 3] = ["age_days", "temperature_c", "c_rate"];
 
@@ -258,10 +268,11 @@ impl Default for ModelConfig {
         Self {
             hidden: vec![32, 8, 1],
             scale_width: None,
-            // The window term is opt-in (README, "The window term").
+            // The window term and the history temperature are opt-in (README, "The window
+            // term", "The temperature a battery has lived at").
             inputs: INPUTS
                 .iter()
-                .filter(|i| **i != "depth")
+                .filter(|i| !["depth", "history_temperature_c"].contains(*i))
                 .map(|s| s.to_string())
                 .collect(),
             depth_law: None,
@@ -288,6 +299,7 @@ impl ModelConfig {
         crate::model::OptionalInputs {
             efc: has("efc"),
             soc: has("soc"),
+            history: has("history_temperature_c"),
         }
     }
 
@@ -427,7 +439,14 @@ impl TrainConfig {
             return Err(invalid(
                 "model.inputs",
                 format!("{inputs:?}"),
-                "each of age_days, temperature_c, c_rate once, optionally efc, soc and depth",
+                "each of age_days, temperature_c, c_rate once, optionally efc, history_temperature_c, soc and depth",
+            ));
+        }
+        if self.model.optional_inputs().history && !self.model.optional_inputs().efc {
+            return Err(invalid(
+                "model.inputs",
+                format!("{inputs:?}"),
+                "add efc: the history temperature is a term of the power-law calendar scale, which models with the throughput input have",
             ));
         }
         if self.model.depth_wear() && !self.model.optional_inputs().efc {

@@ -34,7 +34,7 @@ pub fn is_input_error(err: &anyhow::Error) -> bool {
             || cause.is::<schedule::feasible::Infeasible>()
             || cause.is::<schedule::series::SeriesError>()
             || cause.is::<schedule::fleet::FleetError>()
-            || cause.is::<schedule::range::MissingEfc>()
+            || cause.is::<schedule::range::InputError>()
             || cause.is::<schedule::range::OutOfRange>()
             || matches!(
                 cause.downcast_ref::<schedule::conic::ConicError>(),

@@ -113,6 +113,10 @@ enum Command {
         /// State of charge for the calendar part (checkpoints with a soc input; default 0.5).
         #[arg(long)]
         soc: Option<f64>,
+        /// Mean temperature the cell has lived at, °C (checkpoints with the history input;
+        /// default: --celsius).
+        #[arg(long)]
+        history_celsius: Option<f64>,
         /// Folder for rates.png.
         #[arg(long, default_value = "out")]
         out: PathBuf,
@@ -280,6 +284,7 @@ fn run(cli: Cli) -> Result<()> {
             efc,
             celsius,
             soc,
+            history_celsius,
             out,
             json,
         } => app::rates::run(
@@ -289,6 +294,7 @@ fn run(cli: Cli) -> Result<()> {
                 efc,
                 celsius,
                 soc,
+                history_celsius,
             },
             &out,
             json,

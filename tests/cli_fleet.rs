@@ -159,6 +159,44 @@ fn fleet_rows_carry_efc() {
     );
 }
 
+#[test]
+fn fleet_rows_carry_the_history_temperature() {
+    let dir = tempfile::tempdir().unwrap();
+    let sessions = dir.path().join("sessions.csv");
+    std::fs::write(
+        &sessions,
+        "id,history_temperature_c,soh\ncool,8,0.95\nwarm,24,0.95\nbase,,0.95\n",
+    )
+    .unwrap();
+    let results = dir.path().join("r.csv");
+    let out = fleet(
+        dir.path(),
+        &sessions,
+        &["--json", "--out", results.to_str().unwrap()],
+    );
+    assert!(out.status.success(), "{}", common::stderr(&out));
+    let report: serde_json::Value = serde_json::from_str(common::stdout(&out).trim()).unwrap();
+    let idle = |id: &str| {
+        let row = report_row(&report, id);
+        assert_eq!(row["status"], "ok", "{row}");
+        row["idle_degradation_eur"].as_f64().unwrap()
+    };
+    // A battery that lived warmer ages slower now; an empty cell keeps the base session's 12 °C.
+    assert!(idle("warm") < idle("base") && idle("base") < idle("cool"));
+    let csv = std::fs::read_to_string(&results).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let column = header
+        .iter()
+        .position(|c| *c == "history_temperature_c")
+        .expect("results.csv has the history temperature priced");
+    let priced: Vec<&str> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(column).unwrap())
+        .collect();
+    assert_eq!(&priced[..3], &["8.0", "24.0", "12.0"]);
+}
+
 /// The base session is checked on its own first, even where every row overrides the bad field.
 #[test]
 fn fleet_refuses_a_bad_base_session_before_any_row() {

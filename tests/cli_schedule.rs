@@ -548,6 +548,8 @@ fn rates_show_calendar_and_cycling_parts() {
         "250",
         "--celsius",
         "25",
+        "--history-celsius",
+        "15",
         "--out",
         out_dir.to_str().unwrap(),
         "--json",
@@ -574,12 +576,14 @@ fn rates_show_calendar_and_cycling_parts() {
     }
     assert!(out_dir.join("rates.png").is_file());
 
-    // The reported power laws are the rates' own growth: r_cal ∝ (1 + age)^p·e^{q·T}·e^{k·soc}
-    // at rest, r_cyc ∝ (1 + efc)^p′ at a given C-rate.
+    // The reported power laws are the rates' own growth: r_cal ∝ (1 + age)^p·e^{q·T}·
+    // e^{h·T_history}·e^{k·soc} at rest, r_cyc ∝ (1 + efc)^p′ at a given C-rate.
     let laws = &r["power_laws"];
     let law = |key: &str| laws[key].as_f64().unwrap();
+    assert_eq!(r["history_temperature_c"].as_f64(), Some(15.0));
+    assert_eq!(r["history_temperature_given"], true);
     let rate_at = |age: &str, efc: &str, celsius: &str, c_rate: f64, key: &str| {
-        let mut a: [&str; 12] = args;
+        let mut a: [&str; 14] = args;
         (a[4], a[6], a[8]) = (age, efc, celsius);
         let out = v2g(dir.path(), &a);
         assert!(out.status.success(), "{}", common::stderr(&out));
@@ -598,6 +602,29 @@ fn rates_show_calendar_and_cycling_parts() {
     assert!((older.ln() / (731f64 / 366.0).ln() - law("calendar_age_exponent")).abs() < 1e-9);
     let warmer = rate_at("365", "250", "35", 0.0, "calendar_per_h") / base_calendar;
     assert!((warmer.ln() / 10.0 - law("calendar_per_kelvin")).abs() < 1e-9);
+    let lived_warmer = {
+        let mut a: [&str; 14] = args;
+        a[10] = "25";
+        let out = v2g(dir.path(), &a);
+        let r: serde_json::Value = serde_json::from_str(common::stdout(&out).trim()).unwrap();
+        let rows = r["rows"].as_array().unwrap();
+        let rest = rows.iter().find(|row| row["c_rate"].as_f64() == Some(0.0));
+        rest.unwrap()["calendar_per_h"].as_f64().unwrap() / base_calendar
+    };
+    // A battery that lived warmer has lost more and ages slower now.
+    assert!((lived_warmer.ln() / 10.0 - law("calendar_history_per_kelvin")).abs() < 1e-9);
+    assert!(law("calendar_history_per_kelvin") < 0.0);
+    // Without --history-celsius: the training cells' history at 25 °C, as a session prices it.
+    let estimated = common::rates_json_at(dir.path(), shared_checkpoint(), "25", &[]);
+    assert_eq!(estimated["history_temperature_given"], false);
+    let prior: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(shared_checkpoint().join("normalization.json")).unwrap(),
+    )
+    .unwrap();
+    let p = &prior["history_prior"];
+    let f = |k: &str| p[k].as_f64().unwrap();
+    let imputed = f("mean_history_c") + f("slope") * (25.0 - f("mean_temperature_c"));
+    assert!((estimated["history_temperature_c"].as_f64().unwrap() - imputed).abs() < 1e-9);
     let cycled = rate_at("365", "2000", "25", 0.3, "cycling_per_h")
         / rate_at("365", "250", "25", 0.3, "cycling_per_h");
     assert!((cycled.ln() / (2001f64 / 251.0).ln() - law("cycling_efc_exponent")).abs() < 1e-9);
@@ -702,7 +729,13 @@ fn rates_name_the_state_of_health_a_session_is_priced_with() {
     assert!(out.status.success(), "{}", common::stderr(&out));
     let s: serde_json::Value = serde_json::from_str(common::stdout(&out).trim()).unwrap();
     assert_eq!(s["state_of_health_source"], "estimated");
-    let rates = common::rates_json(dir.path(), shared_checkpoint(), &[]);
+    // The default session's battery has lived at 12 °C.
+    assert_eq!(s["history_temperature_c"].as_f64(), Some(12.0));
+    let rates = common::rates_json(
+        dir.path(),
+        shared_checkpoint(),
+        &["--history-celsius", "12"],
+    );
     let estimate = rates["soh_estimate"].as_f64().unwrap();
     assert!(estimate < 1.0);
     assert!((estimate - s["state_of_health"].as_f64().unwrap()).abs() < 1e-12);

@@ -98,7 +98,12 @@ fn picnn(net: &Value, y: f64) -> f64 {
 }
 
 /// The documented formula, read off the JSON alone.
-fn rate(model: &Value, age: f64, temperature: f64, efc: f64, soc: f64, c_rate: f64) -> f64 {
+fn rate(
+    model: &Value,
+    (age, temperature, efc, history): (f64, f64, f64, f64),
+    soc: f64,
+    c_rate: f64,
+) -> f64 {
     let n = &model["normalization"];
     let norm = |key: &str, v: f64| {
         let v = if n[key]["log1p"].as_bool().unwrap_or(false) {
@@ -112,6 +117,7 @@ fn rate(model: &Value, age: f64, temperature: f64, efc: f64, soc: f64, c_rate: f
         norm("age_days", age),
         norm("temperature_c", temperature),
         norm("efc", efc),
+        norm("history_temperature_c", history),
     ];
     let kappa = model["soc_exponent"].as_f64().unwrap();
     let calendar = (log_scale(&model["calendar_scale"], &x) + kappa * norm("soc", soc)).exp();
@@ -150,14 +156,14 @@ fn exported_json_reproduces_the_f64_model_to_1e9_and_burn_to_f32_precision() {
     );
     assert!(out.status.success(), "{}", common::stderr(&out));
     let model: Value = serde_json::from_str(&std::fs::read_to_string(&out_path).unwrap()).unwrap();
-    assert_eq!(model["format"], "v2g-picnn/6");
+    assert_eq!(model["format"], "v2g-picnn/7");
     assert!(
         model["floor"]["slope"].as_f64().unwrap() > 0.0,
         "the model has a cycling floor"
     );
     assert_eq!(
         model["inputs"]["x"],
-        serde_json::json!(["age_days", "temperature_c", "efc"])
+        serde_json::json!(["age_days", "temperature_c", "efc", "history_temperature_c"])
     );
     assert_eq!(model["inputs"]["y"]["calendar"], "soc");
 
@@ -168,6 +174,7 @@ fn exported_json_reproduces_the_f64_model_to_1e9_and_burn_to_f32_precision() {
         conditions.age_days.push(i as f64 * 2.5);
         conditions.temperature_c.push(20.0 + (i % 7) as f64 * 4.0);
         conditions.efc.push(i as f64 * 7.0);
+        conditions.history_c.push(8.0 + (i % 5) as f64 * 4.0);
         conditions.soc.push(0.1 + (i % 9) as f64 * 0.1);
         conditions.c_rate.push(-1.6 + (i % 11) as f64 * 0.32);
     }
@@ -177,9 +184,12 @@ fn exported_json_reproduces_the_f64_model_to_1e9_and_burn_to_f32_precision() {
     for (i, &from_burn) in burn.iter().enumerate() {
         let json = rate(
             &model,
-            conditions.age_days[i],
-            conditions.temperature_c[i],
-            conditions.efc[i],
+            (
+                conditions.age_days[i],
+                conditions.temperature_c[i],
+                conditions.efc[i],
+                conditions.history_c[i],
+            ),
             conditions.soc[i],
             conditions.c_rate[i],
         );
@@ -187,6 +197,7 @@ fn exported_json_reproduces_the_f64_model_to_1e9_and_burn_to_f32_precision() {
             age_days: conditions.age_days[i],
             temperature_c: conditions.temperature_c[i],
             efc: conditions.efc[i],
+            history_temperature_c: Some(conditions.history_c[i]),
         };
         let from_weights = exact
             .parts(&state, conditions.soc[i], conditions.c_rate[i])

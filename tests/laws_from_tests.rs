@@ -362,6 +362,7 @@ fn the_shipped_training_configurations_are_valid_and_the_default_holds_its_tests
                 [
                     "calendar_soc_exponent",
                     "calendar_age_exponent",
+                    "calendar_per_kelvin",
                     "depth_law.exponent",
                     "depth_law.depth_weight",
                     "efc_exponent"
@@ -370,7 +371,13 @@ fn the_shipped_training_configurations_are_valid_and_the_default_holds_its_tests
             let law = resolved.model.depth_law.unwrap();
             assert!((law.exponent - 2.454).abs() < 5e-4, "{law:?}");
             assert_eq!(law.depth_weight, depth_weight_fit.unwrap().depth_weight);
-            assert!(held.iter().all(|l| l.concerns.is_empty()), "{held:?}");
+            // The one concern: the storage tests' soc law differs between their
+            // temperatures (the generator's is k ∝ 1/T), of which the model holds the mean.
+            let concerns: Vec<&String> = held.iter().flat_map(|l| &l.concerns).collect();
+            assert!(
+                concerns.iter().all(|c| c.contains("differ in k")),
+                "{concerns:?}"
+            );
         } else {
             assert!(held.is_empty(), "{name}: {held:?}");
         }
@@ -530,7 +537,13 @@ fn tests_at_several_temperatures_hold_each_rates_growth_with_temperature() {
     // Each part at a given C-rate and state grows by e^(slope·ΔT) from 15 to 25 °C.
     let checkpoint = dir.path().join("ckpt");
     let parts_at = |celsius: &str| {
-        let rates = common::rates_json_at(dir.path(), &checkpoint, celsius, &[]);
+        // One history for both, so that the calendar part moves with T alone.
+        let rates = common::rates_json_at(
+            dir.path(),
+            &checkpoint,
+            celsius,
+            &["--history-celsius", "20"],
+        );
         let laws = &rates["power_laws"];
         assert!((laws["calendar_per_kelvin"].as_f64().unwrap() - q).abs() < 1e-9);
         assert!((laws["cycling_per_kelvin"].as_f64().unwrap() - c).abs() < 1e-9);

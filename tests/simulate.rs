@@ -53,7 +53,8 @@ fn the_state_carries_over_from_day_to_day() {
     let f = &profile.file;
     for days in week(&profile) {
         assert_eq!(days.len(), 7);
-        assert_eq!(days[0].before, Battery::at_start(&profile));
+        let climate = YearClimate::load(&profile, &SeriesCache::default()).unwrap();
+        assert_eq!(days[0].before, Battery::at_start(&profile, &climate));
         for pair in days.windows(2) {
             let (d, next) = (&pair[0], &pair[1]);
             let start_capacity = d.before.state_of_health * f.capacity_kwh;
@@ -61,6 +62,11 @@ fn the_state_carries_over_from_day_to_day() {
             // the session's and the unplugged hours' wear are γ × the capacity when new ×
             // fade (a fraction of it).
             assert_eq!(next.before.age_days, d.before.age_days + 1.0);
+            // The history temperature is a running mean over the age: the day added one
+            // day at a temperature of the year's climate.
+            let day_c = next.before.history_temperature_c * next.before.age_days
+                - d.before.history_temperature_c * d.before.age_days;
+            assert!((-30.0..45.0).contains(&day_c), "{day_c}");
             assert!(
                 next.before.efc
                     >= d.before.efc + profile.driven_kwh(d.date) / (2.0 * f.capacity_kwh) - 1e-12
@@ -90,6 +96,24 @@ fn the_state_carries_over_from_day_to_day() {
             assert!((d.e_final - d.target).abs() <= f.target.eps + 1e-7, "{d:?}");
         }
     }
+}
+
+#[test]
+fn the_year_starts_from_the_profiles_history_or_its_climates_mean() {
+    let mut profile = profile();
+    let climate = YearClimate::load(&profile, &SeriesCache::default()).unwrap();
+    assert_eq!(profile.file.history_temperature_c, None);
+    let mean = climate.mean();
+    assert!((0.0..20.0).contains(&mean), "{mean}");
+    assert_eq!(
+        Battery::at_start(&profile, &climate).history_temperature_c,
+        mean
+    );
+    profile.file.history_temperature_c = Some(9.5);
+    assert_eq!(
+        Battery::at_start(&profile, &climate).history_temperature_c,
+        9.5
+    );
 }
 
 #[test]

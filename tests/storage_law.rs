@@ -153,6 +153,9 @@ fn calendar_rate(dir: &Path, age: &str, soc: &str) -> f64 {
         "0",
         "--celsius",
         "25",
+        // A storage test's cell has lived at its storage temperature.
+        "--history-celsius",
+        "25",
         "--soc",
         soc,
         "--json",

@@ -131,7 +131,7 @@ fn a_held_throughput_law_needs_the_throughput_input() {
     let config = common::test_config(dir.path());
     let text = std::fs::read_to_string(&config).unwrap();
     let broken = text.replace(
-        "\"efc\", \"soc\", \"c_rate\"]",
+        "\"efc\", \"history_temperature_c\", \"soc\", \"c_rate\"]",
         "\"soc\", \"c_rate\"]\nefc_exponent = -0.3",
     );
     assert_ne!(text, broken, "the test config lists its inputs");
@@ -149,7 +149,7 @@ fn the_window_term_needs_the_throughput_input() {
     let config = common::test_config(dir.path());
     let text = std::fs::read_to_string(&config).unwrap();
     let broken = text.replace(
-        "\"efc\", \"soc\", \"c_rate\"",
+        "\"efc\", \"history_temperature_c\", \"soc\", \"c_rate\"",
         "\"soc\", \"depth\", \"c_rate\"",
     );
     std::fs::write(&config, broken).unwrap();

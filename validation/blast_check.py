@@ -11,7 +11,9 @@ cells). For each case this script
    the capacity when new (a swing of state of charge moves the day's capacity);
 2. runs `v2g schedule --json` at rho = 0 and rho = 1 for a session at that age and
    throughput, with the cell's relative capacity as its state of health `soh` (left out
-   with --no-soh, so that v2g estimates it), at the case's session temperature;
+   with --no-soh, so that v2g estimates it), at the case's session temperature, and with
+   --history the mean temperature its history lived at (`history_temperature_c`, for a
+   checkpoint with that input; without it v2g estimates it);
 3. replays each schedule's energy_pu (the state of charge) at the session temperature on a
    copy of the aged cell and compares the true capacity fade with v2g's summed `fade` and
    `depth_fade`:
@@ -27,7 +29,8 @@ Usage (outside CI; needs a release build and a trained checkpoint):
 
 Prints one row per case and a summary, and exits 1 if any ratio lies outside 1 +- tolerance.
 `--random N` checks N cases drawn from wide ranges (see `random_cases`; `--ages MIN MAX` sets
-their ages) instead of the five named ones, `--beyond` four cars older than the training cells
+their ages, `--offsets LO HI` their session temperatures around the climate) instead of the
+five named ones, `--beyond` four cars older than the training cells
 (3-8 years); `--parts` adds where the fade comes from on both sides; `--session p_max_kw=7.4`
 (repeatable) changes the car or the session of every case (any top-level key of a session file).
 """
@@ -98,6 +101,15 @@ def ev_day(day, base_c, v2g_hours, rng, soc_start):
     hold(DAY)
     times = np.array(t)
     return times, np.array(soc), ambient(day, base_c, times)
+
+
+def lived_temperature(days, base_c):
+    """The mean ambient (°C) of `days` days of history: what a session's
+    `history_temperature_c` is for these cars (hourly samples of `ambient`)."""
+    if days <= 0:
+        return base_c
+    seconds = (np.arange(24) + 0.5) * 3600.0
+    return float(np.mean([np.mean(ambient(day, base_c, seconds)) for day in range(days)]))
 
 
 def reference_day(day, base_c, soc_start):
@@ -202,17 +214,17 @@ BEYOND_CASES = [
 ]
 
 
-def random_cases(n, seed, ages=(30, 720)):
+def random_cases(n, seed, ages=(30, 720), offsets=(-2.0, 10.0)):
     """n cases drawn from wide ranges: age `ages` (default 30-720 d), climate 6-26 °C, 0-6
-    V2G hours per workday, session 2 K below to 10 K above the climate, arrival 06-10 UTC on
-    any day of 2023-2024, e0 0.35-0.65 and e_des 0.6-0.85."""
+    V2G hours per workday, session `offsets` K from the climate (default 2 K below to 10 K
+    above), arrival 06-10 UTC on any day of 2023-2024, e0 0.35-0.65 and e_des 0.6-0.85."""
     rng = np.random.default_rng(seed)
     cases = []
     for k in range(n):
         base = float(rng.uniform(6, 26))
         day = np.datetime64("2023-01-01") + int(rng.integers(0, 730))
         cases.append((f"random-{k + 1:02d}", int(rng.integers(ages[0], ages[1] + 1)), round(base, 1),
-                      float(rng.integers(0, 7)), round(base + float(rng.uniform(-2, 10)), 1),
+                      float(rng.integers(0, 7)), round(base + float(rng.uniform(*offsets)), 1),
                       f"{day}T{int(rng.integers(6, 11)):02d}:00:00Z",
                       round(float(rng.uniform(0.35, 0.65)), 3), round(float(rng.uniform(0.6, 0.85)), 3)))
     return cases
@@ -234,6 +246,10 @@ def main():
     parser.add_argument("--ages", type=int, nargs=2, default=[30, 720], metavar=("MIN", "MAX"),
                         help="the ages (days) --random draws from, e.g. 365 2920 for cars of 1-8 years "
                              "(default 30 720, the training cells' two years)")
+    parser.add_argument("--offsets", type=float, nargs=2, default=[-2.0, 10.0], metavar=("LO", "HI"),
+                        help="the range (K) --random draws the session's temperature from, around the "
+                             "car's climate (default -2 10), e.g. -8 -2 for winter sessions of cars "
+                             "from milder climates")
     parser.add_argument("--beyond", action="store_true",
                         help="check four cars of 3-8 years (BEYOND_CASES), older than the training cells")
     parser.add_argument("--model", default=CELL_MODEL,
@@ -244,6 +260,9 @@ def main():
     parser.add_argument("--no-soh", action="store_true",
                         help="leave the state of health (the generator's capacity now ÷ when new) out of "
                              "the sessions, so that v2g estimates it")
+    parser.add_argument("--history", action="store_true",
+                        help="give each session the mean temperature its car lived at "
+                             "(history_temperature_c), for a checkpoint trained with that input")
     parser.add_argument("--session", action="append", default=[], metavar="KEY=VALUE",
                         help="a further top-level session key for every case, e.g. p_max_kw=11 or "
                              "horizon_h=24 (repeatable; TOML values)")
@@ -261,11 +280,19 @@ def main():
         parser.error("--ages sets the ages --random draws from: give --random N too")
     if not 1 <= args.ages[0] <= args.ages[1]:
         parser.error(f"--ages takes MIN MAX with 1 <= MIN <= MAX, got {args.ages[0]} {args.ages[1]}")
-    cases = random_cases(args.random, args.seed, args.ages) if args.random > 0 else BEYOND_CASES if args.beyond else CASES
+    offsets_given = args.offsets != parser.get_default("offsets")
+    if offsets_given and args.random == 0:
+        parser.error("--offsets sets the session temperatures --random draws: give --random N too")
+    if not args.offsets[0] <= args.offsets[1]:
+        parser.error(f"--offsets takes LO HI with LO <= HI, got {args.offsets[0]} {args.offsets[1]}")
+    cases = (random_cases(args.random, args.seed, args.ages, args.offsets) if args.random > 0
+             else BEYOND_CASES if args.beyond else CASES)
     for i, (label, days, base_c, v2g_h, session_c, start, e0, e_des) in enumerate(cases):
         cell, efc = aged_cell(days, base_c, v2g_h, seed=100 + i, reference_tests=args.reference_tests,
                               model=args.model)
         soh = "" if args.no_soh else f"soh = {float(cell.outputs['q'][-1]):.4f}\n"
+        if args.history:
+            soh += f"history_temperature_c = {lived_temperature(days, base_c):.2f}\n"
         session = (
             f"age_days = {days}\nefc = {efc:.3f}\n{soh}e0 = {e0}\ne_des = {e_des}\n{args.session_keys}"
             f"[tariff]\nfile = \"{prices}\"\nstart = \"{start}\"\n"

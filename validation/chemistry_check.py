@@ -19,6 +19,8 @@ chemistries was measured.
    `--rate-tests` also writes cycle tests over C-rates (`cycle_fit.py --rate-csv`, at the
    middle of those temperatures) as `[laws] rate_tests`: where their wear per EFC does not grow with
    the rate, training holds the PICNN's rate shape at zero (`flat_rate_law`).
+   `--history` adds the history temperature (`history_temperature_c`, the mean temperature
+   lived at) to the inputs and runs each check also with every car's history given.
    `--parked` adds three parked cells (`make_ev_cell.py --park-soc`: storage at 0.5, 0.7 and
    0.9 in 15, 20 and 25 °C climates, with the EV cells' capacity checks) to the training cells.
 3. Replays the tests through the model with `storage-law` / `cycle-law --checkpoint` (with
@@ -59,7 +61,7 @@ def run(args, **kwargs):
     return done.stdout
 
 
-def config_text(out, laws, depth_weight, train_seed, rate_tests=False, parked=False):
+def config_text(out, laws, depth_weight, train_seed, rate_tests=False, parked=False, history=False):
     """configs/picnn-capacities.toml for the cells in `out`, with `[laws]` when asked."""
     with open(os.path.join(REPO, "configs/picnn-capacities.toml")) as f:
         text = f.read()
@@ -78,6 +80,8 @@ def config_text(out, laws, depth_weight, train_seed, rate_tests=False, parked=Fa
         text = text.replace(first, f'train = [{names}"{out}/cell-a.mat"')
     text = text.replace('"data/processed"', f'"{out}/processed"')
     text = text.replace('"checkpoints/picnn-capacities"', f'"{out}/checkpoint"')
+    if history:
+        text = text.replace('"efc", "soc"', '"efc", "history_temperature_c", "soc"')
     if depth_weight is not None:
         text = text.replace('"soc", "c_rate"]', '"soc", "depth", "c_rate"]')
         text = text.replace("epochs = 400", "epochs = 800")
@@ -145,6 +149,9 @@ def main():
                         help="training's [training] seed (default: picnn-capacities.toml's 7; its race starts N … N + 2)")
     parser.add_argument("--random", type=int, default=30, metavar="N",
                         help="random cases of blast_check.py (0: the named cases only)")
+    parser.add_argument("--history", action="store_true",
+                        help="add history_temperature_c (the mean temperature lived at) to the inputs, "
+                             "and check with and without each car's history given")
     parser.add_argument("--binary", default="target/release/v2g")
     args = parser.parse_args()
     if args.storage_celsius != [25.0] and not args.laws:
@@ -188,7 +195,7 @@ def main():
     config = f"{out}/config.toml"
     with open(config, "w") as f:
         f.write(config_text(out, args.laws, args.depth_weight, args.train_seed, args.rate_tests,
-                            args.parked))
+                            args.parked, args.history))
 
     trained = subprocess.run([args.binary, "train", "--config", config, "--quiet"], cwd=REPO,
                              capture_output=True, text=True)
@@ -215,6 +222,8 @@ def main():
              "--binary", args.binary, "--model", args.model]
     draws = [("named", [])] + ([(f"--random {args.random}", ["--random", str(args.random), "--parts"])]
                                if args.random else [])
+    if args.history:
+        draws += [(f"{name} --history", extra + ["--history"]) for name, extra in draws]
     for name, extra in draws:
         # blast_check exits 1 when a case lies outside the band: its summary is the result.
         done = subprocess.run(check + extra, cwd=REPO, capture_output=True, text=True)

@@ -195,12 +195,18 @@ impl Model {
         if norm.soc.is_some() {
             names.push("soc");
         }
+        if norm.history_c.is_some() {
+            names.push("history_temperature_c");
+        }
         names
     }
 
     /// r_cal and r_cyc (fraction of Q₀ per hour) at each point of equally long float64
-    /// buffers; `efc` and `soc` are None or buffers of the same length.
-    #[pyo3(signature = (age_days, temperature_c, c_rate, efc=None, soc=None))]
+    /// buffers; `efc`, `soc` and `history_temperature_c` are None or buffers of the same
+    /// length.
+    #[pyo3(signature = (age_days, temperature_c, c_rate, efc=None, soc=None, history_temperature_c=None))]
+    // One argument per model input: the Python keyword arguments.
+    #[allow(clippy::too_many_arguments)]
     fn rate_parts<'py>(
         &self,
         py: Python<'py>,
@@ -209,6 +215,7 @@ impl Model {
         c_rate: &[u8],
         efc: Option<&[u8]>,
         soc: Option<&[u8]>,
+        history_temperature_c: Option<&[u8]>,
     ) -> PyResult<(Bound<'py, PyBytes>, Bound<'py, PyBytes>)> {
         let (calendar, cycling) = detached(py, || {
             let age = floats("age_days", age_days)?;
@@ -216,12 +223,16 @@ impl Model {
             let c = floats("c_rate", c_rate)?;
             let efc = efc.map(|b| floats("efc", b)).transpose()?;
             let soc = soc.map(|b| floats("soc", b)).transpose()?;
+            let history = history_temperature_c
+                .map(|b| floats("history_temperature_c", b))
+                .transpose()?;
             let n = age.len();
             let lengths = [
                 temperature.len(),
                 c.len(),
                 efc.as_ref().map_or(n, Vec::len),
                 soc.as_ref().map_or(n, Vec::len),
+                history.as_ref().map_or(n, Vec::len),
             ];
             if lengths.iter().any(|&l| l != n) {
                 return Err(anyhow!("rates: the inputs have different lengths"));
@@ -234,12 +245,13 @@ impl Model {
                     efc: efc.as_ref().map(|e| e[i]),
                     celsius: temperature[i],
                     soc: soc.as_ref().map(|s| s[i]),
+                    history_celsius: history.as_ref().map(|h| h[i]),
                 };
                 let name = |key: &str| {
-                    let key = if key == "celsius" {
-                        "temperature_c"
-                    } else {
-                        key
+                    let key = match key {
+                        "celsius" => "temperature_c",
+                        "history_celsius" => "history_temperature_c",
+                        key => key,
                     };
                     ("rates".to_string(), format!("{key}[{i}]"))
                 };

@@ -87,6 +87,23 @@ def test_rates_match_the_cli_and_broadcast(model, v2g_bin, checkpoint, tmp_path)
     assert cycling.min() >= 0 and cycling[30] == 0
 
 
+def test_rates_read_the_history_temperature_as_the_cli_does(model, v2g_bin, checkpoint, tmp_path):
+    assert "history_temperature_c" in model.inputs
+    cli = cli_json(
+        v2g_bin, checkpoint, tmp_path, "rates", "--age-days", "365", "--efc", "250",
+        "--celsius", "25", "--history-celsius", "10",
+    )
+    c = np.array([row["c_rate"] for row in cli["rows"]])
+    calendar, _ = model.rate_parts(365, 25, c, efc=250, history_temperature_c=10)
+    np.testing.assert_array_equal(calendar, [row["calendar_per_h"] for row in cli["rows"]])
+    # A battery that lived warmer ages slower now, by the model's e^(h·ΔT).
+    cool, warm = model.rate_parts(365, 25, 0.0, efc=250, history_temperature_c=np.array([10.0, 20.0]))[0]
+    h = cli["power_laws"]["calendar_history_per_kelvin"]
+    assert h < 0 and np.isclose(np.log(warm / cool) / 10, h, rtol=0, atol=1e-12)
+    with pytest.raises(ValueError, match="history_temperature_c"):
+        model.rate_parts(365, 25, 0.0, efc=250, history_temperature_c=200)
+
+
 def test_export_is_the_cli_file(model, v2g_bin, checkpoint, tmp_path):
     out = tmp_path / "weights.json"
     done = run_cli(v2g_bin, "export", "--checkpoint", str(checkpoint), "--out", str(out))

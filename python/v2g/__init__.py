@@ -190,9 +190,11 @@ class Model:
 
         ``age_days`` (days since the first reference), ``temperature_c`` (°C) and
         ``c_rate`` (1/h, + = charging) are numbers or arrays; ``other_inputs`` are ``efc``
-        (equivalent full cycles so far, required when the model uses throughput) and
-        ``soc`` (state of charge of the calendar part, default 0.5)."""
-        unknown = sorted(set(other_inputs) - {"efc", "soc"})
+        (equivalent full cycles so far, required when the model uses throughput), ``soc``
+        (state of charge of the calendar part, default 0.5) and ``history_temperature_c``
+        (the mean temperature lived at so far, °C, for a model with that input; default
+        ``temperature_c``)."""
+        unknown = sorted(set(other_inputs) - {"efc", "soc", "history_temperature_c"})
         if unknown:
             raise ValueError(
                 f"rates: unknown input {unknown[0]!r}; this model takes {', '.join(self.inputs)}"
@@ -209,6 +211,7 @@ class Model:
             flat["c_rate"],
             efc=flat.get("efc"),
             soc=flat.get("soc"),
+            history_temperature_c=flat.get("history_temperature_c"),
         )
         return (
             np.frombuffer(calendar, dtype=np.float64).reshape(shape).copy(),

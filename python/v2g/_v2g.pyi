@@ -28,6 +28,7 @@ class Model:
         c_rate: bytes,
         efc: Optional[bytes] = None,
         soc: Optional[bytes] = None,
+        history_temperature_c: Optional[bytes] = None,
     ) -> tuple[bytes, bytes]: ...
     def schedule(
         self,

@@ -138,6 +138,11 @@ pub fn run(checkpoint: &Path, query: &RateQuery, out: &Path, json: bool) -> Resu
             efc: Option<f64>,
             celsius: f64,
             soc: Option<f64>,
+            /// The mean temperature lived at (null: a model without the history input).
+            history_temperature_c: Option<f64>,
+            /// Whether it was given (`--history-celsius`) or estimated from the training
+            /// cells' history at `celsius`.
+            history_temperature_given: bool,
             rows: &'a [Row],
             /// Empty for a model without a depth term.
             depths: &'a [DepthRow],
@@ -154,6 +159,8 @@ pub fn run(checkpoint: &Path, query: &RateQuery, out: &Path, json: bool) -> Resu
             efc: norm.efc.is_some().then_some(efc),
             celsius: query.celsius,
             soc: norm.soc.is_some().then_some(soc),
+            history_temperature_c: state.history_temperature_c,
+            history_temperature_given: query.history_celsius.is_some(),
             rows: &rows,
             depths: &depths,
             floor_c_rate: norm.c_floor_per_h,
@@ -186,6 +193,12 @@ pub fn run(checkpoint: &Path, query: &RateQuery, out: &Path, json: bool) -> Resu
                 &body
             )
         );
+        if let Some(line) = super::schedule::history_line(
+            state.history_temperature_c,
+            query.history_celsius.is_some(),
+        ) {
+            println!("{line}");
+        }
         if let Some(c0) = norm.c_floor_per_h {
             let share = 100.0 * crate::model::normalization::FLOOR_THROUGHPUT_SHARE;
             println!(

@@ -115,10 +115,25 @@ pub fn health_line(h: f64, source: HealthSource) -> String {
     }
 }
 
+/// The history temperature a schedule was priced with, for a model that reads one.
+pub fn history_line(history_c: Option<f64>, given: bool) -> Option<String> {
+    history_c.map(|t| {
+        if given {
+            format!("history temperature {t:.1} °C (given)")
+        } else {
+            format!(
+                "history temperature {t:.1} °C: estimated, the training cells' history at this temperature (a battery that has lived warmer ages slower now: its own mean temperature so far, history_temperature_c, prices yours)"
+            )
+        }
+    })
+}
+
 /// The costs, the wear split and the final energy of a schedule, however it was found.
 fn outcome(s: &Schedule) -> String {
+    let history = history_line(s.history_temperature_c, s.history_temperature_given)
+        .map_or(String::new(), |line| format!("{line}\n"));
     format!(
-        "ρ = {:.3}: V2G cost {:.4} €, degradation cost {:.4} €, objective {:.4} €\n{}\n{}\nfinal energy {:.4} pu",
+        "ρ = {:.3}: V2G cost {:.4} €, degradation cost {:.4} €, objective {:.4} €\n{}\n{}\n{history}final energy {:.4} pu",
         s.rho,
         s.v2g_cost_eur,
         s.degradation_cost_eur,

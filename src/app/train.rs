@@ -305,6 +305,21 @@ pub fn run(config_path: &Path, quiet: bool) -> Result<()> {
             (10.0 * q).exp()
         );
     }
+    if let Some(h) = laws.and_then(|l| l.calendar_history_per_kelvin) {
+        // Calendar loss so far ∝ e^(q·p·T_history)·t^p and a rate that slows with it as
+        // loss^(1 − 1/p) give e^(q·(p − 1)·T_history) (README: the temperature lived at).
+        let loss_law = laws
+            .and_then(|l| l.calendar_per_kelvin.zip(l.calendar_age_exponent))
+            .map_or(String::new(), |(q, exponent)| {
+                format!(
+                    "; a calendar rate that slows with its loss so far gives q·(p − 1) = {:.4}",
+                    q * exponent
+                )
+            });
+        println!(
+            "calendar part ∝ e^({h:.4}·T_history) in the mean temperature lived at: trained (the training cells' climates differ{loss_law})"
+        );
+    }
     if let Some(c) = laws.and_then(|l| l.cycling_per_kelvin) {
         let how = how(
             "cycling_per_kelvin",

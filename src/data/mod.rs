@@ -4,6 +4,7 @@
 pub mod ageing_tests;
 pub mod cell;
 pub mod error;
+pub mod history;
 pub mod mat;
 pub mod prepare;
 pub mod reference;

@@ -18,6 +18,9 @@ pub struct CellState {
     pub temperature_c: f64,
     /// Equivalent full cycles so far (ignored by a model without throughput).
     pub efc: f64,
+    /// The mean cell temperature so far, °C (read by a model with the history input; None:
+    /// the cell has lived at `temperature_c`).
+    pub history_temperature_c: Option<f64>,
 }
 
 /// A fade rate split into its parts, fraction of Q₀ per hour.
@@ -50,8 +53,12 @@ impl RateEvaluator {
 
     /// Normalised x of a state.
     pub fn x(&self, state: &CellState) -> Vec<f64> {
-        self.norm
-            .x_row(state.age_days, state.temperature_c, state.efc)
+        self.norm.x_row(
+            state.age_days,
+            state.temperature_c,
+            state.efc,
+            state.history_temperature_c.unwrap_or(state.temperature_c),
+        )
     }
 
     /// The fade of one 24-h window that swings the state of charge by `depth` and moves

@@ -1,13 +1,14 @@
 //! The exchange form of a trained model (`v2g export`): every weight of both PICNNs with
 //! its shape, the activations, the normalisation and the units, as one JSON document.
 //!
-//! Schema (`format` = `v2g-picnn/6`), with `Dense = {d_in, d_out, weight, bias}` computing
+//! Schema (`format` = `v2g-picnn/7`), with `Dense = {d_in, d_out, weight, bias}` computing
 //! `out = in · W + b`, `W` row-major `[d_in][d_out]`, `bias` absent (null) for W⁽ᶻ⁾ and W⁽ʸ⁾:
 //!
 //! ```text
-//! inputs.x        ["age_days", "temperature_c"(, "efc")]  normalised (v − mean)/std
+//! inputs.x        ["age_days", "temperature_c"(, "efc")(, "history_temperature_c")]
+//!                 normalised (v − mean)/std
 //! inputs.y        {calendar: "soc" | null, cycling: "c_rate"}
-//! normalization   {age_days, temperature_c, efc?, soc?, c_rate: {mean, std, min, max},
+//! normalization   {age_days, temperature_c, efc?, history_temperature_c?, soc?, c_rate: {mean, std, min, max},
 //!                  rate_scale_per_h}
 //! calendar, cycling   one PICNN each:
 //!   x_path[i]     Dense W̃ᵢ, b̃ᵢ, followed by tanh            (i = 0 … k−2)
@@ -27,6 +28,8 @@
 //!                 the state-of-health estimate ([`super::state_of_health`]; new in /6).
 //!                 C-rates and charge moved are per unit of the capacity when new: a
 //!                 session's are soh × its energy steps
+//! history_temperature_c   x's last column where present: the mean cell temperature lived at
+//!                 so far (°C), a term of calendar_scale (new in /7)
 //! ```
 
 use serde::{Deserialize, Serialize};
@@ -35,7 +38,7 @@ use super::fade_net::{DEPTH_SMOOTHING, THROUGHPUT_SMOOTHING};
 use super::normalization::Normalization;
 use super::weights::FadeWeights;
 
-pub const FORMAT: &str = "v2g-picnn/6";
+pub const FORMAT: &str = "v2g-picnn/7";
 
 /// The convex input of each network.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -83,6 +86,13 @@ impl ExportedModel {
                 "equivalent full cycles since the first reference, ∫|I| dt / (2·Q0)",
             ));
         }
+        if normalization.history_c.is_some() {
+            x.push("history_temperature_c".to_string());
+            units.push(pair(
+                "history_temperature_c",
+                "°C, the mean cell temperature since the first reference",
+            ));
+        }
         if normalization.soc.is_some() {
             units.push(pair("soc", "state of charge, per unit"));
         }
@@ -91,7 +101,7 @@ impl ExportedModel {
             "1/h, charging power / capacity (positive = charging)",
         ));
         let mut formula = vec![
-                "x = (age_days, temperature_c[, efc]) normalised: v ↦ (ln(1 + v) − mean)/std where normalization.<input>.log1p, else (v − mean)/std; y_soc and y likewise for soc and c_rate".to_string(),
+                "x = (age_days, temperature_c[, efc][, history_temperature_c]) normalised: v ↦ (ln(1 + v) − mean)/std where normalization.<input>.log1p, else (v − mean)/std; y_soc and y likewise for soc and c_rate".to_string(),
                 "log_scale(s) = s.out_bias + Σ_j s.power[j]·x[s.power_columns[j]] + Σ_i Σ_k s.out[i][k]·tanh(x[s.columns[i]]·s.weight[i][k] + s.bias[i][k])".to_string(),
                 "calendar = exp(log_scale(calendar_scale) + soc_exponent·y_soc)   (soc_exponent null: no soc input, the term is 0)".to_string(),
                 "f(y) = the PICNN `cycling` with non-convex input u_0 = [1]: u_{i+1} = tanh(u_i · x_path[i].W + x_path[i].b); z_1 = softplus(layers[0].y(y ⊙ layers[0].y_gate(u_0)) + layers[0].u(u_0)); z_{i+1} = softplus(layers[i].z(z_i ⊙ relu(layers[i].gate(u_i))) + layers[i].y(y ⊙ layers[i].y_gate(u_i)) + layers[i].u(u_i)); f = z_k".to_string(),

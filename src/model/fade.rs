@@ -83,6 +83,9 @@ pub struct Conditions {
     pub temperature_c: Vec<f64>,
     /// Equivalent full cycles since the first reference.
     pub efc: Vec<f64>,
+    /// The mean cell temperature since the first reference, °C (read by a model with the
+    /// history input; empty otherwise).
+    pub history_c: Vec<f64>,
     /// State of charge, per unit.
     pub soc: Vec<f64>,
     pub c_rate: Vec<f64>,
@@ -102,6 +105,7 @@ impl Conditions {
         self.age_days.extend_from_slice(&other.age_days);
         self.temperature_c.extend_from_slice(&other.temperature_c);
         self.efc.extend_from_slice(&other.efc);
+        self.history_c.extend_from_slice(&other.history_c);
         self.soc.extend_from_slice(&other.soc);
         self.c_rate.extend_from_slice(&other.c_rate);
     }
@@ -135,8 +139,19 @@ impl Normalization {
     ) -> Tensor<2> {
         let n = conditions.len();
         let efc = |i: usize| conditions.efc.get(i).copied().unwrap_or(0.0);
+        let history = |i: usize| {
+            let t = conditions.temperature_c[i];
+            conditions.history_c.get(i).copied().unwrap_or(t)
+        };
         let data: Vec<f64> = (0..n)
-            .flat_map(|i| self.x_row(conditions.age_days[i], conditions.temperature_c[i], efc(i)))
+            .flat_map(|i| {
+                self.x_row(
+                    conditions.age_days[i],
+                    conditions.temperature_c[i],
+                    efc(i),
+                    history(i),
+                )
+            })
             .collect();
         Tensor::from_data(TensorData::new(data, [n, self.n_x()]), options)
     }

@@ -118,6 +118,9 @@ pub struct FadeNetConfig {
     pub scale_width: usize,
     /// Whether the state of charge is an input (the calendar exponent κ).
     pub soc: bool,
+    /// Whether x's last column is the history temperature, a term of the calendar scale
+    /// with a slope ≤ 0 (only with a throughput input).
+    pub history: bool,
     /// Whether each window's charge moved and depth add wear (β, γ, κ).
     pub depth: bool,
     /// γ and κ held at these values instead of trained (only with `depth`).
@@ -177,9 +180,20 @@ pub struct DepthLaw {
 /// seven-fold decline from 5 to 35 °C that the generating cell model does not have. Without
 /// a throughput input (the paper's setup) B keeps free terms in age and temperature, its
 /// only view of use.
-pub fn scale_terms(n_x: usize, cycling_temperature: bool) -> (Vec<TermSpec>, Vec<TermSpec>) {
+///
+/// With the history temperature (x's last column, [`crate::data::history`]) A gains
+/// e^(h·T_history), h ≤ 0: of two cells of one age at one temperature now, the one that
+/// lived warmer has lost more and ages slower (calendar ageing slows with its loss so far).
+pub fn scale_terms(
+    n_x: usize,
+    cycling_temperature: bool,
+    history: bool,
+) -> (Vec<TermSpec>, Vec<TermSpec>) {
     let term = |column, trend| TermSpec { column, trend };
-    let calendar = vec![term(0, Trend::PowerLaw), term(1, Trend::LinearIncreasing)];
+    let mut calendar = vec![term(0, Trend::PowerLaw), term(1, Trend::LinearIncreasing)];
+    if history {
+        calendar.push(term(n_x - 1, Trend::LinearDecreasing));
+    }
     let cycling = if n_x > 2 {
         let mut terms = vec![term(2, Trend::PowerLaw)];
         if cycling_temperature {
@@ -284,11 +298,17 @@ impl FadeNetConfig {
             n_x: 1,
             hidden: self.hidden.clone(),
         };
-        let (calendar_terms, cycling_terms) =
-            scale_terms(self.n_x, self.cycling_temperature_slope.is_some());
+        let (calendar_terms, cycling_terms) = scale_terms(
+            self.n_x,
+            self.cycling_temperature_slope.is_some(),
+            self.history,
+        );
         // The held slopes in the order of each scale's linear terms: calendar age, then
         // temperature; cycling throughput (with a throughput input), then temperature.
-        let calendar_slopes = vec![self.calendar_age_slope, self.calendar_temperature_slope];
+        let mut calendar_slopes = vec![self.calendar_age_slope, self.calendar_temperature_slope];
+        if self.history {
+            calendar_slopes.push(None);
+        }
         let cycling_slopes = if self.n_x > 2 {
             vec![self.cycling_slope, self.cycling_temperature_slope]
         } else {

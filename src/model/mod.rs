@@ -6,6 +6,7 @@ pub mod fade;
 pub mod fade_net;
 pub mod fixed_input;
 pub mod floor;
+pub mod history_prior;
 pub mod ids;
 pub mod mlp;
 pub mod normalization;

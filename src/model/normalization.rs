@@ -8,7 +8,9 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::history_prior::HistoryPrior;
 use super::state_of_health::TrainingUse;
+use crate::data::history::row_history_c;
 use crate::data::usage::UsageTable;
 
 /// An affine map v ↦ (v − mean)/std, or with `log1p` v ↦ (ln(1 + v) − mean)/std, with the
@@ -61,6 +63,10 @@ pub struct OptionalInputs {
     pub efc: bool,
     /// State of charge (convex input of the calendar part).
     pub soc: bool,
+    /// The mean cell temperature since the first reference (non-convex input of the
+    /// calendar part).
+    #[serde(default)]
+    pub history: bool,
 }
 
 /// Everything that maps raw units to the network's and back.
@@ -76,6 +82,17 @@ pub struct Normalization {
     /// State of charge, per unit (absent: not an input).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub soc: Option<Affine>,
+    /// The mean cell temperature since the first reference, °C (absent: not an input).
+    #[serde(
+        default,
+        rename = "history_temperature_c",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub history_c: Option<Affine>,
+    /// The training rows' history temperature against their temperature, for sessions that
+    /// do not give theirs (absent: no history input).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub history_prior: Option<HistoryPrior>,
     /// Charging C-rate, 1/h (positive when charging).
     pub c_rate: Affine,
     /// Fade rate (fraction of Q₀ per hour) for a network output of 1.
@@ -124,11 +141,27 @@ impl Normalization {
             Affine::fit(rows().map(|(u, i)| (column(u)[i], u.hours[i])), log1p)
         };
         let hours: f64 = rows().map(|(u, i)| u.hours[i]).sum();
+        let histories: Vec<Vec<f64>> = if inputs.history {
+            usage.iter().map(|u| row_history_c(u)).collect()
+        } else {
+            Vec::new()
+        };
+        let history_rows = || {
+            usage.iter().zip(&histories).flat_map(|(u, history)| {
+                (0..u.len()).map(move |i| (u.temperature_c[i], history[i], u.hours[i]))
+            })
+        };
+        let history_c = inputs
+            .history
+            .then(|| Affine::fit(history_rows().map(|(_, h, hours)| (h, hours)), false));
+        let history_prior = history_c.and_then(|_| HistoryPrior::fit(history_rows()));
         Self {
             age_days: fit(|u| &u.age_days, true),
             temperature_c: fit(|u| &u.temperature_c, false),
             efc: inputs.efc.then(|| fit(|u| &u.efc, true)),
             soc: inputs.soc.then(|| fit(|u| &u.soc, false)),
+            history_c,
+            history_prior,
             c_rate: fit(|u| &u.c_rate, false),
             rate_scale_per_h: (total_fade / hours).abs().max(1e-12),
             c_floor_per_h: throughput_quantile(
@@ -143,22 +176,33 @@ impl Normalization {
         OptionalInputs {
             efc: self.efc.is_some(),
             soc: self.soc.is_some(),
+            history: self.history_c.is_some(),
         }
     }
 
-    /// Number of non-convex inputs: age, temperature and, if used, throughput.
+    /// Number of non-convex inputs: age, temperature and, if used, throughput and the
+    /// history temperature.
     pub fn n_x(&self) -> usize {
-        2 + usize::from(self.efc.is_some())
+        2 + usize::from(self.efc.is_some()) + usize::from(self.history_c.is_some())
     }
 
-    /// The normalised non-convex inputs of one row.
-    pub fn x_row(&self, age_days: f64, temperature_c: f64, efc: f64) -> Vec<f64> {
+    /// The column of x that holds the history temperature, if it is an input.
+    pub fn history_column(&self) -> Option<usize> {
+        self.history_c.map(|_| self.n_x() - 1)
+    }
+
+    /// The normalised non-convex inputs of one row: age, temperature, then throughput and
+    /// the history temperature where they are inputs.
+    pub fn x_row(&self, age_days: f64, temperature_c: f64, efc: f64, history_c: f64) -> Vec<f64> {
         let mut x = vec![
             self.age_days.apply(age_days),
             self.temperature_c.apply(temperature_c),
         ];
         if let Some(a) = &self.efc {
             x.push(a.apply(efc));
+        }
+        if let Some(a) = &self.history_c {
+            x.push(a.apply(history_c));
         }
         x
     }

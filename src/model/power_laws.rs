@@ -2,7 +2,7 @@
 //! and throughput and the growth of its calendar rate with temperature and state of charge.
 //!
 //! ```text
-//! r_cal ∝ (1 + age)^p · e^{q·T} · e^{k·soc},     r_cyc ∝ (1 + efc)^p′ · e^{c·T}
+//! r_cal ∝ (1 + age)^p · e^{q·T} · e^{h·T_history} · e^{k·soc},     r_cyc ∝ (1 + efc)^p′ · e^{c·T}
 //! ```
 //!
 //! Each is a linear term's slope in the normalised input divided by that input's standard
@@ -27,6 +27,10 @@ pub struct PowerLaws {
     pub calendar_age_exponent: Option<f64>,
     /// q: d ln r_cal / dT, per K.
     pub calendar_per_kelvin: Option<f64>,
+    /// h: d ln r_cal / d T_history, per K, the mean temperature lived at so far (None
+    /// without the history input).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub calendar_history_per_kelvin: Option<f64>,
     /// k: d ln r_cal / d soc, per unit of state of charge (None without a soc input).
     pub calendar_soc_exponent: Option<f64>,
     /// p′: the cycling rate at a fixed C-rate ∝ (1 + efc)^p′ (None for a model without
@@ -65,6 +69,9 @@ impl PowerLaws {
                 Some(&norm.temperature_c),
                 false,
             ),
+            calendar_history_per_kelvin: norm.history_column().and_then(|column| {
+                slope(&w.calendar_scale, column, norm.history_c.as_ref(), false)
+            }),
             calendar_soc_exponent: w
                 .soc_exponent
                 .zip(norm.soc.as_ref())

@@ -1,6 +1,7 @@
 //! One cell state at which to read a model's fade rate, checked against the model's inputs:
 //! throughput is required exactly when the model has it, the state of charge is optional
-//! (0.5) and refused by a model without it.
+//! (0.5) and refused by a model without it, and so is the history temperature (default: the
+//! training cells' history at the cell's temperature now, as a session prices it).
 
 use std::path::PathBuf;
 
@@ -18,11 +19,14 @@ pub struct RateQuery {
     pub efc: Option<f64>,
     pub celsius: f64,
     pub soc: Option<f64>,
+    /// The mean temperature the cell has lived at, °C (models with the history input;
+    /// None: the training cells' history at `celsius`, as for a session without one).
+    pub history_celsius: Option<f64>,
 }
 
 impl RateQuery {
     /// The checked state and state of charge. `name` turns an input (`age_days`, `celsius`,
-    /// `efc`, `soc`) into where the caller takes it and the caller's name for it, used in
+    /// `efc`, `soc`, `history_celsius`) into where the caller takes it and the caller's name for it, used in
     /// errors: (`--age-days`, `age-days`) for a flag, (`rates`, `age_days[3]`) for an array.
     pub fn resolve(
         &self,
@@ -92,10 +96,34 @@ impl RateQuery {
                 "a finite temperature in °C",
             ));
         }
+        let history_temperature_c = match (norm.history_c.is_some(), self.history_celsius) {
+            (true, Some(t)) if t.is_finite() && (-40.0..=80.0).contains(&t) => Some(t),
+            (true, Some(t)) => {
+                return Err(invalid(
+                    "history_celsius",
+                    t.to_string(),
+                    "the mean temperature lived at so far, °C, from -40 to 80",
+                ));
+            }
+            (false, Some(t)) => {
+                return Err(invalid(
+                    "history_celsius",
+                    t.to_string(),
+                    "this checkpoint has no history-temperature input; leave it out",
+                ));
+            }
+            // As a session without one: the training cells' history at this temperature.
+            (true, None) => Some(
+                norm.history_prior
+                    .map_or(self.celsius, |prior| prior.impute(self.celsius)),
+            ),
+            (false, None) => None,
+        };
         let state = CellState {
             age_days: self.age_days,
             temperature_c: self.celsius,
             efc,
+            history_temperature_c,
         };
         Ok((state, soc))
     }

@@ -32,6 +32,8 @@ pub enum Trend {
     /// Linear with a slope ≥ 0 (an Arrhenius-like exponential growth of the rate, which
     /// keeps growing outside the training range where a tanh term would saturate).
     LinearIncreasing,
+    /// Linear with a slope ≤ 0 (an exponential decline of the rate).
+    LinearDecreasing,
 }
 
 /// One term of a scale: the column of x it reads and how.
@@ -71,6 +73,19 @@ pub struct AdditiveScale {
     out_bias: Param<Tensor<1>>,
 }
 
+/// θ of a linear term's first step, its slope ±softplus(θ) per standard deviation: θ = 0
+/// (0.69) for the power laws and the Arrhenius term, whose slopes are of that order; a
+/// decline starts nearly flat (θ = −3: 0.049), as the history temperature's does: from
+/// 0.69 per standard deviation the fit of a cell whose calendar rate barely depends on its
+/// history (NMC811 LGMJ1: 0.02) stalls where softplus is flat (training loss 1.4e-3 against
+/// 1.6e-5 without the term).
+fn slope_start(trend: Trend) -> f32 {
+    match trend {
+        Trend::LinearDecreasing => -3.0,
+        Trend::Free | Trend::PowerLaw | Trend::LinearIncreasing => 0.0,
+    }
+}
+
 /// Builds an [`AdditiveScale`] over the given terms with `width` hidden units per free term.
 pub fn additive_scale(terms: &[TermSpec], width: usize, device: &Device) -> AdditiveScale {
     let (free, linear): (Vec<TermSpec>, Vec<TermSpec>) =
@@ -91,12 +106,18 @@ pub fn additive_scale(terms: &[TermSpec], width: usize, device: &Device) -> Addi
             bias: kaiming([n, width], 1, width),
             out: kaiming([n * width, 1], width, 1),
         }),
-        power: (!linear.is_empty())
-            .then(|| Initializer::Zeros.init_with([linear.len(), 1], Some(1), Some(1), device)),
+        power: (!linear.is_empty()).then(|| {
+            let start: Vec<f32> = linear.iter().map(|t| slope_start(t.trend)).collect();
+            let n = start.len();
+            Param::from_tensor(Tensor::from_data(TensorData::new(start, [n, 1]), device))
+        }),
         power_columns: linear.iter().map(|t| t.column).collect(),
         power_signs: linear
             .iter()
-            .map(|t| if t.trend == Trend::PowerLaw { -1 } else { 1 })
+            .map(|t| match t.trend {
+                Trend::PowerLaw | Trend::LinearDecreasing => -1,
+                Trend::Free | Trend::LinearIncreasing => 1,
+            })
             .collect(),
         out_bias: Initializer::Zeros.init_with([1], Some(1), Some(1), device),
         held_slopes: vec![None; linear.len()],

@@ -22,6 +22,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::evaluator::{CellState, RateEvaluator};
+use crate::data::history::{history_c_of, interval_history_c, row_history_c};
 use crate::data::usage::UsageTable;
 use crate::data::windows::WindowTable;
 
@@ -50,11 +51,12 @@ impl TrainingUse {
         let norm = &evaluator.norm;
         let (mut calendar, mut scale_hours, mut cycling, mut cycles) = (0.0, 0.0, 0.0, 0.0);
         for u in usage {
-            for i in 0..u.len() {
+            for (i, history) in row_history_c(u).into_iter().enumerate() {
                 let x = evaluator.x(&CellState {
                     age_days: u.age_days[i],
                     temperature_c: u.temperature_c[i],
                     efc: u.efc[i],
+                    history_temperature_c: Some(history),
                 });
                 let hours = u.hours[i];
                 let c = u.c_rate[i];
@@ -64,12 +66,15 @@ impl TrainingUse {
                 cycles += w.cycling_scale.log_scale(&x).exp() * c.abs() * hours / 2.0;
             }
         }
-        for table in windows {
-            for i in 0..table.depth.len() {
+        // Each cell's windows come with its usage, in the same order.
+        for (table, u) in windows.iter().zip(usage) {
+            let history = history_c_of(&interval_history_c(u), &table.interval);
+            for (i, history) in history.into_iter().enumerate() {
                 let x = evaluator.x(&CellState {
                     age_days: table.age_days[i],
                     temperature_c: table.temperature_c[i],
                     efc: table.efc[i],
+                    history_temperature_c: Some(history),
                 });
                 cycling += w.window_wear(&x, table.depth[i], table.moved[i]);
             }
@@ -84,11 +89,14 @@ impl TrainingUse {
     /// throughput, at its temperature throughout), used as the training cells were.
     pub fn fade_so_far(&self, evaluator: &RateEvaluator, now: &CellState) -> f64 {
         let w = &evaluator.weights;
+        // The battery has lived at its history temperature, where one is given.
+        let lived_c = now.history_temperature_c.unwrap_or(now.temperature_c);
         let x = |age_days: f64, efc: f64| {
             evaluator.x(&CellState {
                 age_days,
                 efc,
-                ..*now
+                temperature_c: lived_c,
+                history_temperature_c: Some(lived_c),
             })
         };
         // The throughput grows evenly with age.

@@ -26,6 +26,7 @@ pub fn storage_loss(model: &RateEvaluator, celsius: f64, soc: f64, days: f64) ->
             age_days: hour / 24.0,
             temperature_c: celsius,
             efc: 0.0,
+            history_temperature_c: None,
         };
         model.parts(&state, soc, 0.0).calendar_per_h
     })
@@ -39,6 +40,7 @@ pub fn cycling_loss(model: &RateEvaluator, celsius: f64, depth: f64, c_rate: f64
         age_days: hour / 24.0,
         temperature_c: celsius,
         efc: hour * c_rate / 2.0,
+        history_temperature_c: None,
     };
     let rates = integrate(hours, |hour| {
         let state = state(hour);

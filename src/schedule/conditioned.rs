@@ -90,11 +90,13 @@ impl<'a> Conditioned<'a> {
         let s = &session.file;
         let weights = &evaluator.weights;
         let norm = &evaluator.norm;
+        let history_c = session.history_temperature_c();
         let states = session.temperature_c.iter().map(|&temperature_c| {
             evaluator.x(&CellState {
                 age_days: s.age_days,
                 temperature_c,
                 efc: s.efc.unwrap_or(0.0),
+                history_temperature_c: Some(history_c),
             })
         });
         let (log_calendar, cycling_scale): (Vec<f64>, Vec<f64>) = states

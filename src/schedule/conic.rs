@@ -262,6 +262,7 @@ pub fn solve(model: &FadeModel<FadeNet>, session: &Session) -> Result<ConicResul
             age_days: s.age_days,
             temperature_c: session.temperature_c[t],
             efc: s.efc.unwrap_or(0.0),
+            history_temperature_c: Some(session.history_temperature_c()),
         });
         // Calendar part: A(x)·exp(κ·y), y = (sₜ − mean)/std, sₜ = (eₜ₋₁ + eₜ)/2, e₋₁ = e₀.
         let soc_y = match &norm.soc {

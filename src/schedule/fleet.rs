@@ -20,7 +20,7 @@ use super::{Schedule, Scheduler};
 use crate::model::evaluator::RateEvaluator;
 use crate::model::{FadeModel, FadeNet};
 
-pub const COLUMNS: [&str; 16] = [
+pub const COLUMNS: [&str; 17] = [
     "id",
     "start",
     "arrival",
@@ -33,6 +33,7 @@ pub const COLUMNS: [&str; 16] = [
     "rho",
     "age_days",
     "efc",
+    "history_temperature_c",
     "soh",
     "eta",
     "eta_charge",
@@ -196,8 +197,9 @@ impl FleetRow {
                 *slot = v;
             }
         }
-        let optional: [(&str, &mut Option<f64>); 5] = [
+        let optional: [(&str, &mut Option<f64>); 6] = [
             ("efc", &mut file.efc),
+            ("history_temperature_c", &mut file.history_temperature_c),
             ("soh", &mut file.soh),
             ("eta", &mut file.eta),
             ("eta_charge", &mut file.eta_charge),
@@ -335,7 +337,7 @@ pub fn schedule_fleet(
                             .map_err(|e| {
                                 let kind = if e.is::<super::feasible::Infeasible>() {
                                     FleetStatus::Infeasible
-                                } else if e.is::<super::range::MissingEfc>() {
+                                } else if e.is::<super::range::InputError>() {
                                     FleetStatus::Invalid
                                 } else {
                                     FleetStatus::Error

@@ -68,6 +68,10 @@ pub fn results_frame(results: &[FleetResult], totals: Option<&Totals>) -> Polars
                 .unwrap_or_default()
         })
         .collect();
+    let mut history: Vec<Option<f64>> = results
+        .iter()
+        .map(|r| r.schedule.as_ref().and_then(|s| s.history_temperature_c))
+        .collect();
     let mut warnings: Vec<String> = results
         .iter()
         .map(|r| {
@@ -98,6 +102,7 @@ pub fn results_frame(results: &[FleetResult], totals: Option<&Totals>) -> Polars
         for column in [
             &mut wear_per_kwh,
             &mut soh,
+            &mut history,
             &mut final_energy,
             &mut iterations,
             &mut solve_ms,
@@ -118,6 +123,7 @@ pub fn results_frame(results: &[FleetResult], totals: Option<&Totals>) -> Polars
         "wear_eur_per_kwh" => wear_per_kwh,
         "soh" => soh,
         "soh_source" => soh_source,
+        "history_temperature_c" => history,
         "objective_eur" => objective,
         "final_energy_pu" => final_energy,
         "iterations" => iterations,

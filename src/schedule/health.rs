@@ -48,6 +48,7 @@ pub fn resolve(evaluator: &RateEvaluator, session: &Session) -> (Session, Health
             age_days: s.age_days,
             temperature_c: mean_temperature,
             efc: s.efc.unwrap_or(0.0),
+            history_temperature_c: Some(session.history_temperature_c()),
         },
     );
     let mut resolved = session.clone();

@@ -19,6 +19,7 @@ pub mod feasible;
 pub mod fleet;
 pub mod fleet_results;
 pub mod health;
+pub mod history;
 pub mod newton;
 pub mod newton_step;
 pub mod objective;
@@ -127,6 +128,12 @@ pub struct Schedule {
     /// `soh` × the energy steps, θ2 is γ·(capacity_kwh/soh)·fade.
     pub state_of_health: f64,
     pub state_of_health_source: HealthSource,
+    /// The mean temperature the battery has lived at, as priced, °C (None for a model
+    /// without the history input).
+    pub history_temperature_c: Option<f64>,
+    /// Whether that is the session's `history_temperature_c` (false: the training cells'
+    /// history at the session's mean temperature).
+    pub history_temperature_given: bool,
     /// Session conditions outside the model's training range.
     pub warnings: Vec<String>,
 }
@@ -183,6 +190,8 @@ pub struct Prepared<'a> {
     pub idle_degradation_eur: f64,
     /// Where `session`'s state of health came from.
     pub health: HealthSource,
+    /// The history temperature priced (None: the model has no history input).
+    pub history: Option<history::History>,
     /// Session conditions outside the model's training range.
     pub warnings: Vec<String>,
 }
@@ -253,7 +262,8 @@ impl<'a> Scheduler<'a> {
     ) -> Result<Prepared<'_>> {
         range::require_inputs(&self.model.norm, session, path)?;
         // The resolved session is the prepared one: one copy per session.
-        let (session, health) = health::resolve(&self.evaluator, session);
+        let (session, history) = history::resolve(&self.model.norm, session);
+        let (session, health) = health::resolve(&self.evaluator, &session);
         let laws = PowerLaws::of(&self.evaluator);
         let warnings = range::warnings(&self.model.norm, &laws, &session);
         let bounds = Bounds::of(&session);
@@ -280,6 +290,7 @@ impl<'a> Scheduler<'a> {
             method,
             idle_degradation_eur,
             health,
+            history,
             warnings,
         })
     }
@@ -404,6 +415,8 @@ pub fn describe(prepared: &Prepared, x: Vec<f64>) -> Schedule {
         timings: Timings::default(),
         state_of_health: session.state_of_health(),
         state_of_health_source: prepared.health,
+        history_temperature_c: prepared.history.map(|h| h.temperature_c),
+        history_temperature_given: prepared.history.is_some_and(|h| h.given),
         warnings: prepared.warnings.clone(),
     }
 }

@@ -102,6 +102,7 @@ impl Objective {
             age_days: vec![s.age_days; steps],
             temperature_c: session.temperature_c.clone(),
             efc: vec![s.efc.unwrap_or(0.0); steps],
+            history_c: vec![session.history_temperature_c(); steps],
             soc: vec![0.0; steps],
             c_rate: vec![0.0; steps],
         };

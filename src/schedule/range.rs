@@ -10,13 +10,17 @@ use crate::model::Normalization;
 use crate::model::normalization::Affine;
 use crate::model::power_laws::PowerLaws;
 
-/// The session lacks an input the model needs.
+/// The session's inputs do not fit the model's.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error(
-    "{path}: `efc` is missing: this checkpoint uses the battery's throughput; give the equivalent full cycles done so far, e.g. efc = kilometres driven × kWh per km ÷ (2 × capacity_kwh) (50 000 km at 0.18 kWh/km on 60 kWh: 75)"
-)]
-pub struct MissingEfc {
-    pub path: String,
+pub enum InputError {
+    #[error(
+        "{path}: `efc` is missing: this checkpoint uses the battery's throughput; give the equivalent full cycles done so far, e.g. efc = kilometres driven × kWh per km ÷ (2 × capacity_kwh) (50 000 km at 0.18 kWh/km on 60 kWh: 75)"
+    )]
+    MissingEfc { path: String },
+    #[error(
+        "{path}: `history_temperature_c` = {value} is given, but this checkpoint was trained without the history temperature, so it would change nothing: remove the key, or use a checkpoint with history_temperature_c among its [model] inputs"
+    )]
+    UnusedHistory { path: String, value: f64 },
 }
 
 /// A session condition outside the training range, turned into an error by `--strict`.
@@ -24,15 +28,21 @@ pub struct MissingEfc {
 #[error("{0} (--strict)")]
 pub struct OutOfRange(pub String);
 
-/// Checks that `session` gives every input the model takes.
+/// Checks that `session` gives every input the model requires, and none it does not read.
 pub fn require_inputs(
     norm: &Normalization,
     session: &Session,
     path: &str,
-) -> Result<(), MissingEfc> {
+) -> Result<(), InputError> {
     if norm.efc.is_some() && session.file.efc.is_none() {
-        return Err(MissingEfc {
+        return Err(InputError::MissingEfc {
             path: path.to_string(),
+        });
+    }
+    if let (None, Some(value)) = (&norm.history_c, session.file.history_temperature_c) {
+        return Err(InputError::UnusedHistory {
+            path: path.to_string(),
+            value,
         });
     }
     Ok(())
@@ -66,14 +76,16 @@ fn outside(
     })
 }
 
-/// Warnings for the cell's state: an age, a temperature range and, if the model uses it,
-/// throughput.
+/// Warnings for the cell's state: an age, a temperature range and, if the model uses them,
+/// throughput and the history temperature (None: not given, the session's temperature
+/// stands for it and is checked as such).
 fn state_range_warnings(
     norm: &Normalization,
     laws: &PowerLaws,
     age_days: f64,
     temperatures: (f64, f64),
     efc: Option<f64>,
+    history_c: Option<f64>,
 ) -> Vec<String> {
     let age_law = laws
         .calendar_age_exponent
@@ -103,6 +115,18 @@ fn state_range_warnings(
     if let (Some(range), Some(efc)) = (&norm.efc, efc) {
         out.extend(outside("efc", "", (efc, efc), range, efc_law));
     }
+    if let (Some(range), Some(history)) = (&norm.history_c, history_c) {
+        let law = laws
+            .calendar_history_per_kelvin
+            .map(|h| format!("calendar term e^({h:.4}·T_history)"));
+        out.extend(outside(
+            "history_temperature_c",
+            " °C",
+            (history, history),
+            range,
+            law,
+        ));
+    }
     out
 }
 
@@ -113,7 +137,14 @@ pub fn state_warnings(
     state: &crate::model::evaluator::CellState,
 ) -> Vec<String> {
     let t = state.temperature_c;
-    state_range_warnings(norm, laws, state.age_days, (t, t), Some(state.efc))
+    state_range_warnings(
+        norm,
+        laws,
+        state.age_days,
+        (t, t),
+        Some(state.efc),
+        state.history_temperature_c,
+    )
 }
 
 /// One warning per session condition outside the model's training range. The C-rate and
@@ -126,7 +157,14 @@ pub fn warnings(norm: &Normalization, laws: &PowerLaws, session: &Session) -> Ve
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &t| {
             (lo.min(t), hi.max(t))
         });
-    let mut out = state_range_warnings(norm, laws, s.age_days, temperatures, s.efc);
+    let mut out = state_range_warnings(
+        norm,
+        laws,
+        s.age_days,
+        temperatures,
+        s.efc,
+        s.history_temperature_c,
+    );
     // The cell's C-rate soh·Δe/dt (per unit of the capacity when new) at full power in
     // either direction.
     let soh = session.state_of_health();

@@ -47,6 +47,11 @@ pub struct SessionFile {
     /// Equivalent full cycles the battery has done (model input of a checkpoint trained with
     /// throughput): kilometres × kWh per km ÷ (2 × capacity), plus any V2G cycling.
     pub efc: Option<f64>,
+    /// The mean cell temperature the battery has lived at so far, °C (model input of a
+    /// checkpoint trained with `history_temperature_c`): about the local annual mean
+    /// ambient for a car parked outside. Without it the model takes its training cells'
+    /// history at the session's temperature.
+    pub history_temperature_c: Option<f64>,
     /// State of health: the battery's capacity now ÷ its capacity when new, as the battery
     /// management reports it. `capacity_kwh` and the energies are those of today's capacity,
     /// while the model counts charge and fade in units of the capacity when new (its Q₀), so
@@ -78,6 +83,7 @@ impl Default for SessionFile {
             gamma_eur_per_kwh: 585.0,
             age_days: 0.0,
             efc: None,
+            history_temperature_c: None,
             soh: None,
             rho: 0.5,
             tariff: TariffSource {
@@ -310,6 +316,16 @@ impl Session {
             )
             .into());
         }
+        if let Some(history) = file.history_temperature_c
+            && !(history.is_finite() && (-40.0..=80.0).contains(&history))
+        {
+            return Err(invalid(
+                "history_temperature_c",
+                history.to_string(),
+                "the battery's mean temperature so far in °C, from -40 to 80 (about the local annual mean ambient)",
+            )
+            .into());
+        }
         if let Some(soh) = file.soh
             && !(soh.is_finite() && soh > 0.0 && soh <= 1.0)
         {
@@ -349,6 +365,16 @@ impl Session {
             Efficiency::Average => self.eta_discharge,
         };
         factor * self.file.dt_h / self.file.capacity_kwh
+    }
+
+    /// The mean temperature the battery has lived at, °C: `history_temperature_c` (set by
+    /// [`super::history::resolve`] for a model that reads it), or the session's mean
+    /// temperature.
+    pub fn history_temperature_c(&self) -> f64 {
+        self.file.history_temperature_c.unwrap_or_else(|| {
+            let t = &self.temperature_c;
+            t.iter().sum::<f64>() / t.len().max(1) as f64
+        })
     }
 
     /// The state of health `soh` (1 when not given: a new battery).

@@ -22,6 +22,10 @@ pub struct Profile {
     pub age_days: f64,
     /// Equivalent full cycles done by 1 January.
     pub efc: f64,
+    /// The mean cell temperature the battery has lived at by 1 January, °C (read by a
+    /// model with the history input; default: the year's mean temperature).
+    #[serde(default)]
+    pub history_temperature_c: Option<f64>,
     /// Charger power in either direction, kW.
     pub p_max_kw: f64,
     #[serde(default)]
@@ -180,6 +184,15 @@ impl Profile {
                 "state_of_health",
                 self.state_of_health.to_string(),
                 "the capacity left as a fraction of the nominal one, in (0, 1]",
+            ));
+        }
+        if let Some(t) = self.history_temperature_c
+            && !(t.is_finite() && (-40.0..=80.0).contains(&t))
+        {
+            return Err(invalid(
+                "history_temperature_c",
+                t.to_string(),
+                "the battery's mean temperature so far in °C, from -40 to 80 (about the local annual mean ambient)",
             ));
         }
         if !(self.utc_offset_h.is_finite() && self.utc_offset_h.abs() <= 14.0) {

@@ -7,8 +7,9 @@
 //!    with the day's prices, temperatures and the battery's current state.
 //! 3. The state advances: age by one day; efc by the cell-side energy moved (charging,
 //!    discharging and driving) ÷ (2 × nominal capacity); the state of health by the fade the
-//!    model predicts for the session, the driving and the unplugged hours. The next day's
-//!    capacity is state of health × nominal capacity.
+//!    model predicts for the session, the driving and the unplugged hours; the history
+//!    temperature by the day's mean temperature (a running mean over the age). The next
+//!    day's capacity is state of health × nominal capacity.
 //!
 //! A model with a window term prices each day as one 24-h window, as its training cells'
 //! days were: the drive down and the session's path together set the day's depth and charge
@@ -138,18 +139,22 @@ pub struct Battery {
     pub age_days: f64,
     pub efc: f64,
     pub state_of_health: f64,
+    /// The mean temperature the battery has lived at, °C.
+    pub history_temperature_c: f64,
     /// Energy at the last departure, kWh.
     pub energy_kwh: f64,
 }
 
 impl Battery {
-    /// The battery on 1 January, full to the departure target.
-    pub fn at_start(profile: &CheckedProfile) -> Self {
+    /// The battery on 1 January, full to the departure target, having lived at the
+    /// profile's history temperature (or, without one, at the year's mean temperature).
+    pub fn at_start(profile: &CheckedProfile, climate: &YearClimate) -> Self {
         let f = &profile.file;
         Self {
             age_days: f.age_days,
             efc: f.efc,
             state_of_health: f.state_of_health,
+            history_temperature_c: f.history_temperature_c.unwrap_or_else(|| climate.mean()),
             energy_kwh: f.target.e_des * f.state_of_health * f.capacity_kwh,
         }
     }
@@ -199,6 +204,14 @@ impl YearClimate {
             hourly: Some(series.window(&first.to_rfc3339(), hours, 0)?),
             celsius: f64::NAN,
         })
+    }
+
+    /// The year's mean temperature, °C.
+    pub fn mean(&self) -> f64 {
+        match &self.hourly {
+            Some(h) => h.iter().sum::<f64>() / h.len().max(1) as f64,
+            None => self.celsius,
+        }
     }
 
     /// The temperature at a time of the profile's clock.
@@ -252,6 +265,7 @@ pub fn day_session(
         gamma_eur_per_kwh: f.gamma_eur_per_kwh,
         age_days: battery.age_days,
         efc: Some(battery.efc),
+        history_temperature_c: Some(battery.history_temperature_c),
         soh: Some(battery.state_of_health),
         rho,
         tariff,
@@ -302,7 +316,7 @@ pub fn simulate(
             let model = model.clone();
             let scheduler = Scheduler::new(&model, device.clone())?;
             let evaluator = RateEvaluator::new(&model)?;
-            let mut battery = Battery::at_start(profile);
+            let mut battery = Battery::at_start(profile, &climate);
             days.iter()
                 .map(|&date| {
                     let day = run_day(
@@ -486,6 +500,7 @@ fn run_day(
         age_days: battery.age_days,
         temperature_c: mean_temperature,
         efc: battery.efc,
+        history_temperature_c: Some(battery.history_temperature_c),
     };
     let soc = 0.5 * (departure_level.min(1.0) + e0);
     // The model's C-rate and charge are per unit of the capacity when new.
@@ -514,6 +529,10 @@ fn run_day(
     day.unplugged_wear_eur = price * unplugged_fade;
     day.cycling_wear_eur += price * driving_cycling_fade;
 
+    // The day joins the history: its mean temperature weighted by one day in age + 1.
+    battery.history_temperature_c = (battery.history_temperature_c * battery.age_days
+        + day_state.temperature_c)
+        / (battery.age_days + 1.0);
     battery.age_days += 1.0;
     battery.efc += moved_kwh / (2.0 * f.capacity_kwh);
     battery.state_of_health -= session_fade + unplugged_fade;

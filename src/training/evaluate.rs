@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use super::metrics::Fit;
 use crate::data::PreparedCell;
+use crate::data::history::{history_c_of, interval_history_c, row_history_c};
 use crate::model::Conditions;
 use crate::model::evaluator::{CellState, RateEvaluator};
 
@@ -20,6 +21,7 @@ pub fn conditions(cell: &PreparedCell) -> Conditions {
         age_days: cell.usage.age_days.clone(),
         temperature_c: cell.usage.temperature_c.clone(),
         efc: cell.usage.efc.clone(),
+        history_c: row_history_c(&cell.usage),
         soc: cell.usage.soc.clone(),
         c_rate: cell.usage.c_rate.clone(),
     }
@@ -33,6 +35,7 @@ pub fn window_conditions(cell: &PreparedCell) -> Conditions {
         age_days: w.age_days.clone(),
         temperature_c: w.temperature_c.clone(),
         efc: w.efc.clone(),
+        history_c: history_c_of(&interval_history_c(&cell.usage), &w.interval),
         soc: vec![0.0; w.len()],
         c_rate: vec![0.0; w.len()],
     }
@@ -192,6 +195,7 @@ impl ConvexityReport {
                         age_days,
                         temperature_c,
                         efc,
+                        history_temperature_c: None,
                     };
                     let cycling: Vec<f64> = c_values
                         .iter()
