@@ -214,8 +214,16 @@ pub fn run(checkpoint: &Path, query: &RateQuery, out: &Path, json: bool) -> Resu
                         format!(", ×{:.2} per 0.1 of soc", (0.1 * k).exp()),
                     )
                 });
+            let (history, per_history) =
+                laws.calendar_history_per_kelvin
+                    .map_or_else(Default::default, |h| {
+                        (
+                            format!(" · e^({h:.4}·T_history)"),
+                            format!(", ×{:.2} per 10 K lived warmer", (10.0 * h).exp()),
+                        )
+                    });
             println!(
-                "calendar part ∝ (1 + age)^{p:.3} · e^({q:.4}·T){soc}: ×{:.2} per 10 K{per_soc}",
+                "calendar part ∝ (1 + age)^{p:.3} · e^({q:.4}·T){history}{soc}: ×{:.2} per 10 K{per_history}{per_soc}",
                 (10.0 * q).exp()
             );
         }
