@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! r(x, s, c) = scale · ( r_cal(x, s) + r_cyc(x, c) )
-//! r_cal(x, s) = A(age, T) · exp(κ·s)                         > 0, convex and non-decreasing in s (κ ≥ 0)
+//! r_cal(x, s) = A(age, T[, T_history]) · exp(κ·s)            > 0, convex and non-decreasing in s (κ ≥ 0)
 //! r_cyc(x, c) = B(efc) · smax_τ( u(c), k·(√(c² + δ²) − δ) )   ≥ 0, convex and even in c, r_cyc(x, 0) = 0
 //! u(c)        = a·(√(c² + δ²) − δ) + ½·(f(c) + f(−c)) − f(0)
 //! ```
@@ -12,9 +12,11 @@
 //! near that of c₀ (k = u(c₀)/(√(c₀² + δ²) − δ)). Checkpoints without c₀ (older ones) price u.
 //!
 //! x is the cell's state (age, temperature and, if used, throughput in equivalent full
-//! cycles), s the state of charge, c the C-rate. A and B are positive and log-additive in their
-//! inputs ([`super::scale`]): age carries calendar ageing and throughput carries use (without a
-//! throughput input, B reads age and temperature through free terms). f is the paper's PICNN
+//! cycles and the mean temperature lived at so far), s the state of charge, c the C-rate.
+//! A and B are positive and log-additive in their inputs ([`super::scale`]): age carries
+//! calendar ageing and throughput carries use (without a throughput input, B reads age and
+//! temperature through free terms); the history temperature tells a battery that has lost
+//! more to a warmer climate, and ages slower now, from one of its age that has not. f is the paper's PICNN
 //! ([`super::picnn`]) with the constant 1 as its non-convex input: convex in c. A positive
 //! factor keeps convexity, so r is convex in (s, c), which are affine in the schedule.
 //!
