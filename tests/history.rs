@@ -15,17 +15,24 @@ use v2g::schedule::session::Session;
 
 const GIVEN: &str = "history_temperature_c = 12";
 
-fn schedule_json(dir: &Path, session: &Path, extra: &[&str]) -> serde_json::Value {
+/// `v2g schedule` of `session` with the shared checkpoint, outputs in `dir/out`.
+fn schedule(dir: &Path, session: &Path, extra: &[&str]) -> std::process::Output {
+    let out_dir = dir.join("out");
     let mut args = vec![
         "schedule",
         "--checkpoint",
         shared_checkpoint().to_str().unwrap(),
         "--session",
         session.to_str().unwrap(),
-        "--json",
+        "--out",
+        out_dir.to_str().unwrap(),
     ];
     args.extend_from_slice(extra);
-    let out = common::v2g(dir, &args);
+    common::v2g(dir, &args)
+}
+
+fn schedule_json(dir: &Path, session: &Path) -> serde_json::Value {
+    let out = schedule(dir, session, &["--json"]);
     assert!(out.status.success(), "{}", common::stderr(&out));
     serde_json::from_str(common::stdout(&out).trim()).unwrap()
 }
@@ -53,7 +60,7 @@ fn a_warmer_history_prices_the_idle_session_lower_by_the_models_law() {
             GIVEN,
             &format!("history_temperature_c = {history}\nsoh = 0.95"),
         );
-        let s = schedule_json(dir.path(), &session, &[]);
+        let s = schedule_json(dir.path(), &session);
         assert_eq!(s["history_temperature_given"], true);
         assert_eq!(
             s["history_temperature_c"].as_f64(),
@@ -75,7 +82,7 @@ fn a_warmer_history_prices_the_idle_session_lower_by_the_models_law() {
 fn a_session_without_its_history_gets_the_training_cells_history_at_its_temperature() {
     let dir = tempfile::tempdir().unwrap();
     let session = session_with(dir.path(), GIVEN, "");
-    let s = schedule_json(dir.path(), &session, &[]);
+    let s = schedule_json(dir.path(), &session);
     assert_eq!(s["history_temperature_given"], false);
     let prior = &normalization()["history_prior"];
     let f = |k: &str| prior[k].as_f64().unwrap();
@@ -83,18 +90,7 @@ fn a_session_without_its_history_gets_the_training_cells_history_at_its_temperat
     // The default session is at a constant 25 °C.
     let expected = f("mean_history_c") + f("slope") * (25.0 - f("mean_temperature_c"));
     assert!((s["history_temperature_c"].as_f64().unwrap() - expected).abs() < 1e-9);
-    let text = common::v2g(
-        dir.path(),
-        &[
-            "schedule",
-            "--checkpoint",
-            shared_checkpoint().to_str().unwrap(),
-            "--session",
-            session.to_str().unwrap(),
-            "--out",
-            dir.path().join("out").to_str().unwrap(),
-        ],
-    );
+    let text = schedule(dir.path(), &session, &[]);
     assert!(common::stdout(&text).contains("history temperature"));
     assert!(common::stdout(&text).contains("estimated"));
 }
@@ -107,7 +103,7 @@ fn a_history_outside_the_training_climates_warns_and_strict_refuses_it() {
         .unwrap();
     let hot = format!("history_temperature_c = {}", (max + 5.0).round());
     let session = session_with(dir.path(), GIVEN, &hot);
-    let s = schedule_json(dir.path(), &session, &[]);
+    let s = schedule_json(dir.path(), &session);
     let warnings = s["warnings"].as_array().unwrap();
     assert!(
         warnings
@@ -115,17 +111,7 @@ fn a_history_outside_the_training_climates_warns_and_strict_refuses_it() {
             .any(|w| w.as_str().unwrap().starts_with("history_temperature_c")),
         "{warnings:?}"
     );
-    let out = common::v2g(
-        dir.path(),
-        &[
-            "schedule",
-            "--checkpoint",
-            shared_checkpoint().to_str().unwrap(),
-            "--session",
-            session.to_str().unwrap(),
-            "--strict",
-        ],
-    );
+    let out = schedule(dir.path(), &session, &["--strict"]);
     assert_input_error(
         &out,
         &["history_temperature_c", "training range", "--strict"],
@@ -136,18 +122,7 @@ fn a_history_outside_the_training_climates_warns_and_strict_refuses_it() {
 fn an_impossible_history_is_refused_with_the_key_and_the_fix() {
     let dir = tempfile::tempdir().unwrap();
     let session = session_with(dir.path(), GIVEN, "history_temperature_c = 120");
-    let out = common::v2g(
-        dir.path(),
-        &[
-            "schedule",
-            "--checkpoint",
-            shared_checkpoint().to_str().unwrap(),
-            "--session",
-            session.to_str().unwrap(),
-            "--out",
-            dir.path().join("out").to_str().unwrap(),
-        ],
-    );
+    let out = schedule(dir.path(), &session, &[]);
     assert_input_error(&out, &["history_temperature_c", "120", "annual mean"]);
     assert!(!dir.path().join("out/schedule.csv").exists());
 }

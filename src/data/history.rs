@@ -12,6 +12,14 @@
 
 use super::usage::UsageTable;
 
+/// Whether `celsius` can be a battery's mean temperature so far (finite, −40 … 80 °C).
+pub fn is_plausible_history_c(celsius: f64) -> bool {
+    celsius.is_finite() && (-40.0..=80.0).contains(&celsius)
+}
+
+/// The fix named when a given history temperature is not plausible.
+pub const HISTORY_C_FIX: &str = "the battery's mean temperature so far in °C, from -40 to 80 (about the local annual mean ambient)";
+
 /// The mean cell temperature since the first reference at the middle of each interval
 /// (°C), for intervals 0 … max(interval) of `usage`; an interval without rows gets the
 /// running mean so far.

@@ -8,6 +8,7 @@ use std::path::PathBuf;
 use super::evaluator::CellState;
 use super::normalization::Normalization;
 use crate::config::ConfigError;
+use crate::data::history::{HISTORY_C_FIX, is_plausible_history_c};
 
 /// The state of charge the calendar part is read at when none is given.
 pub const DEFAULT_SOC: f64 = 0.5;
@@ -97,13 +98,9 @@ impl RateQuery {
             ));
         }
         let history_temperature_c = match (norm.history_c.is_some(), self.history_celsius) {
-            (true, Some(t)) if t.is_finite() && (-40.0..=80.0).contains(&t) => Some(t),
+            (true, Some(t)) if is_plausible_history_c(t) => Some(t),
             (true, Some(t)) => {
-                return Err(invalid(
-                    "history_celsius",
-                    t.to_string(),
-                    "the mean temperature lived at so far, °C, from -40 to 80",
-                ));
+                return Err(invalid("history_celsius", t.to_string(), HISTORY_C_FIX));
             }
             (false, Some(t)) => {
                 return Err(invalid(

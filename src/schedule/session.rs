@@ -16,6 +16,7 @@ use serde::{Deserialize, Serialize};
 
 use super::series::{Columns, SeriesCache, hours_needed, per_interval};
 use crate::config::{ConfigError, read_toml};
+use crate::data::history::{HISTORY_C_FIX, is_plausible_history_c};
 
 /// The session file as written.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -317,14 +318,11 @@ impl Session {
             .into());
         }
         if let Some(history) = file.history_temperature_c
-            && !(history.is_finite() && (-40.0..=80.0).contains(&history))
+            && !is_plausible_history_c(history)
         {
-            return Err(invalid(
-                "history_temperature_c",
-                history.to_string(),
-                "the battery's mean temperature so far in °C, from -40 to 80 (about the local annual mean ambient)",
-            )
-            .into());
+            return Err(
+                invalid("history_temperature_c", history.to_string(), HISTORY_C_FIX).into(),
+            );
         }
         if let Some(soh) = file.soh
             && !(soh.is_finite() && soh > 0.0 && soh <= 1.0)

@@ -7,6 +7,7 @@ use chrono::{Datelike, NaiveTime, Weekday};
 use serde::{Deserialize, Serialize};
 
 use crate::config::ConfigError;
+use crate::data::history::{HISTORY_C_FIX, is_plausible_history_c};
 use crate::schedule::session::{Efficiency, TariffSource};
 
 /// The profile file as written.
@@ -187,12 +188,12 @@ impl Profile {
             ));
         }
         if let Some(t) = self.history_temperature_c
-            && !(t.is_finite() && (-40.0..=80.0).contains(&t))
+            && !is_plausible_history_c(t)
         {
             return Err(invalid(
                 "history_temperature_c",
                 t.to_string(),
-                "the battery's mean temperature so far in °C, from -40 to 80 (about the local annual mean ambient)",
+                HISTORY_C_FIX,
             ));
         }
         if !(self.utc_offset_h.is_finite() && self.utc_offset_h.abs() <= 14.0) {
