@@ -442,19 +442,23 @@ impl TrainConfig {
                 "each of age_days, temperature_c, c_rate once, optionally efc, history_temperature_c, soc and depth",
             ));
         }
-        if self.model.optional_inputs().history && !self.model.optional_inputs().efc {
-            return Err(invalid(
-                "model.inputs",
-                format!("{inputs:?}"),
+        // Inputs that scale with the throughput's power laws need the throughput input.
+        let optional = self.model.optional_inputs();
+        let needs_efc = [
+            (
+                optional.history,
                 "add efc: the history temperature is a term of the power-law calendar scale, which models with the throughput input have",
-            ));
-        }
-        if self.model.depth_wear() && !self.model.optional_inputs().efc {
-            return Err(invalid(
-                "model.inputs",
-                format!("{inputs:?}"),
+            ),
+            (
+                self.model.depth_wear(),
                 "add efc: the depth term scales with the cycling factor B(efc), which needs the throughput input",
-            ));
+            ),
+        ];
+        if let Some((_, fix)) = needs_efc
+            .iter()
+            .find(|(listed, _)| *listed && !optional.efc)
+        {
+            return Err(invalid("model.inputs", format!("{inputs:?}"), fix));
         }
         if let Some(law) = self.model.depth_law {
             if !self.model.depth_wear() {

@@ -39,14 +39,12 @@ pub fn resolve(evaluator: &RateEvaluator, session: &Session) -> (Session, Health
     let Some(training_use) = evaluator.norm.training_use else {
         return (session.clone(), HealthSource::New);
     };
-    let t = &session.temperature_c;
-    let mean_temperature = t.iter().sum::<f64>() / t.len().max(1) as f64;
     let s = &session.file;
     let soh = training_use.estimate(
         evaluator,
         &CellState {
             age_days: s.age_days,
-            temperature_c: mean_temperature,
+            temperature_c: session.mean_temperature_c(),
             efc: s.efc.unwrap_or(0.0),
             history_temperature_c: Some(session.history_temperature_c()),
         },

@@ -15,21 +15,19 @@ pub struct History {
 
 /// The session with its history temperature set where the model reads one.
 pub fn resolve(norm: &Normalization, session: &Session) -> (Session, Option<History>) {
-    norm.history_c.as_ref().map_or_else(
-        || (session.clone(), None),
-        |_| {
-            let given = session.file.history_temperature_c;
-            let temperature_c = given.unwrap_or_else(|| {
-                let now = session.history_temperature_c();
-                norm.history_prior.map_or(now, |prior| prior.impute(now))
-            });
-            let mut resolved = session.clone();
-            resolved.file.history_temperature_c = Some(temperature_c);
-            let history = History {
-                temperature_c,
-                given: given.is_some(),
-            };
-            (resolved, Some(history))
-        },
-    )
+    if norm.history_c.is_none() {
+        return (session.clone(), None);
+    }
+    let given = session.file.history_temperature_c;
+    let temperature_c = given.unwrap_or_else(|| {
+        let now = session.mean_temperature_c();
+        norm.history_prior.map_or(now, |prior| prior.impute(now))
+    });
+    let mut resolved = session.clone();
+    resolved.file.history_temperature_c = Some(temperature_c);
+    let history = History {
+        temperature_c,
+        given: given.is_some(),
+    };
+    (resolved, Some(history))
 }

@@ -369,10 +369,15 @@ impl Session {
     /// [`super::history::resolve`] for a model that reads it), or the session's mean
     /// temperature.
     pub fn history_temperature_c(&self) -> f64 {
-        self.file.history_temperature_c.unwrap_or_else(|| {
-            let t = &self.temperature_c;
-            t.iter().sum::<f64>() / t.len().max(1) as f64
-        })
+        self.file
+            .history_temperature_c
+            .unwrap_or_else(|| self.mean_temperature_c())
+    }
+
+    /// The mean of the session's temperature forecast, °C.
+    pub fn mean_temperature_c(&self) -> f64 {
+        let t = &self.temperature_c;
+        t.iter().sum::<f64>() / t.len().max(1) as f64
     }
 
     /// The state of health `soh` (1 when not given: a new battery).
