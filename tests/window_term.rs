@@ -261,3 +261,57 @@ fn a_depth_law_is_checked_and_needs_the_window_term() {
         common::assert_train_refused(dir.path(), &config, &expected);
     }
 }
+
+#[test]
+fn fade_split_adds_up_to_the_fade_the_capacity_curve_predicts() {
+    use v2g::data::prepare;
+    use v2g::model::evaluator::RateEvaluator;
+    use v2g::training::evaluate::{conditions, predicted_capacity, window_conditions};
+    use v2g::training::fade_split::fade_split;
+    let cpu = v2g::device::cpu();
+    let checkpoint = v2g::checkpoint::Checkpoint::load(depth_checkpoint(), &cpu).unwrap();
+    let evaluator = RateEvaluator::new(&checkpoint.model).unwrap();
+    let data = &checkpoint.config.data;
+    let cells = prepare::load_all(&data.processed, &data.train, data.binning()).unwrap();
+    for cell in &cells {
+        let model = &checkpoint.model;
+        let rates = model.rates(&conditions(cell), &cpu).unwrap();
+        let w = &cell.windows;
+        let windows = model
+            .window_fades(&window_conditions(cell), &w.depth, &w.moved, &cpu)
+            .unwrap();
+        // Without the reading term the curve's last point is Q₀·(1 − the record's fade).
+        let curve = predicted_capacity(cell, &rates, &windows, 0.0);
+        let predicted = 1.0 - curve.last().unwrap() / curve[0];
+        let split = fade_split(cell, &evaluator);
+        // The calendar part is what the rows cost at rest (r_cyc(x, 0) = 0).
+        let rows = conditions(cell);
+        let at_rest: f64 = (0..rows.len())
+            .filter(|&i| (cell.usage.interval[i] as usize) < curve.len() - 1)
+            .map(|i| {
+                let state = v2g::model::evaluator::CellState {
+                    age_days: rows.age_days[i],
+                    temperature_c: rows.temperature_c[i],
+                    efc: rows.efc[i],
+                    history_temperature_c: rows.history_c.get(i).copied(),
+                };
+                evaluator.parts(&state, rows.soc[i], 0.0).total_per_h() * cell.usage.hours[i]
+            })
+            .sum();
+        assert!(
+            (split.calendar - at_rest).abs() <= 1e-9 * at_rest,
+            "{split:?}: {at_rest}"
+        );
+        assert!(
+            split.calendar > 0.0 && split.cycling > 0.0 && split.window > 0.0,
+            "{split:?}"
+        );
+        // burn evaluates in f32, the split in f64.
+        assert!(
+            (split.total() - predicted).abs() <= 1e-4 * predicted,
+            "{}: split {} against the curve's {predicted}",
+            cell.summary.name,
+            split.total()
+        );
+    }
+}

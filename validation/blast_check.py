@@ -63,8 +63,10 @@ def ambient(day, base_c, seconds):
     return base_c + season + 3.0 * np.sin(2 * math.pi * (np.asarray(seconds) / DAY - 0.375))
 
 
-def ev_day(day, base_c, v2g_hours, rng, soc_start):
-    """One day of EV use: times (s from midnight), soc, temperature (°C)."""
+def ev_day(day, base_c, v2g_hours, rng, soc_start, soc_per_c=1.0):
+    """One day of EV use: times (s from midnight), soc, temperature (°C). `soc_per_c` is the
+    state of charge a C-rate of 1 moves per hour: 1 when C-rates are of the cell's capacity
+    now, nominal ÷ capacity now when they are of its nominal capacity (the shipped cells)."""
     workday = day % 7 < 5
     t, soc = [0.0], [soc_start]
 
@@ -75,7 +77,7 @@ def ev_day(day, base_c, v2g_hours, rng, soc_start):
     def ramp(until, c_rate, lo=0.0, hi=1.0):
         dt_h = (until - t[-1]) / 3600.0
         t.append(until)
-        soc.append(min(hi, max(lo, soc[-1] + c_rate * dt_h)))
+        soc.append(min(hi, max(lo, soc[-1] + c_rate * soc_per_c * dt_h)))
 
     hold(7.5 * 3600)
     ramp(7.5 * 3600 + rng.uniform(20, 60) * 60, -rng.uniform(0.2, 0.5))
@@ -87,7 +89,7 @@ def ev_day(day, base_c, v2g_hours, rng, soc_start):
             end = start + 900
             if k < steps:
                 c = rng.choice([0.1, 0.2, 0.3, 0.44]) * rng.choice([-1, 1])
-                if soc[-1] + c * 0.25 < 0.35 or soc[-1] + c * 0.25 > 0.85:
+                if soc[-1] + c * soc_per_c * 0.25 < 0.35 or soc[-1] + c * soc_per_c * 0.25 > 0.85:
                     c = -c
                 ramp(end, c, 0.35, 0.85)
             else:
@@ -97,7 +99,7 @@ def ev_day(day, base_c, v2g_hours, rng, soc_start):
     hold(18.5 * 3600)
     target = rng.uniform(0.8, 0.9)
     if soc[-1] < target:
-        ramp(18.5 * 3600 + (target - soc[-1]) / 0.22 * 3600, 0.22, hi=target)
+        ramp(18.5 * 3600 + (target - soc[-1]) / (0.22 * soc_per_c) * 3600, 0.22, hi=target)
     hold(DAY)
     times = np.array(t)
     return times, np.array(soc), ambient(day, base_c, times)
@@ -136,15 +138,20 @@ def new_cell(model=None, degradation_scalar=1):
     return cls(degradation_scalar=degradation_scalar)
 
 
-def aged_cell(days, base_c, v2g_hours, seed, reference_tests=False, model=None):
+def aged_cell(days, base_c, v2g_hours, seed, reference_tests=False, model=None, fresh_ah=None):
+    """A cell aged `days` of `ev_day` use. With `fresh_ah` (the fresh cell's usable capacity,
+    Ah) the days' C-rates are of the cell model's nominal capacity (`cell.cap`), as the shipped
+    sim-ev cells draw their currents; without, of the cell's capacity now."""
     cell = new_cell(model)
     rng = np.random.default_rng(seed)
     soc, efc = 0.85, 0.0
     for day in range(days):
+        q = float(cell.outputs["q"][-1])
+        soc_per_c = 1.0 if fresh_ah is None else cell.cap / (fresh_ah * q)
         if reference_tests and day % 14 == 0:
             t, s, temp = reference_day(day, base_c, soc)
         else:
-            t, s, temp = ev_day(day, base_c, v2g_hours, rng, soc)
+            t, s, temp = ev_day(day, base_c, v2g_hours, rng, soc, soc_per_c)
         # Throughput in cycles of the capacity when new, ∫|I| dt / (2·Q₀), as the training
         # cells count it: a swing of state of charge moves the day's capacity, q·Q₀.
         efc += np.sum(np.abs(np.diff(s))) / 2 * float(cell.outputs["q"][-1])
@@ -257,6 +264,14 @@ def main():
                              "another chemistry, e.g. from make_ev_cell.py --model)")
     parser.add_argument("--reference-tests", action="store_true",
                         help="give the histories a capacity check every 14 days, as the shipped cells have")
+    parser.add_argument("--nominal-currents", action="store_true",
+                        help="draw the histories' C-rates from the cell model's nominal capacity "
+                             "(BLAST-Lite's cap, 3.2 Ah for the shipped cells' model) on a cell that holds "
+                             "--fresh-ah when new, as the shipped sim-ev cells do (their 0.22 C charge is "
+                             "0.704 A on 2.73 Ah), instead of from the cell's own capacity (make_ev_cell.py)")
+    parser.add_argument("--fresh-ah", type=float, default=2.73,
+                        help="with --nominal-currents: the fresh cell's usable capacity, Ah (default 2.73, "
+                             "the shipped sim-ev cells' first references)")
     parser.add_argument("--no-soh", action="store_true",
                         help="leave the state of health (the generator's capacity now ÷ when new) out of "
                              "the sessions, so that v2g estimates it")
@@ -280,6 +295,10 @@ def main():
         parser.error("--ages sets the ages --random draws from: give --random N too")
     if not 1 <= args.ages[0] <= args.ages[1]:
         parser.error(f"--ages takes MIN MAX with 1 <= MIN <= MAX, got {args.ages[0]} {args.ages[1]}")
+    if args.fresh_ah != parser.get_default("fresh_ah") and not args.nominal_currents:
+        parser.error("--fresh-ah is the capacity --nominal-currents draws on: give --nominal-currents too")
+    if not args.fresh_ah > 0:
+        parser.error(f"--fresh-ah takes a capacity in Ah above 0, got {args.fresh_ah}")
     offsets_given = args.offsets != parser.get_default("offsets")
     if offsets_given and args.random == 0:
         parser.error("--offsets sets the session temperatures --random draws: give --random N too")
@@ -289,7 +308,7 @@ def main():
              else BEYOND_CASES if args.beyond else CASES)
     for i, (label, days, base_c, v2g_h, session_c, start, e0, e_des) in enumerate(cases):
         cell, efc = aged_cell(days, base_c, v2g_h, seed=100 + i, reference_tests=args.reference_tests,
-                              model=args.model)
+                              model=args.model, fresh_ah=args.fresh_ah if args.nominal_currents else None)
         soh = "" if args.no_soh else f"soh = {float(cell.outputs['q'][-1]):.4f}\n"
         if args.history:
             soh += f"history_temperature_c = {lived_temperature(days, base_c):.2f}\n"

@@ -66,6 +66,41 @@ pub fn score_table(evaluation: &Evaluation) -> String {
     )
 }
 
+/// Where the PICNN puts each cell's fade from its first reference to its last, % of Q₀.
+pub fn split_table(evaluation: &Evaluation) -> String {
+    let percent = |v: f64| format!("{:.3}", 100.0 * v);
+    let rows: Vec<Vec<String>> = evaluation
+        .split
+        .iter()
+        .map(|s| {
+            vec![
+                s.name.clone(),
+                if s.simulated { "simulated" } else { "measured" }.to_string(),
+                percent(s.calendar),
+                percent(s.cycling),
+                percent(s.window),
+                percent(s.total()),
+                format!("{:.3}", s.calendar_share()),
+            ]
+        })
+        .collect();
+    format!(
+        "where the PICNN puts each cell's fade, first reference to last (% of Q₀; capacities fix the total, not the split):\n{}",
+        report::table(
+            &[
+                "cell",
+                "data",
+                "calendar",
+                "cycling (rates)",
+                "cycling (windows)",
+                "total",
+                "calendar share"
+            ],
+            &rows
+        )
+    )
+}
+
 /// `eval --json`: the scores and the reading sensitivity their predicted curves include.
 #[derive(serde::Serialize)]
 struct EvalOutput<'a> {
@@ -133,6 +168,7 @@ pub fn run(checkpoint: &Path, cells: &[PathBuf], out: Option<&Path>, json: bool)
                 100.0 * reading_per_k
             );
         }
+        println!("{}", split_table(&evaluation));
         println!("capacity plots in {}", out.display());
     }
     Ok(())

@@ -6,6 +6,7 @@ pub mod cycle_law;
 pub mod dataset;
 pub mod depth_weight;
 pub mod evaluate;
+pub mod fade_split;
 pub mod metrics;
 pub mod model_at_tests;
 pub mod power_fit;

@@ -5,6 +5,7 @@ use burn::tensor::Device;
 use serde::{Deserialize, Serialize};
 
 use super::evaluate::{CellScore, ConvexityReport, conditions, mean_r2, score, window_conditions};
+use super::fade_split::{FadeSplit, fade_split};
 use super::reading::ReadingSensitivity;
 use crate::data::PreparedCell;
 use crate::model::evaluator::RateEvaluator;
@@ -32,6 +33,9 @@ pub struct Evaluation {
     pub picnn: ModelReport,
     pub baselines: BaselineReports,
     pub convexity: ConvexityReport,
+    /// Where the PICNN puts each cell's fade (empty in reports written before the split).
+    #[serde(default)]
+    pub split: Vec<FadeSplit>,
 }
 
 /// Per-row rates and per-window depth fades of a cell.
@@ -82,6 +86,7 @@ pub fn evaluate(
     reading: ReadingSensitivity,
     device: &Device,
 ) -> Result<Evaluation> {
+    let evaluator = RateEvaluator::new(picnn)?;
     Ok(Evaluation {
         picnn: report(cells, network(picnn, device), reading.picnn_per_k)?,
         baselines: BaselineReports {
@@ -92,6 +97,7 @@ pub fn evaluate(
                 0.0,
             )?,
         },
-        convexity: ConvexityReport::check(&RateEvaluator::new(picnn)?),
+        convexity: ConvexityReport::check(&evaluator),
+        split: cells.iter().map(|c| fade_split(c, &evaluator)).collect(),
     })
 }
