@@ -80,6 +80,15 @@ def edges(kind, t, step, starts):
     return np.unique(np.concatenate([cuts, starts]))
 
 
+def distinct_times(t, *columns):
+    """The samples with one per time: a step starts where the previous one ended, and the
+    generator's mean C-rate of a window (|Δsoc|/Δt per sample pair) reads 0/0 at such a pair and
+    drops to 0, which zeroes the cycling of a cell model whose wear grows with the C-rate (NMC
+    B1). The state of charge is integrated before, where the pair is each step's own end."""
+    keep = np.concatenate([[True], np.diff(t) > 0])
+    return (t[keep], *(c[keep] for c in columns))
+
+
 def replay(t, soc, temperature, cuts, starts, model, scalar):
     """The simulated relative capacity at each reference discharge's start."""
     cell = new_cell(model, scalar)
@@ -90,7 +99,7 @@ def replay(t, soc, temperature, cuts, starts, model, scalar):
             at_reference.append(cell.outputs["q"][-1])
         inside = (t >= start) & (t <= end)
         if inside.sum() >= 2:
-            cell.update_battery_state(t[inside], soc[inside], temperature[inside])
+            cell.update_battery_state(*distinct_times(t[inside], soc[inside], temperature[inside]))
     return np.array(at_reference)
 
 

@@ -27,7 +27,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from blast_check import loss_parts  # noqa: E402
-from generator_windows import edges, new_cell, record, state_of_charge  # noqa: E402
+from generator_windows import distinct_times, edges, new_cell, record, state_of_charge  # noqa: E402
 
 warnings.filterwarnings("ignore", module="blast")
 
@@ -44,7 +44,7 @@ def generator_split(path, model, scalar):
             at[start] = loss_parts(cell)
         inside = (t >= start) & (t <= end)
         if inside.sum() >= 2:
-            cell.update_battery_state(t[inside], soc[inside], temperature[inside])
+            cell.update_battery_state(*distinct_times(t[inside], soc[inside], temperature[inside]))
     (_, cal0, cyc0), (_, cal1, cyc1) = at[starts[0]], at[starts[-1]]
     return cal1 - cal0, cyc1 - cyc0
 
