@@ -21,6 +21,7 @@ import json
 import os
 import subprocess
 import sys
+import tempfile
 import warnings
 
 import numpy as np
@@ -57,11 +58,16 @@ def main():
     parser.add_argument("--model", default=None, help="BLAST-Lite cell model class (default: the shipped cells')")
     parser.add_argument("--degradation-scalar", type=float, default=1.0, help="1 for the sim-ev cells, 3 for sim-a…d")
     args = parser.parse_args()
-    with __import__("tempfile").TemporaryDirectory() as tmp:
+    if missing := [c for c in args.cells if not os.path.isfile(c)]:
+        parser.error(f"no such cell file: {missing[0]} (give simulated cells in NASA's .mat layout)")
+    if not os.path.isfile(args.binary):
+        parser.error(f"--binary {args.binary}: not found (build it with cargo build --release)")
+    with tempfile.TemporaryDirectory() as tmp:
         out = subprocess.run([args.binary, "eval", "--checkpoint", args.checkpoint, "--cells", *args.cells,
                               "--json", "--out", tmp], capture_output=True, text=True)
     if out.returncode != 0:
-        sys.exit(f"v2g eval failed:\n{out.stderr.strip()}")
+        print(f"v2g eval failed:\n{out.stderr.strip()}", file=sys.stderr)
+        sys.exit(out.returncode)
     split = json.loads(out.stdout)["split"]
     print("fade from the first reference to the last, % of Q0 (simulated cells): checkpoint | generator")
     print(f"{'cell':<28}{'calendar':>20}{'cycling':>20}{'calendar ratio':>16}{'cycling ratio':>15}")
