@@ -67,7 +67,7 @@ pub fn score_table(evaluation: &Evaluation) -> String {
 }
 
 /// Where the PICNN puts each cell's fade from its first reference to its last, % of Q₀.
-pub fn split_table(evaluation: &Evaluation) -> String {
+fn split_table(evaluation: &Evaluation) -> String {
     let percent = |v: f64| format!("{:.3}", 100.0 * v);
     let rows: Vec<Vec<String>> = evaluation
         .split
