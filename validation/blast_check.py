@@ -7,8 +7,10 @@ cells). For each case this script
 1. ages a BLAST-Lite cell day by day with an EV-like use (morning and evening drives,
    V2G on workdays, home charging to 0.8-0.9, rest; ambient = base + 8 K seasonal +
    3 K daily; with --reference-tests a full capacity check every 14 days, as the shipped
-   cells have), one state update per day, counting its equivalent full cycles in units of
-   the capacity when new (a swing of state of charge moves the day's capacity);
+   cells have; with --nominal-currents C-rates of the cell model's nominal capacity, as the
+   shipped cells draw them, instead of the cell's own), one state update per day, counting
+   its equivalent full cycles in units of the capacity when new (a swing of state of charge
+   moves the day's capacity);
 2. runs `v2g schedule --json` at rho = 0 and rho = 1 for a session at that age and
    throughput, with the cell's relative capacity as its state of health `soh` (left out
    with --no-soh, so that v2g estimates it), at the case's session temperature, and with
