@@ -289,13 +289,10 @@ fn fade_split_adds_up_to_the_fade_the_capacity_curve_predicts() {
         let at_rest: f64 = (0..rows.len())
             .filter(|&i| (cell.usage.interval[i] as usize) < curve.len() - 1)
             .map(|i| {
-                let state = v2g::model::evaluator::CellState {
-                    age_days: rows.age_days[i],
-                    temperature_c: rows.temperature_c[i],
-                    efc: rows.efc[i],
-                    history_temperature_c: rows.history_c.get(i).copied(),
-                };
-                evaluator.parts(&state, rows.soc[i], 0.0).total_per_h() * cell.usage.hours[i]
+                evaluator
+                    .parts(&rows.state(i), rows.soc[i], 0.0)
+                    .total_per_h()
+                    * cell.usage.hours[i]
             })
             .sum();
         assert!(

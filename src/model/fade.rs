@@ -8,6 +8,7 @@ use std::collections::HashMap;
 
 use burn::tensor::{Device, Int, Tensor, TensorCreationOptions, TensorData};
 
+use super::evaluator::CellState;
 use super::fade_net::{DistinctRates, FadeNet, NetInput};
 use super::mlp::Mlp;
 use super::normalization::Normalization;
@@ -98,6 +99,16 @@ impl Conditions {
 
     pub fn is_empty(&self) -> bool {
         self.c_rate.is_empty()
+    }
+
+    /// Row `i`'s cell state (its history temperature when the rows carry one).
+    pub fn state(&self, i: usize) -> CellState {
+        CellState {
+            age_days: self.age_days[i],
+            temperature_c: self.temperature_c[i],
+            efc: self.efc[i],
+            history_temperature_c: self.history_c.get(i).copied(),
+        }
     }
 
     /// Appends `other`'s rows.

@@ -19,8 +19,7 @@ use serde::{Deserialize, Serialize};
 
 use super::evaluate::{conditions, window_conditions};
 use crate::data::PreparedCell;
-use crate::model::Conditions;
-use crate::model::evaluator::{CellState, RateEvaluator};
+use crate::model::evaluator::RateEvaluator;
 
 /// One cell's fade by part, fraction of Q₀.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -52,15 +51,6 @@ impl FadeSplit {
     }
 }
 
-fn state(conditions: &Conditions, i: usize) -> CellState {
-    CellState {
-        age_days: conditions.age_days[i],
-        temperature_c: conditions.temperature_c[i],
-        efc: conditions.efc[i],
-        history_temperature_c: conditions.history_c.get(i).copied(),
-    }
-}
-
 /// The split of `cell`'s fade by `model`.
 pub fn fade_split(cell: &PreparedCell, model: &RateEvaluator) -> FadeSplit {
     let intervals = cell.curve.references.len().saturating_sub(1) as u32;
@@ -74,7 +64,7 @@ pub fn fade_split(cell: &PreparedCell, model: &RateEvaluator) -> FadeSplit {
         .enumerate()
     {
         if k < intervals {
-            let parts = model.parts(&state(&rows, i), rows.soc[i], rows.c_rate[i]);
+            let parts = model.parts(&rows.state(i), rows.soc[i], rows.c_rate[i]);
             calendar += parts.calendar_per_h * hours;
             cycling += parts.cycling_per_h * hours;
         }
@@ -83,7 +73,7 @@ pub fn fade_split(cell: &PreparedCell, model: &RateEvaluator) -> FadeSplit {
     let w = &cell.windows;
     let window = (0..w.len())
         .filter(|&m| w.interval[m] < intervals)
-        .filter_map(|m| model.window_fade(&state(&windows, m), w.depth[m], w.moved[m]))
+        .filter_map(|m| model.window_fade(&windows.state(m), w.depth[m], w.moved[m]))
         .fold(0.0, |sum, fade| sum + fade);
     FadeSplit {
         name: cell.summary.name.clone(),
