@@ -91,7 +91,7 @@ def ev_day(day, base_c, v2g_hours, rng, soc_start, soc_per_c=1.0):
             end = start + 900
             if k < steps:
                 c = rng.choice([0.1, 0.2, 0.3, 0.44]) * rng.choice([-1, 1])
-                if soc[-1] + c * soc_per_c * 0.25 < 0.35 or soc[-1] + c * soc_per_c * 0.25 > 0.85:
+                if not 0.35 <= soc[-1] + c * soc_per_c * 0.25 <= 0.85:
                     c = -c
                 ramp(end, c, 0.35, 0.85)
             else:
@@ -184,24 +184,32 @@ def true_fade(cell, start_s, energy_pu, dt_h, temperature_c):
     return total, calendar, cycling
 
 
-def v2g_fade(binary, checkpoint, session_text, rho):
+def session_text(days, efc, e0, e_des, start, session_c, prices, keys=""):
+    """A session file of a car at `days` and `efc` on the day-ahead prices from `start`, at
+    `session_c`; `keys`: further top-level lines (soh, history, --session)."""
+    return (f"age_days = {days}\nefc = {efc:.3f}\n{keys}e0 = {e0}\ne_des = {e_des}\n"
+            f"[tariff]\nfile = \"{prices}\"\nstart = \"{start}\"\n"
+            f"[temperature]\ncelsius = {session_c}\n")
+
+
+def v2g_fade(binary, checkpoint, session, rho):
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "session.toml")
         with open(path, "w") as f:
-            f.write(session_text)
+            f.write(session)
         out = subprocess.run(
             [binary, "schedule", "--checkpoint", checkpoint, "--session", path,
              "--rho", str(rho), "--json", "--out", tmp],
             capture_output=True, text=True)
         if out.returncode != 0:
-            sys.exit(f"v2g schedule failed on this session:\n{session_text}\n{out.stderr.strip()}")
+            sys.exit(f"v2g schedule failed on this session:\n{session}\n{out.stderr.strip()}")
         report = json.loads(out.stdout)
     # The replay sees energy_pu only: a round trip within an interval would cycle the cell
     # unseen (v2g schedules none; this guards the check against a binary that does).
     both = max(min(p, m) for p, m in zip(report["charge_kw"], report["discharge_kw"]))
     if both > 1e-9:
         sys.exit(f"v2g bought and sold {both:.3g} kW at once in an interval of this session, "
-                 f"cycling the cell where energy_pu shows nothing:\n{session_text}")
+                 f"cycling the cell where energy_pu shows nothing:\n{session}")
     return report
 
 
@@ -314,11 +322,7 @@ def main():
         soh = "" if args.no_soh else f"soh = {float(cell.outputs['q'][-1]):.4f}\n"
         if args.history:
             soh += f"history_temperature_c = {lived_temperature(days, base_c):.2f}\n"
-        session = (
-            f"age_days = {days}\nefc = {efc:.3f}\n{soh}e0 = {e0}\ne_des = {e_des}\n{args.session_keys}"
-            f"[tariff]\nfile = \"{prices}\"\nstart = \"{start}\"\n"
-            f"[temperature]\ncelsius = {session_c}\n"
-        )
+        session = session_text(days, efc, e0, e_des, start, session_c, prices, soh + args.session_keys)
         start_s = days * DAY + 8 * 3600
         result, parts = {}, {}
         for rho in (0.0, 1.0):

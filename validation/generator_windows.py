@@ -23,7 +23,7 @@ import warnings
 import numpy as np
 import scipy.io
 
-from blast_check import new_cell
+from blast_check import loss_parts, new_cell
 
 DAY = 86400.0
 
@@ -90,13 +90,14 @@ def distinct_times(t, *columns):
 
 
 def replay(t, soc, temperature, cuts, starts, model, scalar):
-    """The simulated relative capacity at each reference discharge's start."""
+    """The generator's loss at each reference discharge's start, `[references, 3]`: total
+    (1 − relative capacity), calendar and cycling (`blast_check.loss_parts`)."""
     cell = new_cell(model, scalar)
     at_reference = []
     reference = set(starts.tolist())
     for start, end in zip(cuts[:-1], cuts[1:]):
         if start in reference:
-            at_reference.append(cell.outputs["q"][-1])
+            at_reference.append(loss_parts(cell))
         inside = (t >= start) & (t <= end)
         if inside.sum() >= 2:
             cell.update_battery_state(*distinct_times(t[inside], soc[inside], temperature[inside]))
@@ -118,8 +119,8 @@ def main():
         measured = capacities / capacities[0]
         for kind in args.windows.split(","):
             cuts = edges(kind, t, step, starts)
-            simulated = replay(t, soc, temperature, cuts, starts, args.model, args.degradation_scalar)
-            simulated = simulated / simulated[0]
+            lost = replay(t, soc, temperature, cuts, starts, args.model, args.degradation_scalar)[:, 0]
+            simulated = (1 - lost) / (1 - lost[0])
             n = min(len(measured), len(simulated))
             ratio = (1 - simulated[n - 1]) / (1 - measured[n - 1])
             rms = np.sqrt(np.mean((simulated[:n] - measured[:n]) ** 2))

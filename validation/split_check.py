@@ -24,11 +24,8 @@ import sys
 import tempfile
 import warnings
 
-import numpy as np
-
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from blast_check import loss_parts  # noqa: E402
-from generator_windows import distinct_times, edges, new_cell, record, state_of_charge  # noqa: E402
+from generator_windows import edges, record, replay, state_of_charge  # noqa: E402
 
 warnings.filterwarnings("ignore", module="blast")
 
@@ -37,17 +34,8 @@ def generator_split(path, model, scalar):
     """(calendar, cycling) loss of the generator from the first reference to the last."""
     t, current, temperature, step, starts, capacities = record(path)
     soc = state_of_charge(t, current, starts, capacities)
-    cuts = edges("day", t, step, starts)
-    cell = new_cell(model, scalar)
-    at = {}
-    for start, end in zip(cuts[:-1], cuts[1:]):
-        if start in (starts[0], starts[-1]):
-            at[start] = loss_parts(cell)
-        inside = (t >= start) & (t <= end)
-        if inside.sum() >= 2:
-            cell.update_battery_state(*distinct_times(t[inside], soc[inside], temperature[inside]))
-    (_, cal0, cyc0), (_, cal1, cyc1) = at[starts[0]], at[starts[-1]]
-    return cal1 - cal0, cyc1 - cyc0
+    lost = replay(t, soc, temperature, edges("day", t, step, starts), starts, model, scalar)
+    return lost[-1, 1] - lost[0, 1], lost[-1, 2] - lost[0, 2]
 
 
 def main():

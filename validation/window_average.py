@@ -34,7 +34,7 @@ import tempfile
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from blast_check import DAY, aged_cell, random_cases, true_fade, v2g_fade  # noqa: E402
+from blast_check import DAY, aged_cell, random_cases, session_text, true_fade, v2g_fade  # noqa: E402
 from generator_windows import edges, record, state_of_charge  # noqa: E402
 
 PRICES = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
@@ -116,9 +116,8 @@ def main():
     for i, (label, days, base_c, v2g_h, session_c, start, e0, e_des) in enumerate(
             random_cases(args.random, args.seed)):
         cell, efc = aged_cell(days, base_c, v2g_h, seed=100 + i)
-        session = (f"age_days = {days}\nefc = {efc:.3f}\nsoh = {float(cell.outputs['q'][-1]):.4f}\n"
-                   f"e0 = {e0}\ne_des = {e_des}\n[tariff]\nfile = \"{PRICES}\"\nstart = \"{start}\"\n"
-                   f"[temperature]\ncelsius = {session_c}\n")
+        session = session_text(days, efc, e0, e_des, start, session_c, PRICES,
+                               f"soh = {float(cell.outputs['q'][-1]):.4f}\n")
         priced, windowed, truth, factors = {}, {}, {}, {}
         for rho in (0.0, 1.0):
             report = v2g_fade(args.binary, args.checkpoint, session, rho)
